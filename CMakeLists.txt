@@ -1,0 +1,41 @@
+cmake_minimum_required(VERSION 3.25)
+project(wetsilo VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(WETSILO_WERROR "Treat warnings as errors" ON)
+option(WETSILO_BUILD_TESTS "Build the test suite" ON)
+option(WETSILO_BUILD_BENCH "Build the benchmarks" ON)
+option(WETSILO_FUZZ "Build the libFuzzer targets (clang only)" OFF)
+set(WETSILO_SANITIZE "" CACHE STRING "Sanitizers, e.g. address,undefined")
+
+include(cmake/warnings.cmake)
+include(cmake/dependencies.cmake)
+
+# One library holds every layer (core .. io); the include rules between layers
+# are kept by review and by scripts/check_layers.sh, not by separate targets,
+# so that adding a file never means editing this list.
+file(GLOB_RECURSE WETSILO_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/wetsilo/*.cpp)
+add_library(wetsilo_lib STATIC ${WETSILO_SOURCES})
+target_include_directories(wetsilo_lib PUBLIC ${CMAKE_SOURCE_DIR}/src)
+target_link_libraries(wetsilo_lib PUBLIC wetsilo_deps)
+wetsilo_set_warnings(wetsilo_lib)
+
+file(GLOB WETSILO_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/apps/wetsilo/*.cpp)
+add_executable(wetsilo ${WETSILO_APP_SOURCES})
+target_link_libraries(wetsilo PRIVATE wetsilo_lib)
+wetsilo_set_warnings(wetsilo)
+
+if(WETSILO_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(WETSILO_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(WETSILO_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()

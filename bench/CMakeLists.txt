@@ -1,0 +1,5 @@
+find_package(benchmark REQUIRED)
+file(GLOB WETSILO_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(wetsilo_bench ${WETSILO_BENCH_SOURCES})
+target_link_libraries(wetsilo_bench PRIVATE wetsilo_lib benchmark::benchmark)
+wetsilo_set_warnings(wetsilo_bench)

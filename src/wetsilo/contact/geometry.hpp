@@ -1,0 +1,32 @@
+// What a contact law is told about one contact. The engine fills it; laws read
+// it and nothing else (DESIGN lesson 1: geometry goes in explicitly).
+#pragma once
+
+#include "wetsilo/core/vec.hpp"
+
+namespace wetsilo {
+
+struct ContactGeometry {
+  Vec normal;             ///< unit vector from body i towards its partner j (or from i into the wall)
+  double gap = 0.0;       ///< surface separation d - (R_i + R_j); negative = overlap
+  double radius_i = 0.0;  ///< R_i
+  double radius_j = 0.0;  ///< R_j (0 for a wall)
+  double mass_eff = 0.0;  ///< m_i m_j / (m_i + m_j); m_i for a wall
+  Vec velocity;           ///< velocity of i relative to j at the contact point
+  double dt = 0.0;        ///< time step (for incremental springs)
+
+  [[nodiscard]] double overlap() const { return -gap; }
+  /// Approach speed along the normal (positive when closing).
+  [[nodiscard]] double normal_speed() const { return dot(velocity, normal); }
+  [[nodiscard]] Vec tangential_velocity() const { return velocity - normal_speed() * normal; }
+};
+
+/// Force on body i (the partner gets the opposite). `normal` is the scalar
+/// along the contact normal, positive = repulsive (pushes i away from j);
+/// `tangential` is the vector force on i in the tangent plane.
+struct ContactForce {
+  double normal = 0.0;
+  Vec tangential{};
+};
+
+}  // namespace wetsilo

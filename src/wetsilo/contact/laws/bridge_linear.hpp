@@ -1,0 +1,59 @@
+// The paper's user-defined liquid-bridge law (Zhou & Du 2020, section 2.2,
+// eqs. 5-7, Fig. 3; SPEC 3.3).
+//
+//   in contact:  F_n = k_n u_n - F_cmax                        (eq. 5)
+//                dF_s = k_s du_s                               (eq. 6)
+//                |F_s| <= mu |F_n + F_cmax| + F_cw, F_cw = mu F_cmax   (eq. 7)
+//   apart, 0 < g <= delta_n, bridge alive:
+//                attraction F_cmax (1 - 0.9 g / delta_n), i.e. linear from
+//                F_cmax at touch to 0.1 F_cmax at the rupture distance;
+//   g > delta_n: the bridge ruptures; no force until the surfaces touch again.
+// A bridge forms only at touch: particles that never touched feel nothing.
+// The pipeline's limit mu (F_n,mech + adhesion) is exactly eq. 7 in contact.
+#pragma once
+
+#include "wetsilo/contact/geometry.hpp"
+#include "wetsilo/contact/history.hpp"
+#include "wetsilo/contact/laws/cohesion.hpp"
+
+namespace wetsilo {
+
+struct LinearBridge {
+  double max_force = 0.0;         ///< F_cmax (N)
+  double rupture_distance = 0.0;  ///< delta_n (m)
+  double rupture_fraction = 0.1;  ///< force left at delta_n, as a fraction of F_cmax
+  bool active = false;            ///< wetting has started
+
+  [[nodiscard]] double reach(double /*normal_stiffness*/) const { return rupture_distance; }
+
+  /// Attraction of a living bridge at gap g (>= 0 apart, < 0 in contact).
+  [[nodiscard]] double attraction(double gap) const {
+    if (gap <= 0.0) return max_force;
+    return max_force * (1.0 - (1.0 - rupture_fraction) * gap / rupture_distance);
+  }
+
+  Cohesion update(const ContactGeometry& g, ContactHistory& h, ContactEvents& ev) const {
+    if (!active) return {};
+    if (h.has(ContactHistory::kBridge)) {
+      if (g.gap > rupture_distance) {
+        h.clear(ContactHistory::kBridge);
+        ++ev.bridges_ruptured;
+        return {};
+      }
+      return {attraction(g.gap), false};
+    }
+    if (g.gap <= 0.0) {
+      h.set(ContactHistory::kBridge);
+      ++ev.bridges_formed;
+      return {max_force, false};
+    }
+    return {};
+  }
+
+  template <class H, class E>
+  bool breaks(double, double, H&, E&) const {
+    return false;
+  }
+};
+
+}  // namespace wetsilo

@@ -1,0 +1,25 @@
+// What a cohesion law tells the contact pipeline for one contact and step.
+#pragma once
+
+namespace wetsilo {
+
+struct Cohesion {
+  double adhesion = 0.0;  ///< attractive force (N, >= 0) subtracted from the normal force
+  bool bonded = false;    ///< an intact bond: tension allowed, no sliding, spring kept when apart
+};
+
+/// Dry contact: no cohesion at all.
+struct NoCohesion {
+  bool active = false;  ///< unused; present so that every law can be switched on uniformly
+  [[nodiscard]] double reach(double /*normal_stiffness*/) const { return 0.0; }
+  template <class G, class H, class E>
+  Cohesion update(const G&, H&, E&) const {
+    return {};
+  }
+  template <class H, class E>
+  bool breaks(double, double, H&, E&) const {
+    return false;
+  }
+};
+
+}  // namespace wetsilo

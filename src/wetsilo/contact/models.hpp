@@ -1,0 +1,55 @@
+// The closed set of contact models the engine is compiled for. The run-time
+// choice (config keyword -> model) is made once, in registry.cpp, and the
+// engine loop is instantiated per alternative (DESIGN lesson 3).
+#pragma once
+
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "wetsilo/contact/laws/bond.hpp"
+#include "wetsilo/contact/laws/bridge_linear.hpp"
+#include "wetsilo/contact/laws/cohesion.hpp"
+#include "wetsilo/contact/pipeline.hpp"
+
+namespace wetsilo {
+
+using DryModel = ContactModel<NoCohesion>;
+using BondModel = ContactModel<ContactBond>;
+using LinearBridgeModel = ContactModel<LinearBridge>;
+
+/// The particle-particle and the particle-wall instance of one model.
+template <class Model>
+struct ModelSet {
+  Model particle;
+  Model wall;
+  bool wet_walls = false;  ///< the cohesion also acts on wall contacts once wetting starts
+};
+
+using AnyModelSet = std::variant<ModelSet<DryModel>, ModelSet<BondModel>, ModelSet<LinearBridgeModel>>;
+
+/// Everything needed to build a model set, as plain values (filled by io/config).
+struct ContactSpec {
+  std::string model = "dry";
+  LinearSpringDashpot particle;
+  LinearSpringDashpot wall;
+  double max_bridge_force = 0.0;  ///< F_cmax (N): bond strengths, bridge attraction
+  double rupture_distance = 0.0;  ///< delta_n (m)
+  double rupture_fraction = 0.1;
+  bool bond_new_contacts = false;
+  bool wet_walls = false;
+};
+
+struct ModelInfo {
+  const char* keyword;
+  const char* description;
+};
+
+/// The keywords `contact.model` accepts, in the order of the table.
+const std::vector<ModelInfo>& contact_models();
+/// Builds the model set named by spec.model; throws std::invalid_argument for an unknown name.
+AnyModelSet make_model_set(const ContactSpec& spec);
+/// True when the model has a cohesion law (needs wetting).
+bool is_wet_model(const std::string& keyword);
+
+}  // namespace wetsilo

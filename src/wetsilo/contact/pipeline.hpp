@@ -1,0 +1,54 @@
+// The one contact pipeline every law goes through (DESIGN lessons 1-3):
+//
+//   cohesion.update   -> bridge forms/ruptures, bond state, attraction
+//   apart & unbonded  -> only the attraction acts; tangential spring cleared
+//   normal            -> k_n u + c_n v_n (clipped at 0 unless bonded)
+//   tangential        -> incremental spring turned with the contact
+//   bond failure      -> an intact bond breaks on tension or shear strength
+//   Coulomb           -> |F_t| <= mu (F_n,mech + attraction)
+//
+// A model is LinearSpringDashpot + one cohesion law, composed as a value; the
+// engine's loop is a template over the model, resolved once outside the loop.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+
+#include "wetsilo/contact/geometry.hpp"
+#include "wetsilo/contact/history.hpp"
+#include "wetsilo/contact/laws/cohesion.hpp"
+#include "wetsilo/contact/laws/linear.hpp"
+
+namespace wetsilo {
+
+template <class CohesionLaw>
+struct ContactModel {
+  LinearSpringDashpot dry;
+  CohesionLaw cohesion;
+
+  /// Largest surface gap at which this model may still act on a pair.
+  [[nodiscard]] double reach() const { return cohesion.reach(dry.normal_stiffness); }
+
+  ContactForce force(const ContactGeometry& g, ContactHistory& h, ContactEvents& ev) const {
+    Cohesion c = cohesion.update(g, h, ev);
+    if (g.gap > 0.0 && !c.bonded) {
+      h.shear = {};
+      return {-c.adhesion, {}};
+    }
+    double fn = dry.normal_force(g);
+    if (!c.bonded) fn = std::max(fn, 0.0);
+    Vec ft = dry.tangential_trial(g, h);
+    if (c.bonded) {
+      if (!cohesion.breaks(fn, norm(h.shear), h, ev)) return {fn, ft};
+      fn = std::max(fn, 0.0);
+      if (g.gap > 0.0) {  // broke while apart: nothing is left of the contact
+        h.shear = {};
+        return {0.0, {}};
+      }
+    }
+    ft = LinearSpringDashpot::coulomb(ft, dry.friction * (fn + c.adhesion), h);
+    return {fn - c.adhesion, ft};
+  }
+};
+
+}  // namespace wetsilo

@@ -1,0 +1,71 @@
+// The one keyword -> contact model table (DESIGN lesson 3). Adding a law: add
+// its alternative to AnyModelSet in models.hpp and one row here.
+#include <functional>
+#include <stdexcept>
+
+#include "wetsilo/contact/models.hpp"
+
+namespace wetsilo {
+namespace {
+
+template <class Model>
+ModelSet<Model> with_dry(const ContactSpec& s, Model p, Model w) {
+  p.dry = s.particle;
+  w.dry = s.wall;
+  return {p, w, s.wet_walls};
+}
+
+struct Row {
+  ModelInfo info;
+  bool wet;
+  std::function<AnyModelSet(const ContactSpec&)> make;
+};
+
+const std::vector<Row>& table() {
+  static const std::vector<Row> rows = {
+      {{"dry", "linear spring-dashpot with Coulomb friction (SPEC 2)"}, false,
+       [](const ContactSpec& s) -> AnyModelSet { return with_dry(s, DryModel{}, DryModel{}); }},
+      {{"bond", "contact bond at every contact when wetting starts (paper 2.1)"}, true,
+       [](const ContactSpec& s) -> AnyModelSet {
+         BondModel m;
+         m.cohesion.normal_strength = s.max_bridge_force;
+         m.cohesion.shear_strength = s.max_bridge_force;
+         m.cohesion.bond_new_contacts = s.bond_new_contacts;
+         return with_dry(s, m, m);
+       }},
+      {{"bridge_linear", "the paper's user-defined liquid bridge, linear in the gap (paper 2.2)"}, true,
+       [](const ContactSpec& s) -> AnyModelSet {
+         LinearBridgeModel m;
+         m.cohesion.max_force = s.max_bridge_force;
+         m.cohesion.rupture_distance = s.rupture_distance;
+         m.cohesion.rupture_fraction = s.rupture_fraction;
+         return with_dry(s, m, m);
+       }},
+  };
+  return rows;
+}
+
+}  // namespace
+
+const std::vector<ModelInfo>& contact_models() {
+  static const std::vector<ModelInfo> infos = [] {
+    std::vector<ModelInfo> v;
+    for (const auto& r : table()) v.push_back(r.info);
+    return v;
+  }();
+  return infos;
+}
+
+AnyModelSet make_model_set(const ContactSpec& spec) {
+  for (const auto& r : table())
+    if (spec.model == r.info.keyword) return r.make(spec);
+  throw std::invalid_argument("unknown contact model '" + spec.model + "'");
+}
+
+bool is_wet_model(const std::string& keyword) {
+  for (const auto& r : table())
+    if (keyword == r.info.keyword) return r.wet;
+  return false;
+}
+
+}  // namespace wetsilo

@@ -1,0 +1,50 @@
+// Particle state as a structure of arrays: one vector per quantity, indexed by
+// the particle's current slot. Slots change (removal compacts, spatial sorting
+// permutes); `id` is the stable identity that contact histories are keyed by.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "wetsilo/core/vec.hpp"
+
+namespace wetsilo {
+
+using ParticleId = std::uint32_t;
+
+struct Particles {
+  std::vector<ParticleId> id;
+  std::vector<Vec> position;
+  std::vector<Vec> velocity;
+  std::vector<Vec> force;
+  std::vector<Spin> angular_velocity;
+  std::vector<Spin> torque;
+  std::vector<double> radius;
+  std::vector<double> mass;
+  std::vector<double> inv_mass;
+  std::vector<double> inv_inertia;
+
+  [[nodiscard]] std::size_t size() const { return id.size(); }
+  [[nodiscard]] bool empty() const { return id.empty(); }
+
+  void add(ParticleId pid, Vec pos, double r, double m, double inertia) {
+    id.push_back(pid);
+    position.push_back(pos);
+    velocity.push_back({});
+    force.push_back({});
+    angular_velocity.push_back({});
+    torque.push_back({});
+    radius.push_back(r);
+    mass.push_back(m);
+    inv_mass.push_back(1.0 / m);
+    inv_inertia.push_back(1.0 / inertia);
+  }
+
+  /// Keeps the particles for which keep[i] is true, in their order.
+  void compact(const std::vector<char>& keep);
+  /// Reorders slots: new slot k holds old slot order[k].
+  void permute(const std::vector<std::size_t>& order);
+};
+
+}  // namespace wetsilo

@@ -1,0 +1,187 @@
+#include "wetsilo/neighbor/contact_list.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace wetsilo {
+namespace {
+
+struct Grid {
+  double x0 = 0, y0 = 0, cell = 1;
+  long nx = 1, ny = 1;
+  [[nodiscard]] long cx(double x) const { return std::clamp(static_cast<long>((x - x0) / cell), 0L, nx - 1); }
+  [[nodiscard]] long cy(double y) const { return std::clamp(static_cast<long>((y - y0) / cell), 0L, ny - 1); }
+};
+
+Grid make_grid(const Particles& p, double cell) {
+  double xmin = std::numeric_limits<double>::max(), ymin = xmin;
+  double xmax = std::numeric_limits<double>::lowest(), ymax = xmax;
+  for (const Vec& x : p.position) {
+    xmin = std::min(xmin, x.x);
+    xmax = std::max(xmax, x.x);
+    ymin = std::min(ymin, x.y);
+    ymax = std::max(ymax, x.y);
+  }
+  Grid g;
+  g.x0 = xmin;
+  g.y0 = ymin;
+  // Cap the number of cells (a stray particle far away must not allocate a
+  // huge grid); larger cells stay correct, only slower.
+  const double max_cells = 4.0 * static_cast<double>(p.size()) + 1024.0;
+  double c = cell;
+  for (;;) {
+    const double nx = std::floor((xmax - xmin) / c) + 1.0;
+    const double ny = std::floor((ymax - ymin) / c) + 1.0;
+    if (nx * ny <= max_cells) {
+      g.nx = static_cast<long>(nx);
+      g.ny = static_cast<long>(ny);
+      break;
+    }
+    c *= 1.5;
+  }
+  g.cell = c;
+  return g;
+}
+
+void bin_particles(const Particles& p, const Grid& g, std::vector<std::uint32_t>& start,
+                   std::vector<std::uint32_t>& items) {
+  const std::size_t ncell = static_cast<std::size_t>(g.nx * g.ny);
+  start.assign(ncell + 1, 0);
+  std::vector<std::uint32_t> cell_of(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const auto c = static_cast<std::uint32_t>(g.cy(p.position[i].y) * g.nx + g.cx(p.position[i].x));
+    cell_of[i] = c;
+    ++start[c + 1];
+  }
+  for (std::size_t c = 0; c < ncell; ++c) start[c + 1] += start[c];
+  items.resize(p.size());
+  std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+  for (std::size_t i = 0; i < p.size(); ++i) items[fill[cell_of[i]]++] = static_cast<std::uint32_t>(i);
+}
+
+/// Compressed rows from (owner << 32 | partner) candidates sorted by owner.
+void to_rows(std::vector<std::uint64_t>& cand, std::size_t n_owner, ContactList& list) {
+  std::sort(cand.begin(), cand.end());
+  list.first.assign(n_owner + 1, 0);
+  list.partner.resize(cand.size());
+  for (std::size_t k = 0; k < cand.size(); ++k) {
+    ++list.first[(cand[k] >> 32) + 1];
+    list.partner[k] = static_cast<std::uint32_t>(cand[k] & 0xffffffffu);
+  }
+  for (std::size_t i = 0; i < n_owner; ++i) list.first[i + 1] += list.first[i];
+}
+
+}  // namespace
+
+void HistoryArchive::store(const ContactList& list, const Particles& p, bool pairs) {
+  ParticleId max_id = 0;
+  for (ParticleId id : p.id) max_id = std::max(max_id, id);
+  first_by_id.assign(static_cast<std::size_t>(max_id) + 2, 0);
+  const std::size_t n = p.size();
+  if (list.first.size() != n + 1) {  // nothing built for these particles yet
+    key.clear();
+    history.clear();
+    return;
+  }
+  for (std::size_t i = 0; i < n; ++i) first_by_id[p.id[i] + 1] = list.first[i + 1] - list.first[i];
+  for (std::size_t k = 1; k < first_by_id.size(); ++k) first_by_id[k] += first_by_id[k - 1];
+  key.resize(list.size());
+  history.resize(list.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint32_t out = first_by_id[p.id[i]];
+    for (std::uint32_t k = list.first[i]; k < list.first[i + 1]; ++k, ++out) {
+      key[out] = pairs ? p.id[list.partner[k]] : list.partner[k];
+      history[out] = list.history[k];
+    }
+  }
+}
+
+const ContactHistory* HistoryArchive::find(ParticleId owner, std::uint32_t k) const {
+  if (static_cast<std::size_t>(owner) + 1 >= first_by_id.size()) return nullptr;
+  for (std::uint32_t e = first_by_id[owner]; e < first_by_id[owner + 1]; ++e)
+    if (key[e] == k) return &history[e];
+  return nullptr;
+}
+
+void NeighborSearch::archive(const Particles& p, const ContactList& pairs, const ContactList& wall_list) {
+  archive_pairs_.store(pairs, p, true);
+  archive_walls_.store(wall_list, p, false);
+}
+
+std::vector<std::size_t> NeighborSearch::spatial_order(const Particles& p, double cell) const {
+  std::vector<std::size_t> order;
+  if (p.empty()) return order;
+  const Grid g = make_grid(p, cell);
+  std::vector<std::uint32_t> start, items;
+  bin_particles(p, g, start, items);
+  order.assign(items.begin(), items.end());
+  return order;
+}
+
+void NeighborSearch::build(const Particles& p, const std::vector<Segment>& walls, const NeighborParams& np,
+                           ContactList& pairs, ContactList& wall_list) {
+  const std::size_t n = p.size();
+
+  double rmax = 0.0;
+  for (double r : p.radius) rmax = std::max(rmax, r);
+  const double pair_cut_extra = np.pair_reach + np.skin;
+  const double cell = std::max(2.0 * rmax + pair_cut_extra, 1e-12);
+
+  candidates_.clear();
+  if (n > 0) {
+    const Grid g = make_grid(p, cell);
+    bin_particles(p, g, cell_start_, cell_items_);
+    static constexpr long kStencil[5][2] = {{0, 0}, {1, 0}, {-1, 1}, {0, 1}, {1, 1}};
+    for (long cy = 0; cy < g.ny; ++cy)
+      for (long cx = 0; cx < g.nx; ++cx) {
+        const auto c = static_cast<std::size_t>(cy * g.nx + cx);
+        for (const auto& s : kStencil) {
+          const long ox = cx + s[0], oy = cy + s[1];
+          if (ox < 0 || ox >= g.nx || oy >= g.ny) continue;
+          const auto o = static_cast<std::size_t>(oy * g.nx + ox);
+          const bool same = (o == c);
+          for (std::uint32_t a = cell_start_[c]; a < cell_start_[c + 1]; ++a) {
+            const std::uint32_t i = cell_items_[a];
+            const std::uint32_t b0 = same ? a + 1 : cell_start_[o];
+            for (std::uint32_t b = b0; b < cell_start_[o + 1]; ++b) {
+              const std::uint32_t j = cell_items_[b];
+              const double cut = p.radius[i] + p.radius[j] + pair_cut_extra;
+              if (norm2(p.position[j] - p.position[i]) >= cut * cut) continue;
+              const bool i_owns = p.id[i] < p.id[j];
+              const std::uint64_t owner = i_owns ? i : j, other = i_owns ? j : i;
+              candidates_.push_back(owner << 32 | other);
+            }
+          }
+        }
+      }
+  }
+  to_rows(candidates_, n, pairs);
+  // Within a row, order partners by id (independent of slot order).
+  for (std::size_t i = 0; i < n; ++i)
+    std::sort(pairs.partner.begin() + pairs.first[i], pairs.partner.begin() + pairs.first[i + 1],
+              [&](std::uint32_t a, std::uint32_t b) { return p.id[a] < p.id[b]; });
+  pairs.history.assign(pairs.size(), ContactHistory{});
+  pairs.normal_force.assign(pairs.size(), 0.0);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t k = pairs.first[i]; k < pairs.first[i + 1]; ++k)
+      if (const ContactHistory* h = archive_pairs_.find(p.id[i], p.id[pairs.partner[k]])) pairs.history[k] = *h;
+
+  candidates_.clear();
+  const double wall_extra = np.wall_reach + np.skin;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t w = 0; w < walls.size(); ++w) {
+      if (!walls[w].active) continue;
+      const SegmentClosest c = closest_on_segment(walls[w], p.position[i]);
+      if (c.distance < p.radius[i] + wall_extra) candidates_.push_back(std::uint64_t{i} << 32 | w);
+    }
+  to_rows(candidates_, n, wall_list);
+  wall_list.history.assign(wall_list.size(), ContactHistory{});
+  wall_list.normal_force.assign(wall_list.size(), 0.0);
+  wall_list.point.assign(wall_list.size(), Vec{});
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t k = wall_list.first[i]; k < wall_list.first[i + 1]; ++k)
+      if (const ContactHistory* h = archive_walls_.find(p.id[i], wall_list.partner[k])) wall_list.history[k] = *h;
+}
+
+}  // namespace wetsilo

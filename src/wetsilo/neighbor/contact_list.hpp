@@ -1,0 +1,66 @@
+// Verlet lists of candidate contacts, with their histories.
+//
+// Two lists share one layout (compressed rows by owner slot):
+//   pairs: owner = the particle of the pair with the smaller id, partner = the
+//          other particle's slot; the normal runs owner -> partner, so a
+//          history means the same thing whatever the slots are;
+//   walls: owner = the particle, partner = the wall index.
+// A list is rebuilt when a particle has moved more than skin/2 since the last
+// build (or particles/walls changed); histories are carried over by
+// (owner id, partner key) so that slot changes never lose a contact.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "wetsilo/contact/history.hpp"
+#include "wetsilo/core/particles.hpp"
+#include "wetsilo/walls/segment.hpp"
+
+namespace wetsilo {
+
+struct ContactList {
+  std::vector<std::uint32_t> first;    ///< size n_owners + 1
+  std::vector<std::uint32_t> partner;  ///< partner slot (pairs) or wall index (walls)
+  std::vector<ContactHistory> history;
+  std::vector<double> normal_force;  ///< last evaluated normal force (N, + repulsive)
+  std::vector<Vec> point;            ///< last contact point (walls only)
+
+  [[nodiscard]] std::size_t size() const { return partner.size(); }
+};
+
+/// Keeps the histories of the previous build, keyed by ids, for the transfer.
+struct HistoryArchive {
+  std::vector<std::uint32_t> first_by_id;  ///< size max_id + 2
+  std::vector<std::uint32_t> key;          ///< partner id (pairs) or wall index (walls)
+  std::vector<ContactHistory> history;
+  void store(const ContactList& list, const Particles& p, bool pairs);
+  /// The stored history of (owner id, partner key), or nullptr.
+  [[nodiscard]] const ContactHistory* find(ParticleId owner, std::uint32_t k) const;
+};
+
+struct NeighborParams {
+  double skin = 0.0;        ///< m
+  double pair_reach = 0.0;  ///< largest gap at which a pair law acts (m)
+  double wall_reach = 0.0;  ///< largest gap at which a wall law acts (m)
+};
+
+class NeighborSearch {
+ public:
+  /// Remembers the lists' histories by id. Call while the lists still match
+  /// the particle slots, i.e. before particles are removed or reordered.
+  void archive(const Particles& p, const ContactList& pairs, const ContactList& wall_list);
+  /// Rebuilds both lists for the current positions, carrying over the
+  /// histories of the last archive().
+  void build(const Particles& p, const std::vector<Segment>& walls, const NeighborParams& np,
+             ContactList& pairs, ContactList& wall_list);
+  /// Cell-order permutation of the particles (for spatial sorting).
+  [[nodiscard]] std::vector<std::size_t> spatial_order(const Particles& p, double cell) const;
+
+ private:
+  std::vector<std::uint32_t> cell_start_, cell_items_;
+  std::vector<std::uint64_t> candidates_;
+  HistoryArchive archive_pairs_, archive_walls_;
+};
+
+}  // namespace wetsilo

@@ -1,0 +1,135 @@
+// A Simulation owns all the state of one DEM run: particles, walls, contact
+// model, neighbour lists with contact histories, time. No globals: a study
+// runs many side by side (DESIGN lesson 6).
+//
+// Time integration is velocity Verlet (as LAMMPS nve/sphere): half kick,
+// drift, forces, half kick; the contact forces see the half-step velocities.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "wetsilo/contact/models.hpp"
+#include "wetsilo/core/particles.hpp"
+#include "wetsilo/neighbor/contact_list.hpp"
+#include "wetsilo/walls/segment.hpp"
+
+namespace wetsilo {
+
+/// A run that has become unphysical (NaN, excessive overlap): it must stop.
+class SimulationError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct SimulationParams {
+  double dt = 0.0;                     ///< s
+  Vec gravity{0.0, -9.8};              ///< m/s^2
+  double skin = 0.0;                   ///< neighbour skin (m)
+  double max_overlap_fraction = 0.25;  ///< stop when an overlap exceeds this fraction of the smaller radius
+  int sort_every = 25;                 ///< spatially sort particles every this many list builds (0: never)
+};
+
+/// Contact period pi sqrt(m_eff / k) of the linear spring.
+double contact_period(double mass_eff, double stiffness);
+/// Largest stable step of the explicit integrator for the stiffest contact
+/// mode (normal, or tangential with rotation), with a factor 2 margin for
+/// several simultaneous contacts. See SPEC section 1.
+double stable_time_step(double min_mass, double min_radius_inertia_factor, const LinearSpringDashpot& pp,
+                        const LinearSpringDashpot& pw);
+
+class Simulation {
+ public:
+  Simulation(SimulationParams params, AnyModelSet models);
+
+  /// Adds a particle at rest; returns its stable id. Inertia = factor * m R^2.
+  ParticleId add_particle(Vec position, double radius, double mass, double inertia_factor);
+  std::size_t add_wall(Segment s);
+  void set_wall_active(std::size_t wall, bool active);
+
+  /// Builds the lists and computes the forces of the current state.
+  void initialize();
+  /// One time step.
+  void step();
+
+  /// Removes the particles for which pred(slot) is true; returns their ids
+  /// and masses through `removed`. The lists are rebuilt before the next force.
+  template <class Pred>
+  void remove_if(Pred pred, std::vector<std::pair<ParticleId, double>>* removed = nullptr);
+
+  /// Starts wetting: switches the cohesion law on (walls too if the model
+  /// says so) and, for bond models, bonds every particle pair in contact now.
+  void start_wetting();
+  [[nodiscard]] bool wetting_started() const { return wet_; }
+
+  [[nodiscard]] const Particles& particles() const { return p_; }
+  [[nodiscard]] Particles& particles() { return p_; }
+  [[nodiscard]] const std::vector<Segment>& walls() const { return walls_; }
+  [[nodiscard]] const ContactList& pair_contacts() const { return pairs_; }
+  [[nodiscard]] const ContactList& wall_contacts() const { return wall_list_; }
+  [[nodiscard]] const SimulationParams& params() const { return params_; }
+  [[nodiscard]] const AnyModelSet& models() const { return models_; }
+  [[nodiscard]] double time() const { return time_; }
+  [[nodiscard]] std::uint64_t step_count() const { return steps_; }
+  [[nodiscard]] std::uint64_t list_builds() const { return builds_; }
+  [[nodiscard]] const ContactEvents& events() const { return events_; }
+  /// Translational + rotational kinetic energy (J).
+  [[nodiscard]] double kinetic_energy() const;
+  /// Number of pair entries with the given history flag set.
+  [[nodiscard]] std::size_t count_pairs_with(std::uint32_t flag) const;
+  /// Largest overlap / smaller radius seen in the last force evaluation.
+  [[nodiscard]] double max_overlap_fraction() const { return max_overlap_; }
+
+ private:
+  void rebuild();
+  void compute_forces();
+  template <class M>
+  void compute_forces_with(const ModelSet<M>& m);
+  void check_health() const;
+
+  SimulationParams params_;
+  AnyModelSet models_;
+  Particles p_;
+  std::vector<Segment> walls_;
+  NeighborSearch search_;
+  ContactList pairs_, wall_list_;
+  std::vector<Vec> built_at_;
+  std::vector<char> keep_;
+  bool dirty_ = true;
+  bool archived_ = false;  // histories already archived (by a removal) for the next build
+  bool wet_ = false;
+  ParticleId next_id_ = 0;
+  double time_ = 0.0;
+  std::uint64_t steps_ = 0;
+  std::uint64_t builds_ = 0;
+  double max_overlap_ = 0.0;
+  ContactEvents events_;
+};
+
+template <class Pred>
+void Simulation::remove_if(Pred pred, std::vector<std::pair<ParticleId, double>>* removed) {
+  bool any = false;
+  keep_.assign(p_.size(), 1);
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    if (pred(i)) {
+      keep_[i] = 0;
+      any = true;
+      if (removed) removed->emplace_back(p_.id[i], p_.mass[i]);
+    }
+  if (!any) return;
+  search_.archive(p_, pairs_, wall_list_);
+  p_.compact(keep_);
+  std::size_t out = 0;
+  for (std::size_t i = 0; i < keep_.size(); ++i)
+    if (keep_[i]) built_at_[out++] = built_at_[i];
+  built_at_.resize(out);
+  pairs_ = {};
+  wall_list_ = {};
+  dirty_ = true;
+  archived_ = true;
+}
+
+}  // namespace wetsilo

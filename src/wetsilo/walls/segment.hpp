@@ -1,0 +1,44 @@
+// A wall is a line segment. Its ends may be rounded (a cap: contact with the
+// end point) or open (no contact past the end): where two walls meet in a
+// concave corner an open end avoids counting the corner twice; at a free lip
+// (the outlet edge) a cap gives the corner contact.
+#pragma once
+
+#include <algorithm>
+#include <limits>
+#include <string>
+
+#include "wetsilo/core/vec.hpp"
+
+namespace wetsilo {
+
+struct Segment {
+  Vec a;
+  Vec b;
+  bool cap_a = true;
+  bool cap_b = true;
+  bool active = true;
+  std::string name;
+};
+
+struct SegmentClosest {
+  Vec point;        ///< closest point of the segment
+  double distance;  ///< distance from the query point; +inf when past an open end
+};
+
+inline SegmentClosest closest_on_segment(const Segment& s, Vec p) {
+  const Vec ab = s.b - s.a;
+  const double len2 = norm2(ab);
+  double t = len2 > 0.0 ? dot(p - s.a, ab) / len2 : 0.0;
+  if (t <= 0.0) {
+    if (!s.cap_a && len2 > 0.0 && t < 0.0) return {s.a, std::numeric_limits<double>::infinity()};
+    t = 0.0;
+  } else if (t >= 1.0) {
+    if (!s.cap_b && t > 1.0) return {s.b, std::numeric_limits<double>::infinity()};
+    t = 1.0;
+  }
+  const Vec c = s.a + t * ab;
+  return {c, norm(p - c)};
+}
+
+}  // namespace wetsilo

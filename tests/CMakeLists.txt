@@ -1,0 +1,14 @@
+find_package(GTest REQUIRED)
+file(GLOB_RECURSE WETSILO_TEST_SOURCES CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/physics/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/regression/*.cpp)
+add_executable(wetsilo_tests ${WETSILO_TEST_SOURCES})
+target_link_libraries(wetsilo_tests PRIVATE wetsilo_lib GTest::gtest GTest::gtest_main)
+target_compile_definitions(wetsilo_tests PRIVATE
+  WETSILO_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  WETSILO_BINARY="$<TARGET_FILE:wetsilo>")
+add_dependencies(wetsilo_tests wetsilo)
+wetsilo_set_warnings(wetsilo_tests)
+include(GoogleTest)
+gtest_discover_tests(wetsilo_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
