@@ -1,0 +1,26 @@
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+namespace wetsilo::app {
+
+/// Exit codes shared by all commands.
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailure = 1;
+inline constexpr int kExitConfig = 2;
+inline constexpr int kExitSimulation = 3;
+
+struct RunOptions {
+  std::string config;
+  std::string out;
+  std::vector<std::string> set;
+  bool quiet = false;
+};
+
+void add_run_command(CLI::App& app, RunOptions& opt);
+int run_command(const RunOptions& opt);
+
+}  // namespace wetsilo::app

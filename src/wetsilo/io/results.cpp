@@ -1,0 +1,71 @@
+#include "wetsilo/io/results.hpp"
+
+#include <fmt/format.h>
+
+namespace wetsilo {
+
+std::string timeseries_csv(const SiloResult& r) {
+  std::string out = "time_s,phase,particles_in_silo,discharged_mass_kg,kinetic_energy_j";
+  const std::size_t np = r.probes.size();
+  for (std::size_t k = 0; k < np; ++k) out += fmt::format(",p{}_pa", k + 1);
+  out += ",bridges,bonds,bridges_formed,bridges_ruptured,bonds_broken\n";
+  for (const TimeseriesRow& row : r.rows) {
+    out += fmt::format("{:.6f},{},{},{},{}", row.time, phase_name(row.phase), row.particles_in_silo,
+                       row.discharged_mass, row.kinetic_energy);
+    for (std::size_t k = 0; k < np; ++k) out += fmt::format(",{}", k < row.pressure.size() ? row.pressure[k] : 0.0);
+    out += fmt::format(",{},{},{},{},{}\n", row.bridges, row.bonds, row.bridges_formed, row.bridges_ruptured,
+                       row.bonds_broken);
+  }
+  return out;
+}
+
+nlohmann::json summary_json(const SiloResult& r, const SiloSpec& spec) {
+  using nlohmann::json;
+  json j;
+  j["outcome"] = r.outcome;
+  j["seed"] = spec.seed;
+  j["contact_model"] = spec.contact.model;
+  j["particles"] = r.particles;
+  j["mean_radius_m"] = r.mean_radius;
+  j["xi"] = r.xi;
+  j["outlet_width_m"] = spec.geometry.outlet_width;
+  j["dt_s"] = r.dt;
+  j["fill_end_time_s"] = r.fill_end_time;
+  j["gate_open_time_s"] = r.gate_open_time;
+  j["settled"] = r.settled;
+  j["settled_ke_per_particle_j"] = r.settled_ke_per_particle;
+  j["fill_height_m"] = r.fill_height;
+  j["settled_porosity"] = r.settled_porosity;
+  j["particles_discharged"] = r.discharged;
+  j["discharged_mass_kg"] = r.discharged_mass;
+  j["discharge_time_s"] = r.discharge_time;
+  j["flow_rate_kg_per_s"] = r.flow_rate ? json(*r.flow_rate) : json(nullptr);
+  j["flow_rate_window"] = "least-squares slope of discharged mass vs time between 20% and 80% of the discharged mass";
+  j["arch_size"] = r.arch.particles.size();
+  j["arch_particle_ids"] = r.arch.particles;
+  json probes = json::array();
+  for (std::size_t k = 0; k < r.probes.size(); ++k) {
+    const ProbeSummary& p = r.probes[k];
+    probes.push_back({{"probe", k + 1},
+                      {"arc_start_m", p.start},
+                      {"arc_end_m", p.end},
+                      {"x_m", p.point.x},
+                      {"y_m", p.point.y},
+                      {"peak_pa", p.peak},
+                      {"peak_time_s", p.peak_time},
+                      {"peak_phase", phase_name(p.peak_phase)}});
+  }
+  j["probes"] = probes;
+  j["bridges"] = {{"alive_at_end", r.bridges_end},
+                  {"formed", r.events.bridges_formed},
+                  {"ruptured", r.events.bridges_ruptured}};
+  j["bonds"] = {{"intact_at_end", r.bonds_end}, {"broken", r.events.bonds_broken}};
+  j["steps"] = r.steps;
+  j["list_builds"] = r.list_builds;
+  j["particle_steps"] = r.particle_steps;
+  j["wall_time_s"] = r.wall_seconds;
+  j["particle_steps_per_s"] = r.particle_steps_per_s;
+  return j;
+}
+
+}  // namespace wetsilo

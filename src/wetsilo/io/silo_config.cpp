@@ -1,0 +1,164 @@
+#include "wetsilo/io/silo_config.hpp"
+
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "wetsilo/contact/models.hpp"
+#include "wetsilo/silo/experiment.hpp"
+#include "wetsilo/silo/geometry.hpp"
+
+namespace wetsilo {
+namespace {
+
+std::string num(double v) { return fmt::format("{}", v); }
+
+LinearSpringDashpot read_law(ConfigReader& r, const std::string& prefix, const LinearSpringDashpot& def) {
+  LinearSpringDashpot l;
+  l.normal_stiffness = r.get_double(prefix + "normal_stiffness", def.normal_stiffness, Range::positive(), "N/m");
+  l.tangential_stiffness =
+      r.get_double(prefix + "tangential_stiffness", def.tangential_stiffness, Range::non_negative(), "N/m");
+  l.normal_damping = r.get_double(prefix + "normal_damping", def.normal_damping, {0.0, 1.0, false, true},
+                                  "fraction of critical damping");
+  l.tangential_damping = r.get_double(prefix + "tangential_damping", def.tangential_damping, {0.0, 1.0, false, true},
+                                      "fraction of critical damping");
+  l.friction = r.get_double(prefix + "friction", def.friction, Range::non_negative(), "Coulomb coefficient");
+  return l;
+}
+
+std::vector<std::string> model_keywords() {
+  std::vector<std::string> v;
+  for (const auto& m : contact_models()) v.emplace_back(m.keyword);
+  return v;
+}
+
+}  // namespace
+
+SiloSpec read_silo_spec(ConfigReader& r) {
+  SiloSpec s;
+  s.seed = static_cast<std::uint64_t>(r.get_int("seed", 1, Range::non_negative()));
+
+  auto& g = s.geometry;
+  g.height = r.get_double("silo.height", 0.5, Range::positive(), "m");
+  g.width = r.get_double("silo.width", 0.25, Range::positive(), "m");
+  g.hopper_angle_deg = r.get_double("silo.hopper_angle_deg", 60.0, {0.0, 90.0, false, true}, "degrees from horizontal");
+  g.outlet_width = r.get_double("silo.outlet_width", 0.01, Range::positive(), "m");
+  g.thickness = r.get_double("silo.thickness", 1.0, Range::positive(), "m, out of plane");
+
+  auto& sa = s.sample;
+  sa.count = static_cast<std::size_t>(r.get_int("sample.count", 1000, Range::closed(1, 1e8)));
+  sa.radius_min = r.get_double("sample.radius_min", 1e-3, Range::positive(), "m");
+  sa.radius_max = r.get_double("sample.radius_max", sa.radius_min, Range::positive(), "m");
+  sa.density = r.get_double("sample.density", 2000.0, Range::positive(), "kg/m^3");
+  sa.mass_model = r.get_choice("sample.mass_model", "disk", {"disk", "sphere"});
+  sa.generation_packing =
+      r.get_double("sample.generation_packing", 0.35, {0.0, 0.5, true, false}, "area fraction (RSA jams near 0.547)");
+  sa.generation_gap = r.get_double("sample.generation_gap", 0.05, Range::closed(0.0, 1.0), "fraction of radius_min");
+
+  if (sa.radius_max < sa.radius_min)
+    ConfigReader::fail("sample.radius_max", num(sa.radius_max),
+                       fmt::format("a value >= sample.radius_min = {} m", num(sa.radius_min)));
+  if (g.outlet_width < 2.0 * sa.radius_max)
+    ConfigReader::fail("silo.outlet_width", num(g.outlet_width),
+                       fmt::format("at least one particle diameter, 2 x sample.radius_max = {} m", num(2 * sa.radius_max)));
+  if (g.outlet_width >= g.width)
+    ConfigReader::fail("silo.outlet_width", num(g.outlet_width),
+                       fmt::format("a value < silo.width = {} m", num(g.width)));
+  if (g.width < 4.0 * sa.radius_max)
+    ConfigReader::fail("silo.width", num(g.width),
+                       fmt::format("at least two particle diameters, 4 x sample.radius_max = {} m", num(4 * sa.radius_max)));
+  {
+    const SiloGeometry geo(g);
+    if (geo.hopper_height >= g.height)
+      ConfigReader::fail("silo.hopper_angle_deg", num(g.hopper_angle_deg),
+                         fmt::format("an angle whose hopper fits below silo.height = {} m (this one is {:.4g} m tall)",
+                                     num(g.height), geo.hopper_height));
+  }
+
+  auto& c = s.contact;
+  c.model = r.get_choice("contact.model", "dry", model_keywords());
+  c.particle = read_law(r, "contact.", LinearSpringDashpot{});
+  c.wall = read_law(r, "contact.wall.", c.particle);
+  const bool wet = is_wet_model(c.model);
+  // A key that the chosen model does not use is an error, not a silent no-op.
+  const auto only_for = [&](const char* key, bool used, const char* who) {
+    if (!used && r.has(key))
+      throw ConfigError(fmt::format("config error: {} is set but contact.model = \"{}\" does not use it (only {} do)",
+                                    key, c.model, who));
+    return used;
+  };
+  if (only_for("contact.max_bridge_force", wet, "the wet models"))
+    c.max_bridge_force = r.get_double("contact.max_bridge_force", std::nullopt, Range::positive(), "N, F_cmax");
+  const bool linear = c.model == "bridge_linear";
+  if (only_for("contact.rupture_distance", linear, "bridge_linear"))
+    c.rupture_distance = r.get_double("contact.rupture_distance", std::nullopt, Range::positive(), "m, delta_n");
+  if (only_for("contact.rupture_force_fraction", linear, "bridge_linear"))
+    c.rupture_fraction =
+        r.get_double("contact.rupture_force_fraction", 0.1, Range::closed(0.0, 1.0), "fraction of F_cmax at delta_n");
+  if (only_for("contact.bond_new_contacts", c.model == "bond", "bond"))
+    c.bond_new_contacts = r.get_bool("contact.bond_new_contacts", false);
+  if (only_for("contact.wet_walls", wet, "the wet models")) c.wet_walls = r.get_bool("contact.wet_walls", false);
+  if (only_for("contact.wetting_start", wet, "the wet models"))
+    s.wetting_start = r.get_choice("contact.wetting_start", "discharge", {"generation", "discharge"});
+
+  s.gravity = r.get_double("physics.gravity", 9.8, Range::non_negative(), "m/s^2");
+
+  // Time step: default dt_fraction of the contact period of the lightest pair.
+  const double m_min = particle_mass(sa, g.thickness, sa.radius_min);
+  const double tc = contact_period(0.5 * m_min, c.particle.normal_stiffness);
+  const double dt_max = stable_time_step(m_min, inertia_factor(sa), c.particle, c.wall);
+  if (r.has("time.dt")) {
+    s.dt = r.get_double("time.dt", std::nullopt, Range::positive(), "s");
+    if (s.dt > dt_max)
+      ConfigReader::fail("time.dt", num(s.dt),
+                         fmt::format("a step <= {:.4g} s, the stability limit of the explicit integrator for these "
+                                     "stiffnesses and masses (contact period {:.4g} s)",
+                                     dt_max, tc));
+  } else {
+    const double f = r.get_double("time.dt_fraction", 0.02, {0.0, 1.0, true, false}, "of the contact period");
+    s.dt = f * tc;
+    if (s.dt > dt_max)
+      ConfigReader::fail("time.dt_fraction", num(f),
+                         fmt::format("a fraction <= {:.4g} (the stability limit {:.4g} s over the contact period "
+                                     "{:.4g} s)",
+                                     dt_max / tc, dt_max, tc));
+    r.record("time.dt", s.dt);
+  }
+  s.skin = r.get_double("neighbor.skin", 0.5 * sa.radius_max, Range::positive(), "m");
+  s.sort_every = static_cast<int>(r.get_int("neighbor.sort_every", 25, Range::closed(0, 1e6)));
+  s.max_overlap_fraction =
+      r.get_double("safety.max_overlap_fraction", 0.25, {0.0, 1.0, true, false}, "of the smaller radius");
+
+  auto& st = s.settle;
+  st.min_time = r.get_double("settle.min_time", 0.2, Range::non_negative(), "s");
+  st.max_time = r.get_double("settle.max_time", 2.0, Range::positive(), "s");
+  st.ke_per_particle = r.get_double("settle.ke_per_particle", 1e-10, Range::positive(), "J");
+  st.fill_end_ke_ratio = r.get_double("settle.fill_end_ke_ratio", 0.01, {0.0, 1.0, true, true}, "of the peak");
+  if (st.max_time < st.min_time)
+    ConfigReader::fail("settle.max_time", num(st.max_time),
+                       fmt::format("a value >= settle.min_time = {} s", num(st.min_time)));
+
+  s.discharge.max_time = r.get_double("discharge.max_time", 20.0, Range::positive(), "s");
+  s.discharge.removal_depth = r.get_double("discharge.removal_depth", 0.03, Range::positive(), "m below the outlet");
+  s.jam.quiet_time = r.get_double("jam.quiet_time", 0.5, Range::positive(), "s");
+  s.jam.ke_per_particle = r.get_double("jam.ke_per_particle", 1e-6, Range::positive(), "J");
+
+  auto& p = s.probes;
+  p.count = static_cast<std::size_t>(r.get_int("probes.count", 10, Range::closed(1, 1000)));
+  p.range = r.get_choice("probes.range", "fill", {"fill", "wall", "custom"});
+  p.bin_width = r.get_double("probes.bin_width", 0.5 * sa.radius_min, Range::positive(), "m");
+  if (p.range == "custom") {
+    const double len = SiloGeometry(g).right_wall_length();
+    p.start = r.get_double("probes.start", std::nullopt, Range::closed(0.0, len), "m of arc length from the outlet edge");
+    p.end = r.get_double("probes.end", std::nullopt, Range::closed(0.0, len), "m of arc length from the outlet edge");
+    if (p.end <= p.start)
+      ConfigReader::fail("probes.end", num(p.end), fmt::format("a value > probes.start = {} m", num(p.start)));
+  }
+  s.output_interval = r.get_double("output.interval", 2e-3, Range::positive(), "s between timeseries rows");
+  if (s.output_interval < s.dt)
+    ConfigReader::fail("output.interval", num(s.output_interval),
+                       fmt::format("a value >= the time step {:.4g} s", s.dt));
+  return s;
+}
+
+}  // namespace wetsilo

@@ -1,0 +1,311 @@
+#include "wetsilo/silo/experiment.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <limits>
+
+#include <fmt/format.h>
+
+#include "wetsilo/core/constants.hpp"
+#include "wetsilo/core/rng.hpp"
+#include "wetsilo/silo/geometry.hpp"
+#include "wetsilo/silo/probes.hpp"
+#include "wetsilo/silo/sample.hpp"
+
+namespace wetsilo {
+
+const char* phase_name(Phase p) {
+  switch (p) {
+    case Phase::filling: return "filling";
+    case Phase::settling: return "settling";
+    case Phase::discharge: return "discharge";
+  }
+  return "?";
+}
+
+double particle_mass(const SampleSpec& s, double thickness, double r) {
+  if (s.mass_model == "sphere") return s.density * 4.0 / 3.0 * kPi * r * r * r;
+  return s.density * kPi * r * r * thickness;
+}
+
+double inertia_factor(const SampleSpec& s) { return s.mass_model == "sphere" ? 0.4 : 0.5; }
+
+Simulation make_silo_simulation(const SiloSpec& spec) {
+  SimulationParams p;
+  p.dt = spec.dt;
+  p.gravity = {0.0, -spec.gravity};
+  p.skin = spec.skin;
+  p.max_overlap_fraction = spec.max_overlap_fraction;
+  p.sort_every = spec.sort_every;
+  Simulation sim(p, make_model_set(spec.contact));
+  const SiloGeometry g(spec.geometry);
+  for (const Segment& w : g.walls()) sim.add_wall(w);
+  return sim;
+}
+
+ArchInfo find_arch(const Simulation& sim, double outlet_width) {
+  const Particles& p = sim.particles();
+  const std::size_t n = p.size();
+  double rmax = 0.0;
+  for (double r : p.radius) rmax = std::max(rmax, r);
+  // Only particles low over the outlet can form the arch that blocks it.
+  const double band_x = 0.5 * outlet_width + 6.0 * rmax;
+  const double band_y = 2.0 * outlet_width + 6.0 * rmax;
+  std::vector<char> near(n, 0), left(n, 0), right(n, 0);
+  for (std::size_t i = 0; i < n; ++i)
+    near[i] = std::abs(p.position[i].x) < band_x && p.position[i].y < band_y && p.position[i].y > -rmax;
+  const ContactList& wl = sim.wall_contacts();
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t k = wl.first[i]; k < wl.first[i + 1]; ++k) {
+      if (wl.normal_force[k] == 0.0 || !near[i]) continue;
+      if (wl.partner[k] == SiloGeometry::kLeftHopper) left[i] = 1;
+      if (wl.partner[k] == SiloGeometry::kRightHopper) right[i] = 1;
+    }
+  std::vector<std::vector<std::uint32_t>> adj(n);
+  const ContactList& pl = sim.pair_contacts();
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t k = pl.first[i]; k < pl.first[i + 1]; ++k) {
+      const std::uint32_t j = pl.partner[k];
+      if (pl.normal_force[k] == 0.0 || !near[i] || !near[j]) continue;
+      adj[i].push_back(j);
+      adj[j].push_back(static_cast<std::uint32_t>(i));
+    }
+  // Breadth-first search from every left-touching particle at once.
+  std::vector<std::int64_t> from(n, -2);
+  std::deque<std::size_t> q;
+  for (std::size_t i = 0; i < n; ++i)
+    if (left[i]) {
+      from[i] = -1;
+      q.push_back(i);
+    }
+  while (!q.empty()) {
+    const std::size_t i = q.front();
+    q.pop_front();
+    if (right[i]) {
+      ArchInfo a;
+      for (std::int64_t c = static_cast<std::int64_t>(i); c >= 0; c = from[static_cast<std::size_t>(c)])
+        a.particles.push_back(p.id[static_cast<std::size_t>(c)]);
+      std::reverse(a.particles.begin(), a.particles.end());
+      return a;
+    }
+    for (std::uint32_t j : adj[i])
+      if (from[j] == -2) {
+        from[j] = static_cast<std::int64_t>(i);
+        q.push_back(j);
+      }
+  }
+  return {};
+}
+
+namespace {
+
+std::size_t count_above(const Particles& p) {
+  std::size_t c = 0;
+  for (const Vec& x : p.position) c += x.y > 0.0 ? 1 : 0;
+  return c;
+}
+
+/// Least-squares slope of mass(t) between 20 % and 80 % of the final mass.
+std::optional<double> steady_flow_rate(const std::vector<std::pair<double, double>>& exits) {
+  if (exits.size() < 10) return std::nullopt;
+  double total = 0.0;
+  for (const auto& e : exits) total += e.second;
+  double m = 0.0, st = 0, sm = 0, stt = 0, stm = 0, k = 0;
+  for (const auto& [t, dm] : exits) {
+    m += dm;
+    if (m < 0.2 * total || m > 0.8 * total) continue;
+    st += t;
+    sm += m;
+    stt += t * t;
+    stm += t * m;
+    k += 1;
+  }
+  if (k < 5) return std::nullopt;
+  const double den = k * stt - st * st;
+  if (den <= 0.0) return std::nullopt;
+  return (k * stm - st * sm) / den;
+}
+
+}  // namespace
+
+SiloResult run_silo(const SiloSpec& spec, const SiloCallbacks& cb) {
+  using clock = std::chrono::steady_clock;
+  const auto wall_start = clock::now();
+  const SiloGeometry geo(spec.geometry);
+  Simulation sim = make_silo_simulation(spec);
+  Rng rng(spec.seed);
+  const std::vector<Disk> disks = generate_sample(geo, spec.sample, rng);
+  double radius_sum = 0.0, disk_area = 0.0;
+  for (const Disk& d : disks) {
+    sim.add_particle(d.position, d.radius, particle_mass(spec.sample, spec.geometry.thickness, d.radius),
+                     inertia_factor(spec.sample));
+    radius_sum += d.radius;
+    disk_area += kPi * d.radius * d.radius;
+  }
+  SiloResult res;
+  res.particles = disks.size();
+  res.mean_radius = radius_sum / static_cast<double>(disks.size());
+  res.xi = spec.geometry.outlet_width / (2.0 * res.mean_radius);
+  res.dt = spec.dt;
+
+  sim.initialize();
+  if (spec.wetting_start == "generation") sim.start_wetting();
+
+  const double bin = spec.probes.bin_width > 0.0 ? spec.probes.bin_width : 0.5 * spec.sample.radius_min;
+  ProbeRecorder probes(geo, bin, spec.geometry.thickness);
+  const auto steps_per_row = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(spec.output_interval / spec.dt)));
+  constexpr std::uint64_t kRemoveEvery = 20;
+
+  Phase phase = Phase::filling;
+  double ke_peak = 0.0;
+  double particle_steps = 0.0;
+  double discharged_mass = 0.0;
+  double last_exit = 0.0;
+  auto last_progress = clock::now();
+  std::vector<std::pair<ParticleId, double>> removed;
+  const double removal_y = -spec.discharge.removal_depth;
+
+  const auto make_row = [&](std::vector<double> pressure) {
+    TimeseriesRow r;
+    r.time = sim.time();
+    r.phase = phase;
+    r.particles_in_silo = count_above(sim.particles());
+    r.discharged_mass = discharged_mass;
+    r.kinetic_energy = sim.kinetic_energy();
+    r.pressure = std::move(pressure);
+    r.bridges = sim.count_pairs_with(ContactHistory::kBridge);
+    r.bonds = sim.count_pairs_with(ContactHistory::kBonded);
+    r.bridges_formed = sim.events().bridges_formed;
+    r.bridges_ruptured = sim.events().bridges_ruptured;
+    r.bonds_broken = sim.events().bonds_broken;
+    return r;
+  };
+
+  const auto open_gate = [&] {
+    // Probe range: default from the outlet edge to the free surface at the
+    // right wall (the top of the highest particle near it).
+    double rmax = spec.sample.radius_max;
+    double top = 0.0;
+    const Particles& p = sim.particles();
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (geo.half_width(std::max(p.position[i].y, 0.0)) - p.position[i].x < 8.0 * rmax)
+        top = std::max(top, p.position[i].y + p.radius[i]);
+    res.fill_height = top;
+    const double cover = geo.area_below(top);
+    res.settled_porosity = cover > 0.0 ? 1.0 - disk_area / cover : 0.0;
+    double s0 = 0.0, s1 = geo.arc_length_at_height(top);
+    if (spec.probes.range == "wall") s1 = geo.right_wall_length();
+    if (spec.probes.range == "custom") {
+      s0 = spec.probes.start;
+      s1 = spec.probes.end;
+    }
+    auto pressures = probes.define(s0, s1, spec.probes.count);
+    for (std::size_t r = 0; r < pressures.size(); ++r) res.rows[r].pressure = std::move(pressures[r]);
+    sim.set_wall_active(SiloGeometry::kGate, false);
+    res.gate_open_time = sim.time();
+    last_exit = sim.time();
+    if (spec.wetting_start == "discharge") sim.start_wetting();
+    phase = Phase::discharge;
+  };
+
+  for (;;) {
+    for (std::uint64_t s = 0; s < steps_per_row; ++s) {
+      sim.step();
+      particle_steps += static_cast<double>(sim.particles().size());
+      probes.accumulate(sim);
+      if (phase == Phase::discharge && sim.step_count() % kRemoveEvery == 0) {
+        removed.clear();
+        const Particles& p = sim.particles();
+        sim.remove_if([&](std::size_t i) { return p.position[i].y < removal_y; }, &removed);
+        for (const auto& [id, m] : removed) {
+          discharged_mass += m;
+          res.exits.emplace_back(sim.time() - res.gate_open_time, m);
+          last_exit = sim.time();
+        }
+      }
+    }
+    res.rows.push_back(make_row(probes.close_interval()));
+    const TimeseriesRow& row = res.rows.back();
+    if (cb.on_row) cb.on_row(sim, row);
+    const double n = static_cast<double>(std::max<std::size_t>(sim.particles().size(), 1));
+    const double t = sim.time();
+
+    if (cb.progress && clock::now() - last_progress > std::chrono::seconds(1)) {
+      last_progress = clock::now();
+      const double el = std::chrono::duration<double>(last_progress - wall_start).count();
+      cb.progress({phase, t, row.particles_in_silo, sim.particles().size(), particle_steps / el});
+    }
+
+    if (phase == Phase::filling) {
+      ke_peak = std::max(ke_peak, row.kinetic_energy);
+      if (row.kinetic_energy < spec.settle.fill_end_ke_ratio * ke_peak) {
+        phase = Phase::settling;
+        res.fill_end_time = t;
+      }
+    }
+    if (phase == Phase::settling || (phase == Phase::filling && t >= spec.settle.max_time)) {
+      const double ke_pp = row.kinetic_energy / n;
+      const bool still = t >= spec.settle.min_time && ke_pp < spec.settle.ke_per_particle;
+      if (still || t >= spec.settle.max_time) {
+        res.settled = still;
+        res.settled_ke_per_particle = ke_pp;
+        if (phase == Phase::filling) res.fill_end_time = t;
+        if (!still && cb.warning)
+          cb.warning(fmt::format("settling did not reach {} J per particle by settle.max_time = {} s "
+                                 "(kinetic energy per particle {:.3g} J); opening the gate anyway",
+                                 spec.settle.ke_per_particle, spec.settle.max_time, ke_pp));
+        open_gate();
+        continue;
+      }
+    }
+    if (phase == Phase::discharge) {
+      if (sim.particles().empty()) {
+        res.outcome = "discharged";
+        break;
+      }
+      if (t - res.gate_open_time > spec.discharge.max_time) {
+        res.outcome = "timeout";
+        break;
+      }
+      if (t - last_exit >= spec.jam.quiet_time && row.particles_in_silo > 0 &&
+          row.kinetic_energy / n < spec.jam.ke_per_particle) {
+        res.outcome = "jammed";
+        res.arch = find_arch(sim, spec.geometry.outlet_width);
+        break;
+      }
+    }
+  }
+
+  res.discharged = res.exits.size();
+  res.discharged_mass = discharged_mass;
+  res.discharge_time = res.exits.empty() ? 0.0 : res.exits.back().first;
+  res.flow_rate = steady_flow_rate(res.exits);
+  res.steps = sim.step_count();
+  res.particle_steps = particle_steps;
+  res.list_builds = sim.list_builds();
+  res.events = sim.events();
+  res.bridges_end = sim.count_pairs_with(ContactHistory::kBridge);
+  res.bonds_end = sim.count_pairs_with(ContactHistory::kBonded);
+  res.wall_seconds = std::chrono::duration<double>(clock::now() - wall_start).count();
+  res.particle_steps_per_s = res.wall_seconds > 0.0 ? particle_steps / res.wall_seconds : 0.0;
+
+  for (std::size_t k = 0; k < spec.probes.count; ++k) {
+    ProbeSummary ps;
+    ps.start = probes.probe_start(k);
+    ps.end = probes.probe_end(k);
+    ps.point = probes.probe_point(k);
+    ps.peak = -1.0;
+    for (const TimeseriesRow& r : res.rows)
+      if (k < r.pressure.size() && r.pressure[k] > ps.peak) {
+        ps.peak = r.pressure[k];
+        ps.peak_time = r.time;
+        ps.peak_phase = r.phase;
+      }
+    res.probes.push_back(ps);
+  }
+  return res;
+}
+
+}  // namespace wetsilo

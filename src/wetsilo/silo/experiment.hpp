@@ -1,0 +1,102 @@
+// The silo experiment (paper section 3; SPEC 4-5): generate, fill (the loose
+// sample falls under gravity), settle with the gate closed until still, open
+// the gate, discharge with removal below the outlet, record the wall
+// pressure at the probes, detect a jam.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "wetsilo/silo/spec.hpp"
+#include "wetsilo/sim/simulation.hpp"
+
+namespace wetsilo {
+
+enum class Phase { filling, settling, discharge };
+const char* phase_name(Phase p);
+
+struct TimeseriesRow {
+  double time = 0.0;
+  Phase phase = Phase::filling;
+  std::size_t particles_in_silo = 0;  ///< centres above the outlet line
+  double discharged_mass = 0.0;       ///< kg
+  double kinetic_energy = 0.0;        ///< J
+  std::vector<double> pressure;       ///< Pa, probe 1 (bottom) first
+  std::size_t bridges = 0;            ///< liquid bridges alive
+  std::size_t bonds = 0;              ///< intact bonds
+  std::uint64_t bridges_formed = 0, bridges_ruptured = 0, bonds_broken = 0;  ///< cumulative
+};
+
+struct ProbeSummary {
+  double start = 0.0, end = 0.0;  ///< arc length along the right wall (m)
+  Vec point;                      ///< centre
+  double peak = 0.0;              ///< Pa
+  double peak_time = 0.0;         ///< s
+  Phase peak_phase = Phase::filling;
+};
+
+struct ArchInfo {
+  std::vector<ParticleId> particles;  ///< the chain spanning the outlet, left to right
+};
+
+struct SiloResult {
+  std::string outcome;  ///< discharged | jammed | timeout
+  std::size_t particles = 0;
+  double mean_radius = 0.0;
+  double xi = 0.0;  ///< D / (2 R_ave)
+  double dt = 0.0;
+  double fill_end_time = 0.0, gate_open_time = 0.0;
+  bool settled = false;  ///< the KE criterion held before settle.max_time
+  double settled_ke_per_particle = 0.0;
+  double fill_height = 0.0;      ///< m, settled free surface at the right wall
+  double settled_porosity = 0.0;  ///< below the fill height
+  std::size_t discharged = 0;
+  double discharged_mass = 0.0;
+  double discharge_time = 0.0;  ///< from gate opening to the last exit (s)
+  std::optional<double> flow_rate;  ///< kg/s, steady part (20 % - 80 % of the discharged mass)
+  ArchInfo arch;
+  std::vector<ProbeSummary> probes;
+  std::vector<TimeseriesRow> rows;
+  std::vector<std::pair<double, double>> exits;  ///< (time after gate opening, mass) per removed particle
+  std::uint64_t steps = 0;
+  double particle_steps = 0.0;
+  double wall_seconds = 0.0;
+  double particle_steps_per_s = 0.0;
+  std::uint64_t list_builds = 0;
+  ContactEvents events;
+  std::size_t bridges_end = 0, bonds_end = 0;
+};
+
+struct Progress {
+  Phase phase;
+  double time;
+  std::size_t particles_in_silo;
+  std::size_t particles_total;
+  double particle_steps_per_s;
+};
+
+struct SiloCallbacks {
+  std::function<void(const Progress&)> progress;  ///< about once per second of wall time
+  std::function<void(const std::string&)> warning;
+  /// Called at each output row with the live simulation (snapshots, frames).
+  std::function<void(const Simulation&, const TimeseriesRow&)> on_row;
+};
+
+/// The mass and inertia factor (I = factor m R^2) of a disk of radius r.
+double particle_mass(const SampleSpec& s, double thickness, double r);
+double inertia_factor(const SampleSpec& s);
+
+/// Builds the simulation of a silo (walls, model, time step) without particles.
+Simulation make_silo_simulation(const SiloSpec& spec);
+
+/// Runs the whole experiment. Throws SimulationError if the run blows up.
+SiloResult run_silo(const SiloSpec& spec, const SiloCallbacks& cb = {});
+
+/// The shortest chain of touching particles from the left to the right
+/// hopper wall across the outlet (empty if none).
+ArchInfo find_arch(const Simulation& sim, double outlet_width);
+
+}  // namespace wetsilo

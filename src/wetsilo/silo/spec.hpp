@@ -1,0 +1,74 @@
+// Everything one silo discharge needs, as plain values (SPEC section 4-5).
+// Filled and validated by io/silo_config.cpp; the engine never sees TOML.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "wetsilo/contact/models.hpp"
+
+namespace wetsilo {
+
+struct SiloGeometrySpec {
+  double height = 0.5;             ///< H (m), from the outlet line to the top
+  double width = 0.25;             ///< W (m)
+  double hopper_angle_deg = 60.0;  ///< alpha, hopper wall angle with the horizontal (0: flat bottom)
+  double outlet_width = 0.01;      ///< D (m)
+  double thickness = 1.0;          ///< out-of-plane thickness (m), for masses and pressures
+};
+
+struct SampleSpec {
+  std::size_t count = 1000;
+  double radius_min = 1e-3;
+  double radius_max = 1e-3;
+  double density = 2000.0;
+  std::string mass_model = "disk";   ///< disk: rho pi R^2 t, I = m R^2/2; sphere: rho 4/3 pi R^3, I = 2/5 m R^2
+  double generation_packing = 0.35;  ///< area fraction of the random loose placement
+  double generation_gap = 0.05;      ///< minimum gap between placed disks, as a fraction of radius_min
+};
+
+struct SettleSpec {
+  double min_time = 0.2;             ///< s from the start (filling + settling)
+  double max_time = 2.0;             ///< s from the start; past it the run goes on, flagged unsettled
+  double ke_per_particle = 1e-10;    ///< J
+  double fill_end_ke_ratio = 0.01;   ///< filling ends when KE falls below this fraction of its peak
+};
+
+struct DischargeSpec {
+  double max_time = 20.0;       ///< s after the gate opens -> outcome timeout
+  double removal_depth = 0.03;  ///< m below the outlet line at which particles are removed
+};
+
+struct JamSpec {
+  double quiet_time = 0.5;        ///< s with no particle leaving
+  double ke_per_particle = 1e-6;  ///< J, the silo must also be this still
+};
+
+struct ProbeSpec {
+  std::size_t count = 10;
+  std::string range = "fill";  ///< fill: outlet edge to the settled free surface; wall: whole right wall; custom
+  double start = 0.0;          ///< custom: arc length along the right wall from the outlet edge (m)
+  double end = 0.0;
+  double bin_width = 0.0;      ///< resolution of the force record along the wall (m); 0: radius_min/2
+};
+
+struct SiloSpec {
+  std::uint64_t seed = 1;
+  SiloGeometrySpec geometry;
+  SampleSpec sample;
+  ContactSpec contact;
+  std::string wetting_start = "discharge";  ///< generation | discharge (gate opening)
+  double dt = 0.0;                          ///< s (resolved)
+  double gravity = 9.8;
+  double skin = 0.0;  ///< m (resolved)
+  int sort_every = 25;
+  double max_overlap_fraction = 0.25;
+  SettleSpec settle;
+  DischargeSpec discharge;
+  JamSpec jam;
+  ProbeSpec probes;
+  double output_interval = 2e-3;  ///< s between timeseries rows
+};
+
+}  // namespace wetsilo
