@@ -5,6 +5,7 @@ file(GLOB_RECURSE WETSILO_TEST_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/regression/*.cpp)
 add_executable(wetsilo_tests ${WETSILO_TEST_SOURCES})
 target_link_libraries(wetsilo_tests PRIVATE wetsilo_lib GTest::gtest GTest::gtest_main)
+target_include_directories(wetsilo_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(wetsilo_tests PRIVATE
   WETSILO_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   WETSILO_BINARY="$<TARGET_FILE:wetsilo>")

@@ -179,6 +179,7 @@ void NeighborSearch::build(const Particles& p, const std::vector<Segment>& walls
   wall_list.history.assign(wall_list.size(), ContactHistory{});
   wall_list.normal_force.assign(wall_list.size(), 0.0);
   wall_list.point.assign(wall_list.size(), Vec{});
+  wall_list.force.assign(wall_list.size(), Vec{});
   for (std::size_t i = 0; i < n; ++i)
     for (std::uint32_t k = wall_list.first[i]; k < wall_list.first[i + 1]; ++k)
       if (const ContactHistory* h = archive_walls_.find(p.id[i], wall_list.partner[k])) wall_list.history[k] = *h;

@@ -25,6 +25,7 @@ struct ContactList {
   std::vector<ContactHistory> history;
   std::vector<double> normal_force;  ///< last evaluated normal force (N, + repulsive)
   std::vector<Vec> point;            ///< last contact point (walls only)
+  std::vector<Vec> force;            ///< last total force of the wall on the particle (walls only)
 
   [[nodiscard]] std::size_t size() const { return partner.size(); }
 };

@@ -206,6 +206,7 @@ void Simulation::compute_forces_with(const ModelSet<M>& models) {
       if ((c.distance >= ri + wall_reach && h.flags == 0) || !std::isfinite(c.distance) || c.distance <= 0.0) {
         h.shear = {};
         wall_list_.normal_force[k] = 0.0;
+        wall_list_.force[k] = {};
         continue;
       }
       ContactGeometry geo;
@@ -217,8 +218,10 @@ void Simulation::compute_forces_with(const ModelSet<M>& models) {
       geo.velocity = p_.velocity[i] + cross(p_.angular_velocity[i], ri * geo.normal);
       geo.dt = dt;
       const ContactForce cf = wm.force(geo, h, ev);
-      p_.force[i] += cf.tangential - cf.normal * geo.normal;
+      const Vec f = cf.tangential - cf.normal * geo.normal;
+      p_.force[i] += f;
       p_.torque[i] += ri * cross(geo.normal, cf.tangential);
+      wall_list_.force[k] = f;
       wall_list_.normal_force[k] = cf.normal;
       wall_list_.point[k] = c.point;
       max_ov = std::max(max_ov, -geo.gap / ri);
