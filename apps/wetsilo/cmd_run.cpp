@@ -17,12 +17,13 @@
 
 namespace wetsilo::app {
 
-void add_run_command(CLI::App& app, RunOptions& opt) {
+CLI::App* add_run_command(CLI::App& app, RunOptions& opt) {
   CLI::App* run = app.add_subcommand("run", "run one silo experiment: fill, settle, open the gate, discharge");
   run->add_option("config", opt.config, "TOML config file (e.g. examples/paper/dry.toml)")->required();
   run->add_option("--out,-o", opt.out, "output folder (default: out/<config name>)");
   run->add_option("--set", opt.set, "override a config key: --set silo.outlet_width=0.008 (repeatable)");
   run->add_flag("--quiet,-q", opt.quiet, "no progress output");
+  return run;
 }
 
 namespace {

@@ -20,7 +20,7 @@ struct RunOptions {
   bool quiet = false;
 };
 
-void add_run_command(CLI::App& app, RunOptions& opt);
+CLI::App* add_run_command(CLI::App& app, RunOptions& opt);
 int run_command(const RunOptions& opt);
 
 }  // namespace wetsilo::app

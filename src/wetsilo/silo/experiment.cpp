@@ -203,6 +203,11 @@ SiloResult run_silo(const SiloSpec& spec, const SiloCallbacks& cb) {
     }
     auto pressures = probes.define(s0, s1, spec.probes.count);
     for (std::size_t r = 0; r < pressures.size(); ++r) res.rows[r].pressure = std::move(pressures[r]);
+    if (cb.on_gate_open) {
+      std::vector<Vec> points;
+      for (std::size_t k = 0; k < spec.probes.count; ++k) points.push_back(probes.probe_point(k));
+      cb.on_gate_open(sim, points);
+    }
     sim.set_wall_active(SiloGeometry::kGate, false);
     res.gate_open_time = sim.time();
     last_exit = sim.time();
@@ -305,6 +310,7 @@ SiloResult run_silo(const SiloSpec& spec, const SiloCallbacks& cb) {
       }
     res.probes.push_back(ps);
   }
+  if (cb.on_finish) cb.on_finish(sim, res);
   return res;
 }
 

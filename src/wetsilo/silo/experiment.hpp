@@ -83,6 +83,11 @@ struct SiloCallbacks {
   std::function<void(const std::string&)> warning;
   /// Called at each output row with the live simulation (snapshots, frames).
   std::function<void(const Simulation&, const TimeseriesRow&)> on_row;
+  /// Called once the sample has settled, just before the gate opens, with
+  /// the centres of the probes (bottom first) that are now fixed.
+  std::function<void(const Simulation&, const std::vector<Vec>& probe_points)> on_gate_open;
+  /// Called at the end with the final state and the complete result.
+  std::function<void(const Simulation&, const SiloResult&)> on_finish;
 };
 
 /// The mass and inertia factor (I = factor m R^2) of a disk of radius r.

@@ -1,0 +1,119 @@
+// Movies through ffmpeg: frame counts by ffprobe, odd sizes, GIF, errors.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "../tools/demo_silo_frame.hpp"
+#include "wetsilo/io/movie.hpp"
+
+namespace fs = std::filesystem;
+using namespace wetsilo::io;
+
+namespace {
+
+bool have_ffmpeg() {
+  static const bool ok = std::system("command -v ffmpeg >/dev/null 2>&1 && "
+                                     "command -v ffprobe >/dev/null 2>&1") == 0;
+  return ok;
+}
+
+fs::path out_dir() {
+  fs::path dir = fs::path(::testing::TempDir()) / "wetsilo_movie";
+  fs::create_directories(dir);
+  return dir;
+}
+
+/// ffprobe's decoded frame count and size of the first video stream: "N,W,H".
+std::string probe(const fs::path& movie) {
+  const std::string cmd = "ffprobe -v error -count_frames -select_streams v:0 "
+                          "-show_entries stream=nb_read_frames,width,height -of csv=p=0 '" +
+                          movie.string() + "'";
+  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(cmd.c_str(), "r"), pclose);
+  if (!pipe) return {};
+  std::string out;
+  char buf[256];
+  while (std::fgets(buf, sizeof buf, pipe.get())) out += buf;
+  while (!out.empty() && (out.back() == '\n' || out.back() == '\r')) out.pop_back();
+  return out;
+}
+
+void write_demo_movie(const fs::path& path, int frames, int w, int h) {
+  SnapshotOptions o;
+  o.width_px = w;
+  o.height_px = h;
+  o.dpi = 60.0;
+  MovieWriter movie(path, w, h, MovieOptions{10.0});
+  auto f = wetsilo::testing::demo_silo_frame(300);
+  for (int k = 0; k < frames; ++k) {
+    f.time = 0.01 * k;
+    for (auto& p : f.particles) p.y -= 0.0005;  // something moves
+    movie.add_frame(f, o);
+  }
+  EXPECT_EQ(movie.frame_count(), frames);
+  movie.close();
+}
+
+}  // namespace
+
+TEST(PictureMovie, Mp4HasEveryFrame) {
+  if (!have_ffmpeg()) GTEST_SKIP() << "ffmpeg/ffprobe not installed";
+  const fs::path path = out_dir() / "demo.mp4";
+  write_demo_movie(path, 7, 160, 240);
+  ASSERT_TRUE(fs::exists(path));
+  EXPECT_FALSE(fs::exists(path.string() + ".part"));
+  EXPECT_FALSE(fs::exists(path.string() + ".ffmpeg.log"));
+  EXPECT_EQ(probe(path), "160,240,7");
+}
+
+TEST(PictureMovie, OddSizeIsPaddedAndGifWorks) {
+  if (!have_ffmpeg()) GTEST_SKIP() << "ffmpeg/ffprobe not installed";
+  const fs::path mp4 = out_dir() / "odd.mp4";
+  write_demo_movie(mp4, 5, 161, 241);
+  EXPECT_EQ(probe(mp4), "162,242,5");
+  const fs::path gif = out_dir() / "demo.gif";
+  write_demo_movie(gif, 4, 120, 180);
+  EXPECT_EQ(probe(gif), "120,180,4");
+}
+
+TEST(PictureMovie, ClearErrors) {
+  // ffmpeg missing: the constructor says which program and why.
+  try {
+    MovieWriter m(out_dir() / "x.mp4", 64, 64, MovieOptions{25.0, 20, "/nonexistent/ffmpeg"});
+    FAIL() << "expected an exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/ffmpeg"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(MovieWriter(out_dir() / "x.avi", 64, 64), std::invalid_argument);
+  EXPECT_THROW(MovieWriter(out_dir() / "x.mp4", 64, 64, MovieOptions{0.0}), std::invalid_argument);
+  if (!have_ffmpeg()) return;
+  {
+    MovieWriter m(out_dir() / "y.mp4", 64, 64);
+    Image wrong{32, 32, std::vector<std::uint8_t>(32 * 32 * 4, 255)};
+    EXPECT_THROW(m.add_frame(wrong), std::invalid_argument);
+  }  // destroyed unclosed: no partial file is left
+  EXPECT_FALSE(fs::exists(out_dir() / "y.mp4.part"));
+  EXPECT_FALSE(fs::exists(out_dir() / "y.mp4"));
+  // An output folder that does not exist: a clear error at once.
+  EXPECT_THROW(MovieWriter("/nonexistent_dir/z.mp4", 64, 64), std::runtime_error);
+  // The encoder exits with status 1 ("false" stands in for a failing ffmpeg):
+  // add_frame or close reports it, and no movie is left behind.
+  const fs::path failed = out_dir() / "failed.mp4";
+  try {
+    MovieWriter m(failed, 64, 64, MovieOptions{25.0, 20, "false"});
+    const Image white{64, 64, std::vector<std::uint8_t>(64 * 64 * 4, 255)};
+    for (int k = 0; k < 50; ++k) m.add_frame(white);
+    m.close();
+    FAIL() << "expected an exception";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_TRUE(what.find("exited with status 1") != std::string::npos ||
+                what.find("stopped reading") != std::string::npos)
+        << what;
+  }
+  EXPECT_FALSE(fs::exists(failed));
+  EXPECT_FALSE(fs::exists(failed.string() + ".part"));
+}
