@@ -13,5 +13,5 @@ target_link_libraries(wetsilo_deps INTERFACE tomlplusplus::tomlplusplus CLI11::C
   fmt::fmt nlohmann_json::nlohmann_json Threads::Threads PkgConfig::CAIRO)
 if(MPI_C_FOUND)
   target_link_libraries(wetsilo_deps INTERFACE MPI::MPI_C)
-  target_compile_definitions(wetsilo_deps INTERFACE WETSILO_HAVE_MPI=1)
+  target_compile_definitions(wetsilo_deps INTERFACE WETSILO_HAVE_MPI=1 OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
 endif()

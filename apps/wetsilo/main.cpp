@@ -7,6 +7,7 @@
 #include <functional>
 #include <vector>
 
+#include "cmd_bridge.hpp"
 #include "commands.hpp"
 
 int main(int argc, char** argv) {
@@ -22,6 +23,8 @@ int main(int argc, char** argv) {
 
   RunOptions run;
   reg(add_run_command(app, run), [&] { return run_command(run); });
+  BridgeOptions bridge;
+  reg(add_bridge_command(app, bridge), [&] { return bridge_command(bridge); });
 
   try {
     app.parse(argc, argv);

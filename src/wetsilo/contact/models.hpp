@@ -9,6 +9,7 @@
 
 #include "wetsilo/contact/laws/bond.hpp"
 #include "wetsilo/contact/laws/bridge_linear.hpp"
+#include "wetsilo/contact/laws/capillary_bridge.hpp"
 #include "wetsilo/contact/laws/cohesion.hpp"
 #include "wetsilo/contact/pipeline.hpp"
 
@@ -17,6 +18,9 @@ namespace wetsilo {
 using DryModel = ContactModel<NoCohesion>;
 using BondModel = ContactModel<ContactBond>;
 using LinearBridgeModel = ContactModel<LinearBridge>;
+using WillettModel = ContactModel<CapillaryBridge<WillettCapillary>>;
+using RabinovichModel = ContactModel<CapillaryBridge<RabinovichCapillary>>;
+using SoulieModel = ContactModel<CapillaryBridge<SoulieCapillary>>;
 
 /// The particle-particle and the particle-wall instance of one model.
 template <class Model>
@@ -26,7 +30,8 @@ struct ModelSet {
   bool wet_walls = false;  ///< the cohesion also acts on wall contacts once wetting starts
 };
 
-using AnyModelSet = std::variant<ModelSet<DryModel>, ModelSet<BondModel>, ModelSet<LinearBridgeModel>>;
+using AnyModelSet = std::variant<ModelSet<DryModel>, ModelSet<BondModel>, ModelSet<LinearBridgeModel>,
+                                 ModelSet<WillettModel>, ModelSet<RabinovichModel>, ModelSet<SoulieModel>>;
 
 /// Everything needed to build a model set, as plain values (filled by io/config).
 struct ContactSpec {
@@ -38,6 +43,12 @@ struct ContactSpec {
   double rupture_fraction = 0.1;
   bool bond_new_contacts = false;
   bool wet_walls = false;
+  // Literature capillary laws (willett, rabinovich, soulie):
+  double bridge_volume = 0.0;  ///< V (m^3)
+  double surface_tension = 0.0728;
+  double contact_angle = 0.0;  ///< rad
+  double viscosity = 0.0;      ///< Pa s
+  double viscous_cutoff = 1e-6;
 };
 
 struct ModelInfo {

@@ -46,7 +46,8 @@ struct ContactModel {
         return {0.0, {}};
       }
     }
-    ft = LinearSpringDashpot::coulomb(ft, dry.friction * (fn + c.adhesion), h);
+    // The limit grows with the attraction (eq. 7); a repulsive viscous term never makes it negative.
+    ft = LinearSpringDashpot::coulomb(ft, dry.friction * std::max(fn + c.adhesion, 0.0), h);
     return {fn - c.adhesion, ft};
   }
 };

@@ -15,6 +15,17 @@ ModelSet<Model> with_dry(const ContactSpec& s, Model p, Model w) {
   return {p, w, s.wet_walls};
 }
 
+template <class Law>
+AnyModelSet capillary(const ContactSpec& s) {
+  ContactModel<CapillaryBridge<Law>> m;
+  m.cohesion.volume = s.bridge_volume;
+  m.cohesion.surface_tension = s.surface_tension;
+  m.cohesion.contact_angle = s.contact_angle;
+  m.cohesion.viscosity = s.viscosity;
+  m.cohesion.viscous_cutoff = s.viscous_cutoff;
+  return with_dry(s, m, m);
+}
+
 struct Row {
   ModelInfo info;
   bool wet;
@@ -41,6 +52,11 @@ const std::vector<Row>& table() {
          m.cohesion.rupture_fraction = s.rupture_fraction;
          return with_dry(s, m, m);
        }},
+      {{"willett", "Willett et al. 2000 capillary bridge, closed form, unequal spheres"}, true,
+       capillary<WillettCapillary>},
+      {{"rabinovich", "Rabinovich et al. 2005 capillary bridge (immersion-height form)"}, true,
+       capillary<RabinovichCapillary>},
+      {{"soulie", "Soulie et al. 2006 capillary bridge for unequal spheres"}, true, capillary<SoulieCapillary>},
   };
   return rows;
 }

@@ -151,6 +151,11 @@ const toml::node* ConfigReader::find(std::string_view key) const {
 
 bool ConfigReader::has(std::string_view key) const { return find(key) != nullptr; }
 
+bool ConfigReader::is_string(std::string_view key) const {
+  const toml::node* n = find(key);
+  return n != nullptr && n->is_string();
+}
+
 void ConfigReader::mark(std::string_view key) { used_.emplace_back(key); }
 
 void ConfigReader::put(std::string_view key, toml::node&& value) {

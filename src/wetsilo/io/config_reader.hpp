@@ -57,6 +57,8 @@ class ConfigReader {
   std::vector<double> get_double_list(std::string_view key, std::optional<std::vector<double>> def, Range range,
                                       std::string_view unit);
   [[nodiscard]] bool has(std::string_view key) const;
+  /// True when the key is present and holds a string.
+  [[nodiscard]] bool is_string(std::string_view key) const;
   /// Records a value derived from others (e.g. the time step) in the resolved config.
   void record(std::string_view key, double value);
   void record(std::string_view key, std::string_view value);

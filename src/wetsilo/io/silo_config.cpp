@@ -4,7 +4,10 @@
 
 #include <fmt/format.h>
 
+#include "wetsilo/contact/bridge/capillary.hpp"
+#include "wetsilo/contact/bridge/toroidal.hpp"
 #include "wetsilo/contact/models.hpp"
+#include "wetsilo/core/constants.hpp"
 #include "wetsilo/silo/experiment.hpp"
 #include "wetsilo/silo/geometry.hpp"
 
@@ -87,14 +90,71 @@ SiloSpec read_silo_spec(ConfigReader& r) {
                                     key, c.model, who));
     return used;
   };
-  if (only_for("contact.max_bridge_force", wet, "the wet models"))
-    c.max_bridge_force = r.get_double("contact.max_bridge_force", std::nullopt, Range::positive(), "N, F_cmax");
   const bool linear = c.model == "bridge_linear";
-  if (only_for("contact.rupture_distance", linear, "bridge_linear"))
-    c.rupture_distance = r.get_double("contact.rupture_distance", std::nullopt, Range::positive(), "m, delta_n");
+  const bool capillary = c.model == "willett" || c.model == "rabinovich" || c.model == "soulie";
+  const bool force_model = linear || c.model == "bond";
+  // Liquid properties (toroidal F_cmax and the literature laws).
+  const bool toroidal = force_model && r.is_string("contact.max_bridge_force");
+  if (only_for("contact.surface_tension", toroidal || capillary, "the capillary laws and a toroidal F_cmax"))
+    c.surface_tension = r.get_double("contact.surface_tension", 0.0728, Range::positive(), "N/m");
+  if (only_for("contact.contact_angle_deg", toroidal || capillary, "the capillary laws and a toroidal F_cmax"))
+    c.contact_angle = r.get_double("contact.contact_angle_deg", 0.0, {0.0, 90.0, false, true}, "degrees") * kPi / 180.0;
+  if (only_for("contact.rupture_distance", linear || toroidal || capillary, "bridge_linear, the capillary laws and a toroidal F_cmax")) {
+    if (!capillary || !r.has("contact.bridge_volume"))
+      c.rupture_distance = r.get_double("contact.rupture_distance", std::nullopt, Range::positive(), "m, delta_n");
+  }
+  if (only_for("contact.max_bridge_force", force_model, "bond and bridge_linear")) {
+    if (toroidal) {
+      r.get_choice("contact.max_bridge_force", std::nullopt, {"toroidal"});
+      // Paper 2.2: F_cmax from eq. 2 for the rupture distance of eq. 8, at the
+      // sample's mean radius (one value for all pairs, as in the paper).
+      const double radius = 0.5 * (sa.radius_min + sa.radius_max);
+      try {
+        c.max_bridge_force =
+            toroidal_from_rupture_distance(radius, c.rupture_distance, c.surface_tension, c.contact_angle).force;
+      } catch (const std::invalid_argument& e) {
+        throw ConfigError(fmt::format("config error: contact.max_bridge_force = \"toroidal\": {}", e.what()));
+      }
+      r.record("contact.max_bridge_force_derived", c.max_bridge_force);
+    } else {
+      c.max_bridge_force = r.get_double("contact.max_bridge_force", std::nullopt, Range::positive(),
+                                        "N, F_cmax, or \"toroidal\" to derive it from contact.rupture_distance");
+    }
+  }
   if (only_for("contact.rupture_force_fraction", linear, "bridge_linear"))
     c.rupture_fraction =
         r.get_double("contact.rupture_force_fraction", 0.1, Range::closed(0.0, 1.0), "fraction of F_cmax at delta_n");
+  if (only_for("contact.bridge_volume", capillary, "the capillary laws")) {
+    if (r.has("contact.bridge_volume") || !r.has("contact.rupture_distance")) {
+      c.bridge_volume = r.get_double("contact.bridge_volume", std::nullopt, Range::positive(),
+                                     "m^3 (or give contact.rupture_distance)");
+      if (r.has("contact.rupture_distance"))
+        throw ConfigError("config error: contact.bridge_volume and contact.rupture_distance are both set: give one "
+                          "(they are tied by eq. 8, delta_n = (1 + theta/2) V^(1/3))");
+    } else {
+      c.bridge_volume = volume_from_rupture_distance(c.rupture_distance, c.contact_angle);
+      r.record("contact.bridge_volume", c.bridge_volume);
+    }
+  }
+  if (only_for("contact.viscosity", capillary, "the capillary laws"))
+    c.viscosity = r.get_double("contact.viscosity", 0.0, Range::non_negative(), "Pa s, 0 = no viscous force");
+  if (only_for("contact.viscous_cutoff", capillary, "the capillary laws"))
+    c.viscous_cutoff = r.get_double("contact.viscous_cutoff", 1e-6, Range::positive(), "m, smallest gap of the viscous force");
+  if (capillary) {
+    // Build the law once for the extreme pairs so that bad values fail here.
+    try {
+      for (double r1 : {sa.radius_min, sa.radius_max})
+        for (double r2 : {sa.radius_min, sa.radius_max}) {
+          const CapillaryParameters cp{r1, r2, c.bridge_volume, c.surface_tension, c.contact_angle};
+          if (c.model == "willett") (void)WillettCapillary(cp);
+          if (c.model == "rabinovich") (void)RabinovichCapillary(cp);
+          if (c.model == "soulie") (void)SoulieCapillary(cp);
+        }
+    } catch (const std::invalid_argument& e) {
+      throw ConfigError(fmt::format("config error: contact.model = \"{}\" with contact.bridge_volume = {} m^3: {}",
+                                    c.model, num(c.bridge_volume), e.what()));
+    }
+  }
   if (only_for("contact.bond_new_contacts", c.model == "bond", "bond"))
     c.bond_new_contacts = r.get_bool("contact.bond_new_contacts", false);
   if (only_for("contact.wet_walls", wet, "the wet models")) c.wet_walls = r.get_bool("contact.wet_walls", false);

@@ -1,0 +1,87 @@
+// Literature capillary laws as cohesion in the contact pipeline (SPEC 3.4).
+//
+// The force-gap law is one of contact/bridge/capillary.hpp (Willett et al.
+// 2000, Rabinovich et al. 2005, Soulie et al. 2006: formulas and sources
+// there), for the two radii of the pair and a fixed bridge volume V. As for
+// the paper's bridge: a bridge forms when the surfaces touch, survives
+// separation and ruptures beyond the law's rupture distance
+// (1 + theta/2) V^(1/3) (Lian et al. 1993); no force without a bridge.
+//
+// Optional viscous (lubrication) normal force of the liquid, Reynolds'
+// squeeze film between spheres (e.g. Pitois et al. 2000; as in LIGGGHTS'
+// liquid bridge models):
+//   F_v = 6 pi eta R*^2 v_n / s,   s = max(gap, s_min),  R* = R1 R2/(R1+R2),
+// repulsive when approaching, attractive when separating; acts while the
+// bridge lives. s_min (the cut-off, e.g. surface roughness) keeps it finite.
+// A wall is treated as a sphere of the particle's radius (wet walls are off
+// by default).
+#pragma once
+
+#include <cmath>
+#include <optional>
+
+#include "wetsilo/contact/bridge/capillary.hpp"
+#include "wetsilo/contact/geometry.hpp"
+#include "wetsilo/contact/history.hpp"
+#include "wetsilo/contact/laws/cohesion.hpp"
+#include "wetsilo/core/constants.hpp"
+
+namespace wetsilo {
+
+template <class Law>
+struct CapillaryBridge {
+  double volume = 0.0;           ///< V, liquid volume of one bridge (m^3)
+  double surface_tension = 0.0728;
+  double contact_angle = 0.0;    ///< rad
+  double viscosity = 0.0;        ///< eta (Pa s); 0: no viscous force
+  double viscous_cutoff = 1e-6;  ///< s_min (m)
+  bool active = false;
+
+  [[nodiscard]] double rupture_distance() const { return lian_rupture_distance(volume, contact_angle); }
+  [[nodiscard]] double reach(double /*normal_stiffness*/) const { return rupture_distance(); }
+
+  /// The law for radii (r1, r2), cached for the last pair of radii seen
+  /// (a monodisperse sample builds it once).
+  const Law& law(double r1, double r2) const {
+    if (!cache_ || r1 != cache_r1_ || r2 != cache_r2_) {
+      cache_.emplace(CapillaryParameters{r1, r2, volume, surface_tension, contact_angle});
+      cache_r1_ = r1;
+      cache_r2_ = r2;
+    }
+    return *cache_;
+  }
+
+  Cohesion update(const ContactGeometry& g, ContactHistory& h, ContactEvents& ev) const {
+    if (!active) return {};
+    const double r2 = g.radius_j > 0.0 ? g.radius_j : g.radius_i;
+    if (!h.has(ContactHistory::kBridge)) {
+      if (g.gap > 0.0) return {};
+      h.set(ContactHistory::kBridge);
+      h.liquid_volume = volume;
+      ++ev.bridges_formed;
+    } else if (g.gap > rupture_distance()) {
+      h.clear(ContactHistory::kBridge);
+      h.liquid_volume = 0.0;
+      ++ev.bridges_ruptured;
+      return {};
+    }
+    double f = law(g.radius_i, r2).force(std::max(g.gap, 0.0));
+    if (viscosity > 0.0) {
+      const double rs = g.radius_i * r2 / (g.radius_i + r2);
+      const double s = std::max(g.gap, viscous_cutoff);
+      f -= 6.0 * kPi * viscosity * rs * rs * g.normal_speed() / s;
+    }
+    return {f, false};
+  }
+
+  template <class H, class E>
+  bool breaks(double, double, H&, E&) const {
+    return false;
+  }
+
+ private:
+  mutable std::optional<Law> cache_;
+  mutable double cache_r1_ = 0.0, cache_r2_ = 0.0;
+};
+
+}  // namespace wetsilo

@@ -1,0 +1,351 @@
+#include "wetsilo/study/mpi_runner.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <bit>
+#include <chrono>
+#include <exception>
+#include <limits>
+#include <stdexcept>
+#include <thread>
+#include <utility>
+
+#include "wetsilo/core/rng.hpp"
+#include "wetsilo/study/seeds.hpp"
+
+#ifdef WETSILO_HAVE_MPI
+// C bindings only: Open MPI's mpi.h otherwise pulls in its deprecated C++
+// bindings, which need libmpi_cxx (not linked by MPI::MPI_C).
+#ifndef OMPI_SKIP_MPICXX
+#define OMPI_SKIP_MPICXX 1
+#endif
+#ifndef MPICH_SKIP_MPICXX
+#define MPICH_SKIP_MPICXX 1
+#endif
+#include <mpi.h>
+#endif
+
+namespace wetsilo {
+
+namespace {
+
+void put_u64(std::string& out, std::uint64_t v) {
+  for (int i = 0; i < 8; ++i) out.push_back(static_cast<char>((v >> (8 * i)) & 0xFFU));
+}
+void put_u32(std::string& out, std::uint32_t v) {
+  for (int i = 0; i < 4; ++i) out.push_back(static_cast<char>((v >> (8 * i)) & 0xFFU));
+}
+void put_text(std::string& out, const std::string& s) {
+  put_u32(out, static_cast<std::uint32_t>(s.size()));
+  out += s;
+}
+
+struct Reader {
+  std::string_view in;
+  std::size_t pos = 0;
+  bool ok = true;
+  std::uint64_t uint(int bytes) {
+    if (!ok || in.size() - pos < static_cast<std::size_t>(bytes)) {
+      ok = false;
+      return 0;
+    }
+    std::uint64_t v = 0;
+    for (int i = 0; i < bytes; ++i) {
+      v |= static_cast<std::uint64_t>(static_cast<unsigned char>(in[pos++])) << (8 * i);
+    }
+    return v;
+  }
+  std::string text() {
+    const std::uint64_t n = uint(4);
+    if (!ok || in.size() - pos < n) {
+      ok = false;
+      return {};
+    }
+    std::string s(in.substr(pos, n));
+    pos += n;
+    return s;
+  }
+};
+
+}  // namespace
+
+std::string encode_trial_result(std::uint64_t spec_index, const TrialResult& r) {
+  std::string out;
+  out.reserve(56 + r.outcome.size() + r.message.size());
+  put_u64(out, spec_index);
+  put_u64(out, r.particles_discharged);
+  put_u64(out, r.arch_size);
+  put_u64(out, std::bit_cast<std::uint64_t>(r.time_s));
+  put_u64(out, std::bit_cast<std::uint64_t>(r.wall_s));
+  put_text(out, r.outcome);
+  put_text(out, r.message.size() > 65536 ? r.message.substr(0, 65536) : r.message);
+  return out;
+}
+
+std::optional<std::pair<std::uint64_t, TrialResult>> decode_trial_result(std::string_view bytes) {
+  Reader rd{bytes};
+  const std::uint64_t index = rd.uint(8);
+  TrialResult r;
+  r.particles_discharged = static_cast<std::size_t>(rd.uint(8));
+  r.arch_size = static_cast<std::size_t>(rd.uint(8));
+  r.time_s = std::bit_cast<double>(rd.uint(8));
+  r.wall_s = std::bit_cast<double>(rd.uint(8));
+  r.outcome = rd.text();
+  r.message = rd.text();
+  if (!rd.ok || rd.pos != bytes.size() || !is_valid_outcome(r.outcome)) return std::nullopt;
+  return std::pair{index, std::move(r)};
+}
+
+std::uint64_t fingerprint_specs(const std::vector<TrialSpec>& specs) {
+  std::uint64_t h = fnv1a_64("wetsilo-specs");
+  h = mix_seed(h, specs.size());
+  for (const auto& s : specs) {
+    h = mix_seed(h, s.condition);
+    h = mix_seed(h, fnv1a_64(s.condition_name));
+    h = mix_seed(h, s.xi_index);
+    h = mix_seed(h, std::bit_cast<std::uint64_t>(s.xi));
+    h = mix_seed(h, s.trial);
+    h = mix_seed(h, s.seed);
+  }
+  return h;
+}
+
+#ifndef WETSILO_HAVE_MPI
+
+namespace {
+[[noreturn]] void no_mpi() {
+  throw std::runtime_error(
+      "wetsilo was built without MPI (no MPI C library "
+      "was found when it was configured): install an MPI "
+      "(e.g. libopenmpi-dev) and rebuild, or run the "
+      "study with threads (--jobs)");
+}
+}  // namespace
+
+bool mpi_available() { return false; }
+MpiSession::MpiSession(int& /*argc*/, char**& /*argv*/) { no_mpi(); }
+MpiSession::~MpiSession() = default;
+StudyRun run_trials_mpi(const std::vector<TrialSpec>& /*specs*/, const TrialFn& /*fn*/,
+                        const std::filesystem::path& /*log_path*/, const RunOptions& /*opts*/) {
+  no_mpi();
+}
+
+#else
+
+namespace {
+
+constexpr int tag_ready = 1;   // worker -> master, no payload: give me work
+constexpr int tag_result = 2;  // worker -> master, encoded result
+constexpr int tag_work = 3;    // master -> worker, one u64 spec index
+constexpr int tag_stop = 4;    // master -> worker, no payload: no more work
+constexpr int tag_status = 5;  // master -> all, after setup: 0 ok, else error text
+
+void check_mpi(int rc, const char* what) {
+  if (rc != MPI_SUCCESS) throw std::runtime_error(fmt::format("MPI call {} failed (code {})", what, rc));
+}
+
+int to_int(std::size_t n) {
+  if (n > static_cast<std::size_t>(std::numeric_limits<int>::max())) {
+    throw std::runtime_error("MPI message too large");
+  }
+  return static_cast<int>(n);
+}
+
+void send_bytes(const std::string& bytes, int dest, int tag) {
+  check_mpi(MPI_Send(bytes.data(), to_int(bytes.size()), MPI_BYTE, dest, tag, MPI_COMM_WORLD), "MPI_Send");
+}
+
+/// Receives a whole message matched by (source, tag) after a probe.
+std::string recv_bytes(const MPI_Status& st) {
+  int count = 0;
+  check_mpi(MPI_Get_count(&st, MPI_BYTE, &count), "MPI_Get_count");
+  std::string buf(static_cast<std::size_t>(count), '\0');
+  check_mpi(MPI_Recv(buf.data(), count, MPI_BYTE, st.MPI_SOURCE, st.MPI_TAG, MPI_COMM_WORLD, MPI_STATUS_IGNORE),
+            "MPI_Recv");
+  return buf;
+}
+
+/// Blocking probe that sleeps between polls: Open MPI's MPI_Probe spins a
+/// core at 100 %, which an oversubscribed master would steal from a worker.
+MPI_Status probe_politely(int source) {
+  MPI_Status st;
+  int flag = 0;
+  auto nap = std::chrono::microseconds(50);
+  for (;;) {
+    check_mpi(MPI_Iprobe(source, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &st), "MPI_Iprobe");
+    if (flag != 0) return st;
+    std::this_thread::sleep_for(nap);
+    nap = std::min(nap * 2, std::chrono::microseconds(5000));
+  }
+}
+
+/// Rank 0's setup result, broadcast so that an error throws on every rank
+/// instead of leaving the workers waiting.
+void share_status(int rank, int size, const std::string& error) {
+  if (rank == 0) {
+    for (int r = 1; r < size; ++r) send_bytes(error, r, tag_status);
+    if (!error.empty()) throw std::runtime_error(error);
+  } else {
+    const std::string got = recv_bytes(probe_politely(0));
+    if (!got.empty()) throw std::runtime_error(fmt::format("rank 0: {}", got));
+  }
+}
+
+StudyRun run_worker(const std::vector<TrialSpec>& specs, const TrialFn& fn) {
+  StudyRun run;
+  check_mpi(MPI_Send(nullptr, 0, MPI_BYTE, 0, tag_ready, MPI_COMM_WORLD), "MPI_Send");
+  for (;;) {
+    const MPI_Status st = probe_politely(0);
+    const std::string msg = recv_bytes(st);
+    if (st.MPI_TAG == tag_stop) return run;
+    Reader rd{msg};
+    const std::uint64_t index = rd.uint(8);
+    if (st.MPI_TAG != tag_work || !rd.ok || index >= specs.size()) {
+      throw std::runtime_error(fmt::format("MPI worker: unexpected message (tag {})", st.MPI_TAG));
+    }
+    const TrialResult result = run_one_trial(fn, specs[index]);
+    ++run.ran;
+    send_bytes(encode_trial_result(index, result), 0, tag_result);
+  }
+}
+
+StudyRun run_master(const std::vector<TrialSpec>& specs, TrialLog& log, const RunOptions& opts, int size) {
+  StudyRun run;
+  run.records.reserve(specs.size());
+  const auto previous = log.resume(specs, opts.retry_errors);
+  std::vector<std::size_t> pending;
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    if (previous[i]) {
+      run.records.push_back({specs[i], *previous[i]});
+    } else {
+      pending.push_back(i);
+    }
+  }
+  std::sort(pending.begin(), pending.end(),
+            [&](std::size_t a, std::size_t b) { return key_of(specs[a]) < key_of(specs[b]); });
+  run.resumed = run.records.size();
+  ProgressMeter meter(specs.size(), run.records);
+
+  std::size_t next = 0;
+  std::vector<std::optional<std::size_t>> assigned(static_cast<std::size_t>(size));
+  std::exception_ptr fatal;
+  int active = size - 1;
+  while (active > 0) {
+    const MPI_Status st = probe_politely(MPI_ANY_SOURCE);
+    const std::string msg = recv_bytes(st);
+    const int src = st.MPI_SOURCE;
+    const auto slot = static_cast<std::size_t>(src);
+    if (st.MPI_TAG == tag_result) {
+      auto decoded = decode_trial_result(msg);
+      if (!decoded || !assigned[slot] || decoded->first != *assigned[slot]) {
+        if (!fatal) {
+          fatal = std::make_exception_ptr(
+              std::runtime_error(fmt::format("MPI master: malformed or unexpected result from rank {}", src)));
+        }
+      } else if (!fatal) {
+        try {
+          TrialRecord record{specs[decoded->first], std::move(decoded->second)};
+          log.append(record.spec, record.result);
+          run.records.push_back(std::move(record));
+          ++run.ran;
+          const StudyProgress p = meter.finished(run.records.back());
+          if (opts.progress) opts.progress(p);
+        } catch (...) {
+          fatal = std::current_exception();
+        }
+      }
+      assigned[slot].reset();
+    } else if (st.MPI_TAG != tag_ready) {
+      if (!fatal) {
+        fatal = std::make_exception_ptr(
+            std::runtime_error(fmt::format("MPI master: unexpected tag {} from rank {}", st.MPI_TAG, src)));
+      }
+    }
+    const bool stopping = fatal || (opts.stop != nullptr && opts.stop->load());
+    if (!stopping && next < pending.size()) {
+      const std::size_t index = pending[next++];
+      assigned[slot] = index;
+      std::string work;
+      put_u64(work, index);
+      send_bytes(work, src, tag_work);
+    } else {
+      check_mpi(MPI_Send(nullptr, 0, MPI_BYTE, src, tag_stop, MPI_COMM_WORLD), "MPI_Send");
+      --active;
+    }
+  }
+  if (fatal) std::rethrow_exception(fatal);
+  run.not_run = pending.size() - run.ran;
+  run.stopped = run.not_run > 0;
+  sort_canonical(run.records);
+  if (opts.rewrite_sorted) log.rewrite(run.records);
+  return run;
+}
+
+}  // namespace
+
+bool mpi_available() { return true; }
+
+MpiSession::MpiSession(int& argc, char**& argv) {
+  int initialised = 0;
+  check_mpi(MPI_Initialized(&initialised), "MPI_Initialized");
+  if (initialised == 0) {
+    int provided = 0;
+    check_mpi(MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided), "MPI_Init_thread");
+    owns_ = true;
+  }
+  check_mpi(MPI_Comm_rank(MPI_COMM_WORLD, &rank_), "MPI_Comm_rank");
+  check_mpi(MPI_Comm_size(MPI_COMM_WORLD, &size_), "MPI_Comm_size");
+}
+
+MpiSession::~MpiSession() {
+  if (!owns_) return;
+  int finalised = 0;
+  MPI_Finalized(&finalised);
+  if (finalised == 0) MPI_Finalize();
+}
+
+StudyRun run_trials_mpi(const std::vector<TrialSpec>& specs, const TrialFn& fn, const std::filesystem::path& log_path,
+                        const RunOptions& opts) {
+  int initialised = 0;
+  check_mpi(MPI_Initialized(&initialised), "MPI_Initialized");
+  if (initialised == 0) throw std::runtime_error("run_trials_mpi: MPI is not initialised (create an MpiSession)");
+  int rank = 0;
+  int size = 1;
+  check_mpi(MPI_Comm_rank(MPI_COMM_WORLD, &rank), "MPI_Comm_rank");
+  check_mpi(MPI_Comm_size(MPI_COMM_WORLD, &size), "MPI_Comm_size");
+
+  // Every rank must hold the same study, or indices would mean different
+  // trials.
+  const std::uint64_t mine = fingerprint_specs(specs);
+  std::uint64_t lo = 0;
+  std::uint64_t hi = 0;
+  check_mpi(MPI_Allreduce(&mine, &lo, 1, MPI_UINT64_T, MPI_MIN, MPI_COMM_WORLD), "MPI_Allreduce");
+  check_mpi(MPI_Allreduce(&mine, &hi, 1, MPI_UINT64_T, MPI_MAX, MPI_COMM_WORLD), "MPI_Allreduce");
+  if (lo != hi) throw std::runtime_error("run_trials_mpi: the ranks were given different trial lists");
+
+  if (size == 1) {
+    TrialLog log(log_path);
+    return run_trials(specs, fn, log, opts);
+  }
+
+  std::optional<TrialLog> log;
+  std::string error;
+  if (rank == 0) {
+    try {
+      check_trial_specs(specs);
+      log.emplace(log_path);
+      (void)log->resume(specs,
+                        opts.retry_errors);  // seed mismatch is a setup error
+    } catch (const std::exception& e) {
+      error = e.what();
+      if (error.empty()) error = "setup failed";
+    }
+  }
+  share_status(rank, size, error);
+  return rank == 0 ? run_master(specs, *log, opts, size) : run_worker(specs, fn);
+}
+
+#endif
+
+}  // namespace wetsilo

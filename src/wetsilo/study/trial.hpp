@@ -1,0 +1,64 @@
+// The study layer's vocabulary: what one trial is asked to do (TrialSpec) and
+// what it reports (TrialResult). The study layer knows no physics: a trial is
+// a callback (TrialFn) that the caller builds from its config.
+#pragma once
+
+#include <compare>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <string>
+
+namespace wetsilo {
+
+/// One trial to run. (condition, xi_index, trial) is its key: unique within a
+/// study and the canonical sort order of every output.
+struct TrialSpec {
+  std::size_t condition = 0;   ///< index of the condition in the study
+  std::string condition_name;  ///< stable name; written to trials.csv, hashed
+                               ///< into the seed
+  std::size_t xi_index = 0;    ///< index of xi in the condition's list
+  double xi = 0.0;             ///< outlet width / mean diameter
+  std::size_t trial = 0;       ///< 0 .. N_trials-1
+  std::uint64_t seed = 0;      ///< from derive_trial_seed
+};
+
+/// What a trial reports. The runner fills wall_s (it times the callback) and,
+/// for a callback that throws, outcome "error" and message.
+struct TrialResult {
+  std::string outcome;  ///< one of trial_outcome::{discharged, jammed, timeout, error}
+  std::size_t particles_discharged = 0;
+  double time_s = 0.0;        ///< simulated time to the jam or to empty (or the limit)
+  std::size_t arch_size = 0;  ///< particles in the blocking arch (0 if none)
+  double wall_s = 0.0;        ///< wall-clock seconds the trial took
+  std::string message;        ///< error text; not written to trials.csv
+};
+
+namespace trial_outcome {
+inline constexpr const char* discharged = "discharged";
+inline constexpr const char* jammed = "jammed";
+inline constexpr const char* timeout = "timeout";
+inline constexpr const char* error = "error";
+}  // namespace trial_outcome
+
+/// True for the four outcome words above.
+bool is_valid_outcome(const std::string& outcome);
+
+using TrialFn = std::function<TrialResult(const TrialSpec&)>;
+
+/// A finished trial: what was asked and what came back.
+struct TrialRecord {
+  TrialSpec spec;
+  TrialResult result;
+};
+
+struct TrialKey {
+  std::size_t condition = 0;
+  std::size_t xi_index = 0;
+  std::size_t trial = 0;
+  auto operator<=>(const TrialKey&) const = default;
+};
+
+inline TrialKey key_of(const TrialSpec& s) { return {s.condition, s.xi_index, s.trial}; }
+
+}  // namespace wetsilo
