@@ -250,6 +250,23 @@ std::string ConfigReader::get_choice(std::string_view key, std::optional<std::st
   return v;
 }
 
+std::string ConfigReader::get_string(std::string_view key, std::optional<std::string> def, std::string_view what) {
+  mark(key);
+  std::string v;
+  if (const toml::node* n = find(key)) {
+    if (auto s = n->value_exact<std::string>())
+      v = *s;
+    else
+      fail(key, node_text(*n), fmt::format("a string ({}), not {}", what, type_name(*n)));
+  } else if (def) {
+    v = *def;
+  } else {
+    throw ConfigError(fmt::format("config error: {} is missing: expected a string ({})", key, what));
+  }
+  put(key, toml::value<std::string>(v));
+  return v;
+}
+
 std::vector<double> ConfigReader::get_double_list(std::string_view key, std::optional<std::vector<double>> def,
                                                   Range range, std::string_view unit) {
   mark(key);

@@ -54,6 +54,7 @@ class ConfigReader {
   bool get_bool(std::string_view key, std::optional<bool> def);
   std::string get_choice(std::string_view key, std::optional<std::string> def,
                          const std::vector<std::string>& allowed);
+  std::string get_string(std::string_view key, std::optional<std::string> def, std::string_view what);
   std::vector<double> get_double_list(std::string_view key, std::optional<std::vector<double>> def, Range range,
                                       std::string_view unit);
   [[nodiscard]] bool has(std::string_view key) const;

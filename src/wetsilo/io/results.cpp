@@ -39,6 +39,8 @@ nlohmann::json summary_json(const SiloResult& r, const SiloSpec& spec) {
   j["particles_discharged"] = r.discharged;
   j["discharged_mass_kg"] = r.discharged_mass;
   j["discharge_time_s"] = r.discharge_time;
+  j["discharge_time_definition"] = "from the gate opening to the removal of the last particle, discharge.removal_depth below the outlet";
+  j["silo_empty_time_s"] = r.empty_time ? json(*r.empty_time) : json(nullptr);
   j["flow_rate_kg_per_s"] = r.flow_rate ? json(*r.flow_rate) : json(nullptr);
   j["flow_rate_window"] = "least-squares slope of discharged mass vs time between 20% and 80% of the discharged mass";
   j["arch_size"] = r.arch.particles.size();

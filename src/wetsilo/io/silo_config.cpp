@@ -1,5 +1,7 @@
 #include "wetsilo/io/silo_config.hpp"
 
+#include <algorithm>
+
 #include <cmath>
 
 #include <fmt/format.h>
@@ -8,6 +10,7 @@
 #include "wetsilo/contact/bridge/toroidal.hpp"
 #include "wetsilo/contact/models.hpp"
 #include "wetsilo/core/constants.hpp"
+#include "wetsilo/io/state_file.hpp"
 #include "wetsilo/silo/experiment.hpp"
 #include "wetsilo/silo/geometry.hpp"
 
@@ -49,14 +52,41 @@ SiloSpec read_silo_spec(ConfigReader& r) {
   g.thickness = r.get_double("silo.thickness", 1.0, Range::positive(), "m, out of plane");
 
   auto& sa = s.sample;
-  sa.count = static_cast<std::size_t>(r.get_int("sample.count", 1000, Range::closed(1, 1e8)));
-  sa.radius_min = r.get_double("sample.radius_min", 1e-3, Range::positive(), "m");
-  sa.radius_max = r.get_double("sample.radius_max", sa.radius_min, Range::positive(), "m");
+  sa.source = r.get_choice("sample.source", "random", {"random", "file"});
+  if (sa.source == "file") {
+    for (const char* k : {"sample.count", "sample.radius_min", "sample.radius_max", "sample.generation_packing",
+                          "sample.generation_gap"})
+      if (r.has(k))
+        throw ConfigError(fmt::format("config error: {} is set but sample.source = \"file\" takes the disks from "
+                                      "sample.file",
+                                      k));
+    sa.file = r.get_string("sample.file", std::nullopt, "path of a LAMMPS dump or an 'id x y r' file");
+    sa.file_settled = r.get_bool("sample.file_settled", true);
+    sa.initial = read_disk_file(sa.file, "sample.file");
+    sa.count = sa.initial.size();
+    sa.radius_min = sa.radius_max = sa.initial.front().radius;
+    for (const auto& d : sa.initial) {
+      sa.radius_min = std::min(sa.radius_min, d.radius);
+      sa.radius_max = std::max(sa.radius_max, d.radius);
+    }
+  } else {
+    sa.count = static_cast<std::size_t>(r.get_int("sample.count", 1000, Range::closed(1, 1e8)));
+    sa.radius_min = r.get_double("sample.radius_min", 1e-3, Range::positive(), "m");
+    sa.radius_max = r.get_double("sample.radius_max", sa.radius_min, Range::positive(), "m");
+    sa.generation_packing = r.get_double("sample.generation_packing", 0.35, {0.0, 0.5, true, false},
+                                         "area fraction (RSA jams near 0.547)");
+    sa.generation_gap =
+        r.get_double("sample.generation_gap", 0.05, Range::closed(0.0, 1.0), "fraction of radius_min");
+  }
+  if (sa.source == "file") {
+    const SiloGeometry geo(g);
+    for (std::size_t k = 0; k < sa.initial.size(); ++k)
+      if (geo.clearance(sa.initial[k].position) <= 0.0)
+        throw ConfigError(fmt::format("config error: sample.file = \"{}\": disk {} at ({}, {}) m is outside the silo",
+                                      sa.file, k + 1, num(sa.initial[k].position.x), num(sa.initial[k].position.y)));
+  }
   sa.density = r.get_double("sample.density", 2000.0, Range::positive(), "kg/m^3");
   sa.mass_model = r.get_choice("sample.mass_model", "disk", {"disk", "sphere"});
-  sa.generation_packing =
-      r.get_double("sample.generation_packing", 0.35, {0.0, 0.5, true, false}, "area fraction (RSA jams near 0.547)");
-  sa.generation_gap = r.get_double("sample.generation_gap", 0.05, Range::closed(0.0, 1.0), "fraction of radius_min");
 
   if (sa.radius_max < sa.radius_min)
     ConfigReader::fail("sample.radius_max", num(sa.radius_max),

@@ -136,11 +136,15 @@ SiloResult run_silo(const SiloSpec& spec, const SiloCallbacks& cb) {
   const SiloGeometry geo(spec.geometry);
   Simulation sim = make_silo_simulation(spec);
   Rng rng(spec.seed);
-  const std::vector<Disk> disks = generate_sample(geo, spec.sample, rng);
+  std::vector<InitialDisk> disks = spec.sample.initial;
+  if (spec.sample.source != "file")
+    for (const Disk& d : generate_sample(geo, spec.sample, rng)) disks.push_back({d.position, d.radius, {}, 0.0});
   double radius_sum = 0.0, disk_area = 0.0;
-  for (const Disk& d : disks) {
+  for (const InitialDisk& d : disks) {
     sim.add_particle(d.position, d.radius, particle_mass(spec.sample, spec.geometry.thickness, d.radius),
                      inertia_factor(spec.sample));
+    sim.particles().velocity.back() = d.velocity;
+    sim.particles().angular_velocity.back() = d.spin;
     radius_sum += d.radius;
     disk_area += kPi * d.radius * d.radius;
   }
@@ -215,6 +219,13 @@ SiloResult run_silo(const SiloSpec& spec, const SiloCallbacks& cb) {
     phase = Phase::discharge;
   };
 
+  if (spec.sample.source == "file" && spec.sample.file_settled) {
+    // A settled packing from a file: no filling or settling here.
+    res.settled = true;
+    res.settled_ke_per_particle = sim.kinetic_energy() / static_cast<double>(std::max<std::size_t>(disks.size(), 1));
+    open_gate();
+  }
+
   for (;;) {
     for (std::uint64_t s = 0; s < steps_per_row; ++s) {
       sim.step();
@@ -266,6 +277,7 @@ SiloResult run_silo(const SiloSpec& spec, const SiloCallbacks& cb) {
       }
     }
     if (phase == Phase::discharge) {
+      if (!res.empty_time && row.particles_in_silo == 0) res.empty_time = t - res.gate_open_time;
       if (sim.particles().empty()) {
         res.outcome = "discharged";
         break;

@@ -56,6 +56,7 @@ struct SiloResult {
   std::size_t discharged = 0;
   double discharged_mass = 0.0;
   double discharge_time = 0.0;  ///< from gate opening to the last exit (s)
+  std::optional<double> empty_time;  ///< from gate opening to the first row with no centre above the outlet (s)
   std::optional<double> flow_rate;  ///< kg/s, steady part (20 % - 80 % of the discharged mass)
   ArchInfo arch;
   std::vector<ProbeSummary> probes;

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "wetsilo/contact/models.hpp"
+#include "wetsilo/core/vec.hpp"
 
 namespace wetsilo {
 
@@ -18,6 +19,14 @@ struct SiloGeometrySpec {
   double thickness = 1.0;          ///< out-of-plane thickness (m), for masses and pressures
 };
 
+/// A disk read from a state file (e.g. a settled packing from another code).
+struct InitialDisk {
+  Vec position;
+  double radius = 0.0;
+  Vec velocity;
+  double spin = 0.0;
+};
+
 struct SampleSpec {
   std::size_t count = 1000;
   double radius_min = 1e-3;
@@ -26,6 +35,10 @@ struct SampleSpec {
   std::string mass_model = "disk";   ///< disk: rho pi R^2 t, I = m R^2/2; sphere: rho 4/3 pi R^3, I = 2/5 m R^2
   double generation_packing = 0.35;  ///< area fraction of the random loose placement
   double generation_gap = 0.05;      ///< minimum gap between placed disks, as a fraction of radius_min
+  std::string source = "random";     ///< random | file
+  std::string file;                  ///< source = file: the state file
+  bool file_settled = true;          ///< the file holds a settled packing: open the gate at t = 0
+  std::vector<InitialDisk> initial;  ///< source = file: the disks, in id order
 };
 
 struct SettleSpec {
