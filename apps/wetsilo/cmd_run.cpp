@@ -4,14 +4,17 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <sstream>
 
 #include <fmt/format.h>
 
+#include "cmd_study.hpp"
 #include "commands.hpp"
 #include "wetsilo/io/atomic_file.hpp"
 #include "wetsilo/io/config_reader.hpp"
 #include "wetsilo/io/results.hpp"
+#include "wetsilo/io/run_pictures.hpp"
 #include "wetsilo/io/silo_config.hpp"
 #include "wetsilo/silo/experiment.hpp"
 
@@ -23,6 +26,8 @@ CLI::App* add_run_command(CLI::App& app, RunOptions& opt) {
   run->add_option("--out,-o", opt.out, "output folder (default: out/<config name>)");
   run->add_option("--set", opt.set, "override a config key: --set silo.outlet_width=0.008 (repeatable)");
   run->add_flag("--quiet,-q", opt.quiet, "no progress output");
+  run->add_option("--trial", run_trial_option(),
+                  "with a study config: run its trial CONDITION/XI_INDEX/TRIAL alone (give the study's --set too)");
   return run;
 }
 
@@ -38,12 +43,19 @@ std::string resolved_toml(const ConfigReader& r) {
 
 int run_command(const RunOptions& opt) {
   SiloSpec spec;
+  io::PictureOptions pictures;
   std::string resolved;
   try {
     toml::table cfg = parse_config_file(opt.config);
     for (const auto& s : opt.set) apply_override(cfg, s);
+    if (!run_trial_option().empty()) {
+      std::string what;
+      cfg = study_trial_config(std::move(cfg), opt.config, run_trial_option(), &what);
+      fmt::print("{}\n", what);
+    }
     ConfigReader reader(std::move(cfg));
     spec = read_silo_spec(reader);
+    pictures = io::read_picture_options(reader);
     reader.finish();
     resolved = resolved_toml(reader);
   } catch (const ConfigError& e) {
@@ -79,6 +91,14 @@ int run_command(const RunOptions& opt) {
         fmt::print(stderr, "{}\n", line);
     };
   cb.warning = [&](const std::string& w) { fmt::print(stderr, "{}wetsilo: warning: {}\n", tty ? "\n" : "", w); };
+  std::unique_ptr<io::RunPictures> run_pictures;
+  try {
+    run_pictures = std::make_unique<io::RunPictures>(pictures, out, cb.warning);
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "wetsilo: {}\n", e.what());
+    return kExitFailure;
+  }
+  run_pictures->attach(cb);
 
   SiloResult res;
   try {

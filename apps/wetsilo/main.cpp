@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "cmd_bridge.hpp"
+#include "cmd_study.hpp"
 #include "commands.hpp"
 
 int main(int argc, char** argv) {
@@ -25,6 +26,8 @@ int main(int argc, char** argv) {
   reg(add_run_command(app, run), [&] { return run_command(run); });
   BridgeOptions bridge;
   reg(add_bridge_command(app, bridge), [&] { return bridge_command(bridge); });
+  StudyOptions study;
+  reg(add_study_command(app, study), [&] { return study_command(study); });
 
   try {
     app.parse(argc, argv);

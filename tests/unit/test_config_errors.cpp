@@ -30,7 +30,7 @@ TEST(ConfigErrors, WrongType) {
   EXPECT_EQ(error_of("[sample]\ncount = 10.5\n"),
             "config error: sample.count = 10.5: expected an integer, not a number");
   EXPECT_EQ(error_of("[contact]\nmodel = 3\n"),
-            "config error: contact.model = 3: expected one of \"dry\" | \"bond\" | \"bridge_linear\", not an integer");
+            "config error: contact.model = 3: expected one of \"dry\" | \"bond\" | \"bridge_linear\" | \"willett\" | \"rabinovich\" | \"soulie\", not an integer");
 }
 
 TEST(ConfigErrors, OutOfRange) {
@@ -41,7 +41,7 @@ TEST(ConfigErrors, OutOfRange) {
   EXPECT_EQ(error_of("[contact]\nnormal_damping = 1.5\n"),
             "config error: contact.normal_damping = 1.5: expected a value in [0, 1) (fraction of critical damping)");
   EXPECT_EQ(error_of("[contact]\nmodel = \"wet\"\n"),
-            "config error: contact.model = \"wet\": expected one of \"dry\" | \"bond\" | \"bridge_linear\"");
+            "config error: contact.model = \"wet\": expected one of \"dry\" | \"bond\" | \"bridge_linear\" | \"willett\" | \"rabinovich\" | \"soulie\"");
 }
 
 TEST(ConfigErrors, OutletNarrowerThanAParticle) {
@@ -64,8 +64,8 @@ TEST(ConfigErrors, UnstableTimeStep) {
 
 TEST(ConfigErrors, KeysTheModelDoesNotUse) {
   EXPECT_EQ(error_of("[contact]\nmax_bridge_force = 1.0\n"),
-            "config error: contact.max_bridge_force is set but contact.model = \"dry\" does not use it (only the wet "
-            "models do)");
+            "config error: contact.max_bridge_force is set but contact.model = \"dry\" does not use it (only bond and "
+            "bridge_linear do)");
   EXPECT_EQ(error_of("[contact]\nmodel = \"bridge_linear\"\nmax_bridge_force = 1.0\n"),
             "config error: contact.rupture_distance is missing: expected a value > 0 (m, delta_n)");
 }

@@ -22,6 +22,7 @@ TEST(ContactLaw, TangentialLoadUnloadFollowsCoulombEnvelope) {
   g.normal = {0.0, 1.0};
   g.gap = -1e-6;  // F_n = 1 N
   g.mass_eff = 1e-3;
+  g.mass_eff_root = std::sqrt(g.mass_eff);
   g.dt = 1e-6;
   const double limit = 0.4 * 1.0;
   const double ks = 2e5, v = 0.01;  // displacement increment per step: 1e-8 m
@@ -55,6 +56,7 @@ TEST(ContactLaw, NoTensionWhenDry) {
   g.normal = {1.0, 0.0};
   g.gap = -1e-9;
   g.mass_eff = 1e-3;
+  g.mass_eff_root = std::sqrt(g.mass_eff);
   g.dt = 1e-6;
   g.velocity = {-10.0, 0.0};  // separating fast: the dashpot would pull
   ContactHistory h;

@@ -18,6 +18,7 @@ ContactGeometry at_gap(double gap, Vec velocity = {}) {
   g.radius_i = kR;
   g.radius_j = kR;
   g.mass_eff = 3.14e-3;
+  g.mass_eff_root = std::sqrt(g.mass_eff);
   g.velocity = velocity;
   g.dt = 1e-6;
   return g;

@@ -12,6 +12,7 @@ struct ContactGeometry {
   double radius_i = 0.0;  ///< R_i
   double radius_j = 0.0;  ///< R_j (0 for a wall)
   double mass_eff = 0.0;  ///< m_i m_j / (m_i + m_j); m_i for a wall
+  double mass_eff_root = 0.0;  ///< sqrt(mass_eff), for the dashpots (the engine has it cheaply)
   Vec velocity;           ///< velocity of i relative to j at the contact point
   double dt = 0.0;        ///< time step (for incremental springs)
 

@@ -32,9 +32,16 @@ void for_each_array(Particles& p, F&& f) {
   f(p.mass);
   f(p.inv_mass);
   f(p.inv_inertia);
+  f(p.sqrt_mass);
 }
 
 }  // namespace
+
+std::size_t Particles::memory_bytes() const {
+  std::size_t b = 0;
+  for_each_array(const_cast<Particles&>(*this), [&](auto& v) { b += v.capacity() * sizeof(v[0]); });
+  return b;
+}
 
 void Particles::compact(const std::vector<char>& keep) {
   for_each_array(*this, [&](auto& v) { compact_one(v, keep); });

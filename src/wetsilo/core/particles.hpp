@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -24,6 +25,7 @@ struct Particles {
   std::vector<double> mass;
   std::vector<double> inv_mass;
   std::vector<double> inv_inertia;
+  std::vector<double> sqrt_mass;  ///< sqrt(m), for the dashpots
 
   [[nodiscard]] std::size_t size() const { return id.size(); }
   [[nodiscard]] bool empty() const { return id.empty(); }
@@ -39,7 +41,10 @@ struct Particles {
     mass.push_back(m);
     inv_mass.push_back(1.0 / m);
     inv_inertia.push_back(1.0 / inertia);
+    sqrt_mass.push_back(std::sqrt(m));
   }
+  /// Bytes held by the arrays (capacity).
+  [[nodiscard]] std::size_t memory_bytes() const;
 
   /// Keeps the particles for which keep[i] is true, in their order.
   void compact(const std::vector<char>& keep);

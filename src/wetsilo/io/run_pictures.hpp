@@ -119,6 +119,29 @@ RunCurves curves_from_result(const SiloResult& result);
 /// Writes plots/pressure.png, plots/pressure_p1.png, plots/discharge.png.
 void write_run_plots(const RunCurves& curves, int width_px, int height_px, const std::filesystem::path& plots_dir);
 
+/// What `wetsilo render` may change; empty / 0: as the run drew it.
+struct RenderOverrides {
+  std::string snapshot_format;  ///< png | svg | pdf
+  int width_px = 0;             ///< snapshots and movie
+  std::string color_by;         ///< speed | radius | bridges | none
+  bool movie = true;            ///< redraw movie.mp4 / movie.gif when the run made them
+  bool plots = true;
+};
+
+struct RenderReport {
+  int snapshots = 0;
+  int movie_frames = 0;
+  int plots = 0;
+};
+
+/// Redraws the snapshots, the movie and the plots of the finished run in
+/// `run_dir` into `out_dir` (which may be run_dir) from frames/, timeseries.csv
+/// and summary.json, without simulating. With no overrides the pictures are
+/// byte-identical to the run's. Throws std::runtime_error naming the missing
+/// or malformed file.
+RenderReport render_run(const std::filesystem::path& run_dir, const std::filesystem::path& out_dir,
+                        const RenderOverrides& overrides = {});
+
 class RunPictures {
  public:
   /// Checks the options (throws std::runtime_error when a movie is asked for

@@ -7,6 +7,9 @@
 #include "wetsilo/core/constants.hpp"
 
 namespace wetsilo {
+namespace {
+constexpr double kInvSqrt2 = 0.70710678118654752440;
+}
 
 double contact_period(double mass_eff, double stiffness) { return kPi * std::sqrt(mass_eff / stiffness); }
 
@@ -157,8 +160,10 @@ void Simulation::compute_forces_with(const ModelSet<M>& models) {
     p_.torque[i] = 0.0;
   }
   const double dt = params_.dt;
-  const M& pm = models.particle;
-  const M& wm = models.wall;
+  // Local copies: the compiler then knows the stores below leave them alone
+  // and hoists their derived constants out of the loop.
+  const M pm = models.particle;
+  const M wm = models.wall;
   const double pair_reach = pm.reach();
   const double wall_reach = wm.reach();
   double max_ov = 0.0;
@@ -185,7 +190,9 @@ void Simulation::compute_forces_with(const ModelSet<M>& models) {
       geo.gap = d - sum_r;
       geo.radius_i = ri;
       geo.radius_j = p_.radius[j];
-      geo.mass_eff = p_.mass[i] * p_.mass[j] / (p_.mass[i] + p_.mass[j]);
+      const double mi = p_.mass[i], mj = p_.mass[j];
+      geo.mass_eff = mi * mj / (mi + mj);
+      geo.mass_eff_root = mi == mj ? kInvSqrt2 * p_.sqrt_mass[i] : std::sqrt(geo.mass_eff);
       geo.velocity = (p_.velocity[i] + cross(p_.angular_velocity[i], ri * geo.normal)) -
                      (p_.velocity[j] + cross(p_.angular_velocity[j], -p_.radius[j] * geo.normal));
       geo.dt = dt;
@@ -202,19 +209,22 @@ void Simulation::compute_forces_with(const ModelSet<M>& models) {
     for (std::uint32_t k = wall_list_.first[i]; k < wall_list_.first[i + 1]; ++k) {
       const Segment& w = walls_[wall_list_.partner[k]];
       ContactHistory& h = wall_list_.history[k];
-      const SegmentClosest c = closest_on_segment(w, xi);
-      if ((c.distance >= ri + wall_reach && h.flags == 0) || !std::isfinite(c.distance) || c.distance <= 0.0) {
+      const SegmentClosest2 c = closest_on_segment2(w, xi);
+      const double cut = ri + wall_reach;
+      if ((c.distance2 >= cut * cut && h.flags == 0) || !std::isfinite(c.distance2) || c.distance2 <= 0.0) {
         h.shear = {};
         wall_list_.normal_force[k] = 0.0;
         wall_list_.force[k] = {};
         continue;
       }
+      const double dist = std::sqrt(c.distance2);
       ContactGeometry geo;
-      geo.normal = (c.point - xi) / c.distance;
-      geo.gap = c.distance - ri;
+      geo.normal = (c.point - xi) / dist;
+      geo.gap = dist - ri;
       geo.radius_i = ri;
       geo.radius_j = 0.0;
       geo.mass_eff = p_.mass[i];
+      geo.mass_eff_root = p_.sqrt_mass[i];
       geo.velocity = p_.velocity[i] + cross(p_.angular_velocity[i], ri * geo.normal);
       geo.dt = dt;
       const ContactForce cf = wm.force(geo, h, ev);

@@ -26,6 +26,27 @@ struct SegmentClosest {
   double distance;  ///< distance from the query point; +inf when past an open end
 };
 
+/// The closest point and the squared distance (+inf past an open end).
+struct SegmentClosest2 {
+  Vec point;
+  double distance2;
+};
+
+inline SegmentClosest2 closest_on_segment2(const Segment& s, Vec p) {
+  const Vec ab = s.b - s.a;
+  const double len2 = norm2(ab);
+  double t = len2 > 0.0 ? dot(p - s.a, ab) / len2 : 0.0;
+  if (t <= 0.0) {
+    if (!s.cap_a && len2 > 0.0 && t < 0.0) return {s.a, std::numeric_limits<double>::infinity()};
+    t = 0.0;
+  } else if (t >= 1.0) {
+    if (!s.cap_b && t > 1.0) return {s.b, std::numeric_limits<double>::infinity()};
+    t = 1.0;
+  }
+  const Vec c = s.a + t * ab;
+  return {c, norm2(p - c)};
+}
+
 inline SegmentClosest closest_on_segment(const Segment& s, Vec p) {
   const Vec ab = s.b - s.a;
   const double len2 = norm2(ab);

@@ -26,7 +26,7 @@ struct LinearSpringDashpot {
 
   /// k_n u_n + c_n v_n: elastic plus viscous normal force (may be negative).
   [[nodiscard]] double normal_force(const ContactGeometry& g) const {
-    const double c_n = 2.0 * normal_damping * std::sqrt(g.mass_eff * normal_stiffness);
+    const double c_n = 2.0 * normal_damping * std::sqrt(normal_stiffness) * g.mass_eff_root;
     return normal_stiffness * g.overlap() + c_n * g.normal_speed();
   }
 
@@ -43,7 +43,7 @@ struct LinearSpringDashpot {
     const Vec vt = g.tangential_velocity();
     s -= (tangential_stiffness * g.dt) * vt;
     h.shear = s;
-    const double c_t = 2.0 * tangential_damping * std::sqrt(g.mass_eff * tangential_stiffness);
+    const double c_t = 2.0 * tangential_damping * std::sqrt(tangential_stiffness) * g.mass_eff_root;
     return s - c_t * vt;
   }
 

@@ -1,0 +1,343 @@
+// wetsilo study CONFIG [--out DIR] [--jobs N] [--set key=value ...]
+//
+// Runs every (condition, xi, trial) of a jamming study on threads, or over
+// MPI ranks when started by mpirun; appends each finished trial to
+// trials.csv; skips the trials a previous run of the same command finished;
+// writes jamming.csv, the P_J plots and report.md (SPEC 6).
+#include "cmd_study.hpp"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <sstream>
+#include <thread>
+
+#include <fmt/format.h>
+
+#include "commands.hpp"
+#include "wetsilo/io/atomic_file.hpp"
+#include "wetsilo/io/config_reader.hpp"
+#include "wetsilo/io/study_config.hpp"
+#include "wetsilo/io/study_report.hpp"
+#include "wetsilo/study/mpi_runner.hpp"
+#include "wetsilo/study/runner.hpp"
+#include "wetsilo/study/silo_trial.hpp"
+#include "wetsilo/study/trial_log.hpp"
+
+namespace wetsilo::app {
+
+namespace {
+
+constexpr int kExitInterrupted = 130;
+
+// Signal state: a handler may only touch lock-free atomics and write().
+std::atomic<bool> g_stop{false};
+std::atomic<int> g_signals{0};
+
+extern "C" void on_stop_signal(int /*sig*/) {
+  if (g_signals.fetch_add(1) == 0) {
+    g_stop.store(true);
+    static const char msg[] =
+        "\nwetsilo study: stopping: no new trials; waiting for the running ones to finish (signal again to "
+        "abandon them)\n";
+    (void)!::write(STDERR_FILENO, msg, sizeof msg - 1);
+  } else {
+    static const char msg[] =
+        "\nwetsilo study: abandoning the running trials; trials.csv holds every finished one: rerun the same "
+        "command to resume\n";
+    (void)!::write(STDERR_FILENO, msg, sizeof msg - 1);
+    ::_exit(kExitInterrupted);
+  }
+}
+
+class SignalGuard {
+ public:
+  SignalGuard() {
+    g_stop.store(false);
+    g_signals.store(0);
+    struct sigaction sa {};
+    sa.sa_handler = on_stop_signal;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = 0;
+    ::sigaction(SIGINT, &sa, &old_int_);
+    ::sigaction(SIGTERM, &sa, &old_term_);
+  }
+  ~SignalGuard() {
+    ::sigaction(SIGINT, &old_int_, nullptr);
+    ::sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  SignalGuard(const SignalGuard&) = delete;
+  SignalGuard& operator=(const SignalGuard&) = delete;
+
+ private:
+  struct sigaction old_int_ {};
+  struct sigaction old_term_ {};
+};
+
+/// Started by mpirun/mpiexec (Open MPI, MPICH/PMI, PMIx)?
+bool under_mpi() {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK"})
+    if (std::getenv(v) != nullptr) return true;
+  return false;
+}
+
+std::string shell_quote(const std::string& s) {
+  if (!s.empty() && s.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-+=./,:@%") ==
+                        std::string::npos)
+    return s;
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+std::string set_args(const std::vector<std::string>& set) {
+  std::string out;
+  for (const auto& s : set) out += " --set " + shell_quote(s);
+  return out;
+}
+
+std::string hms(double s) {
+  if (s < 0) return "--";
+  const auto t = static_cast<long long>(s + 0.5);
+  if (t >= 3600) return fmt::format("{}h{:02}m", t / 3600, (t / 60) % 60);
+  if (t >= 60) return fmt::format("{}m{:02}s", t / 60, t % 60);
+  return fmt::format("{}s", t);
+}
+
+/// What the trials of an output folder depend on besides their seeds: the
+/// base config and each condition's overrides (not the trial count or the xi
+/// grid, which a rerun may extend).
+std::string study_key(const StudyConfig& st) {
+  std::ostringstream os;
+  os << "# wetsilo study key: the base config and the conditions' overrides of the trials in this folder\n";
+  os << st.base << "\n";
+  for (const auto& c : st.conditions) os << "\n[condition." << c.name << "]\n" << c.set << "\n";
+  return os.str();
+}
+
+void print_bar(const StudyProgress& p, bool tty) {
+  const double frac = p.total ? static_cast<double>(p.done) / static_cast<double>(p.total) : 1.0;
+  if (tty) {
+    constexpr int width = 30;
+    const int fill = static_cast<int>(frac * width + 0.5);
+    fmt::print(stderr, "\r[{}{}] {}/{} trials  {} jammed  {} errors  {} elapsed  ETA {}   ", std::string(fill, '#'),
+               std::string(width - fill, '-'), p.done, p.total, p.jammed, p.errors, hms(p.elapsed_s), hms(p.eta_s));
+  } else {
+    fmt::print(stderr, "study: {}/{} trials done ({:.0f} %), {} jammed, {} errors, {} elapsed, ETA {}\n", p.done,
+               p.total, 100.0 * frac, p.jammed, p.errors, hms(p.elapsed_s), hms(p.eta_s));
+  }
+}
+
+}  // namespace
+
+CLI::App* add_study_command(CLI::App& app, StudyOptions& opt) {
+  CLI::App* c = app.add_subcommand(
+      "study", "jamming-probability study: N trials per (condition, xi), P_J with Wilson intervals, plots, report");
+  c->add_option("config", opt.config, "study config: a silo config plus [study] (e.g. examples/paper/study-quick.toml)")
+      ->required();
+  c->add_option("--out,-o", opt.out, "output folder (default: out/<config name>); rerun to resume");
+  c->add_option("--jobs,-j", opt.jobs, "trials run at once (default: hardware threads; under mpirun: one per rank)");
+  c->add_option("--set", opt.set, "override a config key, study.* included: --set study.trials=20 (repeatable)");
+  c->add_flag("--quiet,-q", opt.quiet, "no progress output");
+  return c;
+}
+
+std::string& run_trial_option() {
+  static std::string trial;
+  return trial;
+}
+
+toml::table study_trial_config(toml::table cfg, const std::string& source, const std::string& trial,
+                               std::string* what) {
+  const StudyConfig st = read_study_config(std::move(cfg), source);
+  ResolvedTrial r = resolve_trial(st, parse_trial_ref(trial));
+  if (what)
+    *what = fmt::format("trial {} of study '{}': condition {}, xi = {}, D = {} m, seed {}", trial, st.title,
+                        r.spec.condition_name, r.spec.xi,
+                        r.spec.xi * 2.0 * st.conditions[r.spec.condition].mean_radius, r.spec.seed);
+  return std::move(r.table);
+}
+
+int study_command(const StudyOptions& opt) {
+  // MPI first: every rank reads the same config and builds the same trials.
+  std::optional<MpiSession> mpi;
+  if (under_mpi()) {
+    if (!mpi_available()) {
+      fmt::print(stderr, "wetsilo study: started by mpirun, but wetsilo was built without MPI; run it with --jobs\n");
+      return kExitFailure;
+    }
+    int argc = 0;
+    char** argv = nullptr;
+    mpi.emplace(argc, argv);
+  }
+  const int rank = mpi ? mpi->rank() : 0;
+  const int ranks = mpi ? mpi->size() : 1;
+  const bool root = rank == 0;
+
+  StudyConfig st;
+  try {
+    toml::table cfg = parse_config_file(opt.config);
+    for (const auto& s : opt.set) apply_override(cfg, s);
+    st = read_study_config(std::move(cfg), opt.config);
+  } catch (const ConfigError& e) {
+    if (root) fmt::print(stderr, "wetsilo study: {}\n", e.what());
+    return kExitConfig;
+  }
+  const std::vector<TrialSpec> specs = make_trial_specs(st);
+  const TrialFn fn = make_silo_trial_fn(st);
+  const std::filesystem::path out = opt.out.empty()
+                                        ? std::filesystem::path("out") / std::filesystem::path(opt.config).stem()
+                                        : std::filesystem::path(opt.out);
+  const std::string command =
+      fmt::format("wetsilo study {}{} --out {}", shell_quote(opt.config), set_args(opt.set), shell_quote(out.string()));
+  const std::string rerun_prefix = fmt::format("wetsilo run {}{}", shell_quote(opt.config), set_args(opt.set));
+
+  // Rank 0 checks the folder; on a refusal it still takes part in one
+  // collective call (with no trials, so that every rank throws) to release
+  // the workers.
+  std::string refusal;
+  if (root) {
+    try {
+      ensure_writable_dir(out);
+      const std::string key = study_key(st);
+      const auto key_path = out / "study-key.toml";
+      if (std::filesystem::exists(out / "trials.csv") && std::filesystem::exists(key_path)) {
+        std::ifstream f(key_path);
+        std::stringstream ss;
+        ss << f.rdbuf();
+        if (ss.str() != key)
+          refusal = fmt::format(
+              "{} holds trials of a study with another base config or other conditions ({} differs); give another "
+              "--out, or delete the folder to start again",
+              out.string(), key_path.string());
+      }
+      if (refusal.empty()) {
+        write_file_atomic(key_path, key);
+        std::ostringstream os;
+        os << "# wetsilo study: the config as read, after --set; command: " << command << "\n"
+           << st.base << "\n\n# [study]: trials = " << st.trials << ", base seed " << st.base_seed << "\n";
+        write_file_atomic(out / "config.toml", os.str());
+      }
+    } catch (const std::exception& e) {
+      refusal = e.what();
+    }
+  }
+  if (!refusal.empty()) {
+    fmt::print(stderr, "wetsilo study: {}\n", refusal);
+    if (mpi && ranks > 1) {
+      try {
+        (void)run_trials_mpi({}, fn, out / "trials.csv");
+      } catch (const std::exception&) {
+      }
+    }
+    return kExitFailure;
+  }
+
+  const bool tty = ::isatty(STDERR_FILENO) != 0;
+  const std::size_t jobs = opt.jobs == 0 ? std::max(1U, std::thread::hardware_concurrency()) : opt.jobs;
+  const std::size_t workers = mpi && ranks > 1 ? static_cast<std::size_t>(ranks - 1) : jobs;
+  if (root && !opt.quiet)
+    fmt::print(stderr, "wetsilo study '{}': {} conditions x xi x {} trials = {} trials on {} {}; results in {}\n",
+               st.title, st.conditions.size(), st.trials, specs.size(), workers,
+               mpi && ranks > 1 ? "MPI worker ranks" : "threads", out.string());
+
+  std::optional<TrialDetailsLog> details;
+  if (root) details.emplace(out / "trial_details.csv");
+  auto last_line = std::chrono::steady_clock::now();
+  std::size_t last_done = 0;
+  const auto start = std::chrono::steady_clock::now();
+
+  wetsilo::RunOptions ro;
+  ro.jobs = jobs;
+  ro.stop = &g_stop;
+  ro.progress = [&](const StudyProgress& p) {
+    if (p.last) {
+      if (auto d = decode_details(p.last->result.message)) details->append(p.last->spec, *d);
+      if (p.last->result.outcome == trial_outcome::error)
+        fmt::print(stderr, "{}wetsilo study: trial {} failed: {}\n  re-run it alone: {} --trial {}\n", tty ? "\n" : "",
+                   format_trial_ref(p.last->spec.condition_name, p.last->spec.xi_index, p.last->spec.trial),
+                   p.last->result.message, rerun_prefix,
+                   format_trial_ref(p.last->spec.condition_name, p.last->spec.xi_index, p.last->spec.trial));
+    }
+    if (opt.quiet) return;
+    const auto now = std::chrono::steady_clock::now();
+    const bool due = tty || p.done == p.total || now - last_line >= std::chrono::seconds(30) ||
+                     (p.done - last_done) * 10 >= p.total;
+    if (!due) return;
+    last_line = now;
+    last_done = p.done;
+    print_bar(p, tty);
+  };
+
+  StudyRun run;
+  {
+    const SignalGuard signals;
+    try {
+      if (mpi)
+        run = run_trials_mpi(specs, fn, out / "trials.csv", ro);
+      else {
+        TrialLog log(out / "trials.csv");
+        for (const auto& d : log.dropped()) fmt::print(stderr, "wetsilo study: trials.csv: dropped {} (redone)\n", d);
+        run = run_trials(specs, fn, log, ro);
+      }
+    } catch (const std::exception& e) {
+      if (tty && !opt.quiet) fmt::print(stderr, "\n");
+      fmt::print(stderr, "wetsilo study: {}error: {}\n", root ? "" : fmt::format("rank {}: ", rank), e.what());
+      return kExitFailure;
+    }
+  }
+  if (!root) return kExitOk;
+  if (tty && !opt.quiet) fmt::print(stderr, "\n");
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  StudyReportInput in;
+  in.study = &st;
+  in.records = run.records;
+  for (const auto& r : run.records)
+    if (auto d = details->find(r.spec)) in.details[key_of(r.spec)] = *d;
+  in.total_trials = specs.size();
+  in.command = command;
+  in.rerun_prefix = rerun_prefix;
+  in.wall_s = wall;
+  in.ran = run.ran;
+  in.workers = workers;
+  try {
+    details->rewrite(specs);
+    write_study_outputs(out, in);
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "wetsilo study: error writing the results: {}\n", e.what());
+    return kExitFailure;
+  }
+
+  std::size_t errors = 0;
+  for (const auto& r : run.records)
+    if (r.result.outcome == trial_outcome::error) ++errors;
+  fmt::print("{} trials ({} resumed, {} run now in {:.0f} s{}), {} errors; results in {}\n", run.records.size(),
+             run.resumed, run.ran, wall, run.ran ? fmt::format(", {:.0f} trials/hour", 3600.0 * static_cast<double>(run.ran) / wall) : "",
+             errors, out.string());
+  for (const auto& row : jamming_table(run.records))
+    fmt::print("  {:<20} xi = {:<6} N = {:<4} N_J = {:<4} P_J = {:.3f} [{:.3f}, {:.3f}]\n", row.condition_name, row.xi,
+               row.n_trials, row.n_jammed, row.p_jam, row.wilson_lo, row.wilson_hi);
+  fmt::print("re-run one trial alone: {} --trial CONDITION/XI_INDEX/TRIAL\n", rerun_prefix);
+  if (run.stopped) {
+    fmt::print(stderr,
+               "wetsilo study: interrupted: {} of {} trials done and saved in {}; resume with:\n  {}\n",
+               run.records.size(), specs.size(), (out / "trials.csv").string(), command);
+    return kExitInterrupted;
+  }
+  if (errors > 0) {
+    fmt::print(stderr, "wetsilo study: {} trials failed (outcome error, left out of N); see the messages above\n",
+               errors);
+    return kExitSimulation;
+  }
+  return kExitOk;
+}
+
+}  // namespace wetsilo::app

@@ -1,0 +1,334 @@
+#include "wetsilo/io/study_config.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <utility>
+
+#include <fmt/format.h>
+
+#include "wetsilo/io/config_reader.hpp"
+#include "wetsilo/io/silo_config.hpp"
+
+namespace wetsilo {
+namespace {
+
+std::vector<std::string> split_dots(std::string_view key) {
+  std::vector<std::string> parts;
+  std::size_t start = 0;
+  for (;;) {
+    const std::size_t dot = key.find('.', start);
+    parts.emplace_back(key.substr(start, dot == std::string_view::npos ? std::string_view::npos : dot - start));
+    if (dot == std::string_view::npos) break;
+    start = dot + 1;
+  }
+  return parts;
+}
+
+/// root[a][b][c] = value for key "a.b.c", creating tables on the way.
+void set_path(toml::table& root, std::string_view key, const toml::node& value, std::string_view where) {
+  const auto parts = split_dots(key);
+  toml::table* t = &root;
+  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
+    toml::node* n = t->get(parts[i]);
+    if (!n) n = t->insert(parts[i], toml::table{}).first->second.as_table();
+    if (!n->is_table())
+      throw ConfigError(fmt::format("config error: {}: cannot set '{}': '{}' is a value, not a table", where, key,
+                                    parts[i]));
+    t = n->as_table();
+  }
+  value.visit([&](const auto& v) { t->insert_or_assign(parts.back(), v); });
+}
+
+const toml::node* get_path(const toml::table& root, std::string_view key) {
+  const toml::node* n = &root;
+  for (const auto& part : split_dots(key)) {
+    const toml::table* t = n->as_table();
+    if (!t) return nullptr;
+    n = t->get(part);
+    if (!n) return nullptr;
+  }
+  return n;
+}
+
+/// `set` tables may nest or use quoted dotted keys; both flatten to "a.b.c".
+void flatten(const toml::table& t, const std::string& prefix, toml::table& out, std::string_view where) {
+  for (const auto& [k, v] : t) {
+    const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+    if (const toml::table* sub = v.as_table()) {
+      flatten(*sub, key, out, where);
+      continue;
+    }
+    if (key == "seed")
+      throw ConfigError(fmt::format(
+          "config error: {}: set.seed: a condition cannot set the seed: each trial's seed is derived from the "
+          "top-level seed, the condition name, xi and the trial index",
+          where));
+    if (key == "silo.outlet_width")
+      throw ConfigError(fmt::format("config error: {}: set.silo.outlet_width: a study sets the outlet from xi "
+                                    "(D = xi x 2 R_ave); give study.xi instead",
+                                    where));
+    if (key.rfind("study.", 0) == 0 || key == "study")
+      throw ConfigError(fmt::format("config error: {}: set.{}: a condition cannot change the study", where, key));
+    if (out.contains(key))
+      throw ConfigError(fmt::format("config error: {}: '{}' is set twice", where, key));
+    out.insert(key, v);
+  }
+}
+
+void check_name(const std::string& name, std::string_view where) {
+  const bool bad = name.empty() || name.find_first_of(",\"\r\n/ ") != std::string::npos;
+  if (bad)
+    throw ConfigError(fmt::format("config error: {}: name = \"{}\": expected a non-empty name without spaces, "
+                                  "commas, quotes or '/' (it is a CSV field and part of CONDITION/XI_INDEX/TRIAL)",
+                                  where, name));
+}
+
+std::string table_name(const toml::table& t) {
+  if (const auto* n = t.get("name"); n && n->is_string()) return **n->as_string();
+  return {};
+}
+
+/// name, set, and (conditions only) xi.
+struct RawCondition {
+  std::string name;
+  toml::table set;
+  std::optional<toml::array> xi;
+};
+
+RawCondition read_raw(const toml::node& node, const std::string& where, bool allow_xi) {
+  const toml::table* t = node.as_table();
+  if (!t) throw ConfigError(fmt::format("config error: {}: expected a table with name and set", where));
+  RawCondition c;
+  const std::string here = table_name(*t).empty() ? where : fmt::format("{} (\"{}\")", where, table_name(*t));
+  for (const auto& [k, v] : *t) {
+    const std::string key(k.str());
+    if (key == "name") {
+      if (!v.is_string())
+        throw ConfigError(fmt::format("config error: {}.name = {}: expected a string", where, node_text(v)));
+      c.name = **v.as_string();
+    } else if (key == "set") {
+      if (!v.is_table())
+        throw ConfigError(fmt::format("config error: {}.set = {}: expected a table of key = value overrides, "
+                                      "e.g. set = {{ \"contact.model\" = \"bond\" }}",
+                                      here, node_text(v)));
+      flatten(*v.as_table(), "", c.set, here);
+    } else if (key == "xi" && allow_xi) {
+      if (!v.is_array())
+        throw ConfigError(fmt::format("config error: {}.xi = {}: expected an array of numbers", here, node_text(v)));
+      c.xi = *v.as_array();
+    } else {
+      throw ConfigError(fmt::format("config error: {}: unknown key '{}' = {} (expected name, set{})", here, key,
+                                    node_text(v), allow_xi ? ", xi" : ""));
+    }
+  }
+  if (c.name.empty()) throw ConfigError(fmt::format("config error: {}: name is missing", where));
+  check_name(c.name, here);
+  return c;
+}
+
+std::vector<double> read_xi_list(const toml::array& a, const std::string& key) {
+  std::vector<double> xi;
+  for (const auto& e : a) {
+    std::optional<double> v;
+    if (auto d = e.value_exact<double>())
+      v = *d;
+    else if (auto i = e.value_exact<std::int64_t>())
+      v = static_cast<double>(*i);
+    if (!v || !(*v > 0.0) || !std::isfinite(*v))
+      throw ConfigError(fmt::format("config error: {} = {}: expected positive numbers; {} is not", key,
+                                    node_text(toml::array(a)), node_text(e)));
+    xi.push_back(*v);
+  }
+  if (xi.empty())
+    throw ConfigError(
+        fmt::format("config error: {} = []: expected at least one xi = D / (2 R_ave), e.g. [3.0, 4.0, 5.0]", key));
+  for (std::size_t i = 0; i < xi.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (std::fabs(xi[i] - xi[j]) < 1e-9)
+        throw ConfigError(fmt::format("config error: {}: xi = {} is listed twice", key, xi[i]));
+  return xi;
+}
+
+double radius_of(const toml::table& t, std::string_view key, double def) {
+  const toml::node* n = get_path(t, key);
+  if (!n) return def;
+  if (auto v = n->value<double>()) return *v;
+  return def;  // read_silo_spec reports the wrong type
+}
+
+}  // namespace
+
+StudyConfig read_study_config(toml::table root, std::string source) {
+  StudyConfig st;
+  st.source = std::move(source);
+  toml::node* study_node = root.get("study");
+  if (!study_node || !study_node->is_table())
+    throw ConfigError(fmt::format("config error: {} has no [study] table: a study config is a silo config plus a "
+                                  "[study] table with xi, trials and conditions (see examples/paper/study-quick.toml)",
+                                  st.source));
+  toml::table study = *study_node->as_table();
+  root.erase("study");
+  st.base = std::move(root);
+
+  std::vector<RawCondition> raw;
+  if (const toml::node* n = study.get("conditions")) {
+    const toml::array* a = n->as_array();
+    if (!a) throw ConfigError("config error: study.conditions: expected an array of tables ([[study.conditions]])");
+    for (std::size_t i = 0; i < a->size(); ++i)
+      raw.push_back(read_raw(*a->get(i), fmt::format("study.conditions[{}]", i), true));
+  }
+  if (const toml::node* n = study.get("axes")) {
+    const toml::array* a = n->as_array();
+    if (!a) throw ConfigError("config error: study.axes: expected an array of tables ([[study.axes]])");
+    std::vector<RawCondition> grid{RawCondition{}};
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      const std::string where = fmt::format("study.axes[{}]", i);
+      const toml::table* axis = a->get(i)->as_table();
+      if (!axis) throw ConfigError(fmt::format("config error: {}: expected a table with name and levels", where));
+      for (const auto& [k, v] : *axis)
+        if (k.str() != "name" && k.str() != "levels")
+          throw ConfigError(
+              fmt::format("config error: {}: unknown key '{}' = {} (expected name, levels)", where, k.str(), node_text(v)));
+      const toml::node* lv = axis->get("levels");
+      if (!lv || !lv->is_array() || lv->as_array()->empty())
+        throw ConfigError(
+            fmt::format("config error: {}.levels: expected at least one level ([[study.axes.levels]] name, set)", where));
+      std::vector<RawCondition> next;
+      for (const auto& partial : grid) {
+        const toml::array& levels = *lv->as_array();
+        for (std::size_t j = 0; j < levels.size(); ++j) {
+          RawCondition level = read_raw(*levels.get(j), fmt::format("{}.levels[{}]", where, j), false);
+          RawCondition c = partial;
+          c.name = c.name.empty() ? level.name : c.name + "-" + level.name;
+          for (const auto& [k, v] : level.set) {
+            if (c.set.contains(k.str()))
+              throw ConfigError(fmt::format("config error: {}: level \"{}\" sets '{}', which an earlier axis sets too",
+                                            where, level.name, k.str()));
+            c.set.insert(k, v);
+          }
+          next.push_back(std::move(c));
+        }
+      }
+      grid = std::move(next);
+    }
+    if (!a->empty())
+      for (auto& c : grid) raw.push_back(std::move(c));
+  }
+  study.erase("conditions");
+  study.erase("axes");
+
+  ConfigReader r(toml::table{{"study", std::move(study)}});
+  st.trials = static_cast<std::size_t>(r.get_int("study.trials", 100, Range::closed(1, 1e7)));
+  std::optional<std::vector<double>> grid_xi;
+  if (r.has("study.xi")) {
+    grid_xi = r.get_double_list("study.xi", std::nullopt, Range::positive(), "D / 2 R_ave");
+    toml::array a;
+    for (double x : *grid_xi) a.push_back(x);
+    grid_xi = read_xi_list(a, "study.xi");
+  }
+  st.title = r.get_string("study.title", std::filesystem::path(st.source).stem().string(), "plot and report title");
+  st.notes = r.get_string("study.notes", "", "text copied into report.md");
+  r.finish();
+
+  if (raw.empty())
+    throw ConfigError("config error: study: no conditions: give [[study.conditions]] (name, set) or [[study.axes]]");
+  std::map<std::string, std::size_t> seen;
+  for (std::size_t i = 0; i < raw.size(); ++i) {
+    if (!seen.emplace(raw[i].name, i).second)
+      throw ConfigError(fmt::format("config error: study: two conditions are named \"{}\"", raw[i].name));
+    StudyCondition c;
+    c.name = raw[i].name;
+    c.set = std::move(raw[i].set);
+    if (raw[i].xi)
+      c.xi = read_xi_list(*raw[i].xi, fmt::format("study.conditions[\"{}\"].xi", c.name));
+    else if (grid_xi)
+      c.xi = *grid_xi;
+    else
+      throw ConfigError(fmt::format("config error: study.xi is missing: expected the list of xi = D / (2 R_ave) for "
+                                    "condition \"{}\", e.g. xi = [3.0, 4.0, 5.0]",
+                                    c.name));
+    toml::table t = st.base;
+    for (const auto& [k, v] : c.set) set_path(t, k.str(), v, fmt::format("condition \"{}\"", c.name));
+    const double rmin = radius_of(t, "sample.radius_min", 1e-3);
+    c.mean_radius = 0.5 * (rmin + radius_of(t, "sample.radius_max", rmin));
+    st.conditions.push_back(std::move(c));
+  }
+
+  // Every condition at every xi through the silo's own validation.
+  bool first = true;
+  for (std::size_t i = 0; i < st.conditions.size(); ++i) {
+    auto& c = st.conditions[i];
+    for (const double xi : c.xi) {
+      SiloSpec spec;
+      try {
+        toml::table t = trial_table(st, i, xi, 0);
+        t.erase("pictures");  // for `wetsilo run --trial`; a study draws none
+        t.erase("seed");      // validate the base seed itself
+        if (const toml::node* s = st.base.get("seed")) set_path(t, "seed", *s, "study");
+        ConfigReader cr(std::move(t));
+        spec = read_silo_spec(cr);
+        cr.finish();
+      } catch (const ConfigError& e) {
+        throw ConfigError(fmt::format("condition \"{}\" at xi = {}: {}", c.name, xi, e.what()));
+      }
+      if (spec.sample.source == "file")
+        throw ConfigError(fmt::format("config error: condition \"{}\": sample.source = \"file\": a study needs a fresh "
+                                      "random sample for every trial (sample.source = \"random\")",
+                                      c.name));
+      if (first) st.base_seed = spec.seed;
+      first = false;
+      if (xi == c.xi.front()) c.spec = spec;
+    }
+  }
+  return st;
+}
+
+toml::table trial_table(const StudyConfig& study, std::size_t condition, double xi, std::uint64_t seed) {
+  const StudyCondition& c = study.conditions.at(condition);
+  toml::table t = study.base;
+  for (const auto& [k, v] : c.set) set_path(t, k.str(), v, fmt::format("condition \"{}\"", c.name));
+  set_path(t, "silo.outlet_width", toml::value<double>(xi * 2.0 * c.mean_radius), "study");
+  const auto s = static_cast<std::int64_t>(seed & static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()));
+  t.insert_or_assign("seed", s);
+  return t;
+}
+
+SiloSpec trial_silo_spec(const StudyConfig& study, std::size_t condition, double xi, std::uint64_t seed) {
+  toml::table t = trial_table(study, condition, xi, seed);
+  t.erase("pictures");
+  ConfigReader r(std::move(t));
+  SiloSpec spec = read_silo_spec(r);
+  r.finish();
+  return spec;
+}
+
+std::string format_trial_ref(std::string_view condition, std::size_t xi_index, std::size_t trial) {
+  return fmt::format("{}/{}/{}", condition, xi_index, trial);
+}
+
+TrialRef parse_trial_ref(std::string_view text) {
+  const auto bad = [&]() -> ConfigError {
+    return ConfigError(fmt::format("--trial {}: expected CONDITION/XI_INDEX/TRIAL, e.g. mono-dry/2/17 (the xi index "
+                                   "counts from 0 in the condition's xi list, the trial from 0)",
+                                   text));
+  };
+  const std::size_t a = text.rfind('/');
+  if (a == std::string_view::npos || a == 0) throw bad();
+  const std::size_t b = text.rfind('/', a - 1);
+  if (b == std::string_view::npos || b == 0) throw bad();
+  TrialRef ref;
+  ref.condition = std::string(text.substr(0, b));
+  const auto num = [&](std::string_view s, std::size_t& out) {
+    const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), out);
+    if (s.empty() || ec != std::errc{} || p != s.data() + s.size()) throw bad();
+  };
+  num(text.substr(b + 1, a - b - 1), ref.xi_index);
+  num(text.substr(a + 1), ref.trial);
+  return ref;
+}
+
+}  // namespace wetsilo

@@ -1,0 +1,86 @@
+// A jamming-probability study's config (SPEC 6; paper 3.2, Figs. 7-8).
+//
+// A study config is a silo config (the base: every key `wetsilo run` takes)
+// plus a [study] table naming the conditions and the xi grid:
+//
+//   [study]
+//   trials = 100                 # N_trials per (condition, xi); default 100
+//   xi = [3.0, 4.0, 5.0, 6.0]    # xi = D / (2 R_ave)
+//   title = "..."                # optional: plot and report title
+//   notes = "..."                # optional: copied into report.md
+//
+//   [[study.conditions]]         # explicit conditions ...
+//   name = "mono-dry"
+//   set = { "contact.model" = "dry" }
+//   xi = [...]                   # optional: this condition's own grid
+//
+//   [[study.axes]]               # ... and/or a grid: one condition per
+//   name = "size"                # combination of one level of each axis,
+//   [[study.axes.levels]]        # named "mono-dry", its `set`s merged in
+//   name = "mono"                # axis order (two levels setting the same
+//   set = { "sample.radius_max" = 0.001 }   # key is an error)
+//
+// `set` holds key overrides in the silo config's own keys (quoted dotted
+// keys, or nested tables). A condition may not set `seed` (each trial's seed
+// is derived from the base `seed`, the condition name, xi and the trial
+// index) or `silo.outlet_width` (it is xi x 2 R_ave). R_ave is the mean of
+// the condition's radius range, (radius_min + radius_max) / 2: for the
+// paper's polydisperse sample, 1.025 mm, not its stated 1.00 mm (SPEC 4).
+//
+// A trial's config is: the file, then the command line's --set overrides,
+// then the condition's `set`, then silo.outlet_width and seed. Every
+// condition is checked at every xi through read_silo_spec before anything
+// runs, so a bad condition stops the study with the key's own message.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <toml++/toml.h>
+
+#include "wetsilo/silo/spec.hpp"
+
+namespace wetsilo {
+
+struct StudyCondition {
+  std::string name;
+  toml::table set;          ///< flattened overrides: dotted key -> value
+  std::vector<double> xi;   ///< this condition's grid
+  double mean_radius = 0.0; ///< R_ave = (radius_min + radius_max) / 2 (m)
+  SiloSpec spec;            ///< resolved at xi[0] (seed = base seed), for reports
+};
+
+struct StudyConfig {
+  std::string source;  ///< the config file, for messages and the re-run command
+  toml::table base;    ///< the file after --set, without [study]
+  std::vector<StudyCondition> conditions;
+  std::size_t trials = 100;
+  std::uint64_t base_seed = 1;
+  std::string title;  ///< study.title, default the file's stem
+  std::string notes;  ///< study.notes, copied into report.md (e.g. what a quick study relaxes)
+};
+
+/// Reads and validates a study from a parsed config (after --set). Throws
+/// ConfigError naming the condition, the key and the value.
+StudyConfig read_study_config(toml::table root, std::string source);
+
+/// The complete silo config of one trial (no [study] table).
+toml::table trial_table(const StudyConfig& study, std::size_t condition, double xi, std::uint64_t seed);
+
+/// The validated spec of one trial.
+SiloSpec trial_silo_spec(const StudyConfig& study, std::size_t condition, double xi, std::uint64_t seed);
+
+/// `CONDITION/XI_INDEX/TRIAL`, as `wetsilo run CONFIG --trial` takes it.
+struct TrialRef {
+  std::string condition;
+  std::size_t xi_index = 0;
+  std::size_t trial = 0;
+};
+std::string format_trial_ref(std::string_view condition, std::size_t xi_index, std::size_t trial);
+/// Throws ConfigError for text that is not CONDITION/XI_INDEX/TRIAL.
+TrialRef parse_trial_ref(std::string_view text);
+
+}  // namespace wetsilo

@@ -1,0 +1,393 @@
+#include "wetsilo/io/study_report.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <optional>
+#include <set>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "wetsilo/contact/models.hpp"
+#include "wetsilo/io/config_reader.hpp"
+#include "wetsilo/io/plot.hpp"
+#include "wetsilo/study/seeds.hpp"
+
+namespace wetsilo {
+
+double normal_cdf(double z) { return 0.5 * std::erfc(-z / std::sqrt(2.0)); }
+
+ProportionComparison compare_jamming(const std::vector<JammingRow>& a, const std::vector<JammingRow>& b) {
+  ProportionComparison c;
+  double num = 0.0;
+  double var = 0.0;
+  for (const auto& ra : a) {
+    const auto it = std::find_if(b.begin(), b.end(),
+                                 [&](const JammingRow& rb) { return quantize_xi(rb.xi) == quantize_xi(ra.xi); });
+    if (it == b.end() || ra.n_trials == 0 || it->n_trials == 0) continue;
+    const JammingRow& rb = *it;
+    ++c.strata;
+    c.n_a += ra.n_trials;
+    c.n_b += rb.n_trials;
+    c.j_a += ra.n_jammed;
+    c.j_b += rb.n_jammed;
+    if (rb.wilson_lo > ra.wilson_hi) ++c.separated_up;
+    if (rb.wilson_hi < ra.wilson_lo) ++c.separated_down;
+    // 2x2 table of this xi: rows b / a, columns jammed / not.
+    const double nb = static_cast<double>(rb.n_trials);
+    const double na = static_cast<double>(ra.n_trials);
+    const double m1 = static_cast<double>(ra.n_jammed + rb.n_jammed);
+    const double t = na + nb;
+    num += static_cast<double>(rb.n_jammed) - nb * m1 / t;
+    if (t > 1.0) var += na * nb * m1 * (t - m1) / (t * t * (t - 1.0));
+  }
+  c.pooled_a = c.n_a ? static_cast<double>(c.j_a) / static_cast<double>(c.n_a) : 0.0;
+  c.pooled_b = c.n_b ? static_cast<double>(c.j_b) / static_cast<double>(c.n_b) : 0.0;
+  if (var > 0.0) {
+    c.z = num / std::sqrt(var);
+    c.p_greater = 1.0 - normal_cdf(c.z);
+    c.p_two_sided = std::min(1.0, 2.0 * (1.0 - normal_cdf(std::fabs(c.z))));
+  } else {
+    c.z = 0.0;  // no jams or no passes anywhere: nothing to tell apart
+    c.p_greater = 1.0;
+    c.p_two_sided = 1.0;
+  }
+  return c;
+}
+
+namespace {
+
+struct ConditionInfo {
+  std::size_t index = 0;
+  std::string name;
+  bool mono = true;
+  bool wet = false;
+  std::string model;
+  double fcmax = 0.0;
+  std::string size_key;   ///< radius range
+  std::string model_key;  ///< the condition's overrides other than the radii
+  std::vector<JammingRow> rows;
+  std::vector<const TrialDetails*> details;
+  double realised_mean_radius = 0.0;  ///< mean over trials (0 if no details)
+};
+
+std::string fmt_p(double p) { return p < 1e-4 ? "< 1e-4" : fmt::format("{:.2g}", p); }
+
+std::string verdict_greater(const ProportionComparison& c) {
+  if (c.strata == 0) return "**not tested** (no shared xi with trials)";
+  if (c.p_greater < 0.05) return fmt::format("**supported** at 95 % (CMH z = {:.2f}, one-sided p = {})", c.z, fmt_p(c.p_greater));
+  if (c.z < 0 && c.p_two_sided < 0.05)
+    return fmt::format("**contradicted**: significantly the other way (CMH z = {:.2f}, two-sided p = {})", c.z,
+                       fmt_p(c.p_two_sided));
+  return fmt::format("**not shown** at 95 % (CMH z = {:.2f}, one-sided p = {})", c.z, fmt_p(c.p_greater));
+}
+
+std::string comparison_numbers(const ProportionComparison& c, const std::string& a, const std::string& b) {
+  return fmt::format(
+      "pooled over {} xi: P_J({}) = {}/{} = {:.3f}, P_J({}) = {}/{} = {:.3f} (difference {:+.3f}); Wilson intervals "
+      "separate at {} xi in this direction, {} the other way",
+      c.strata, b, c.j_b, c.n_b, c.pooled_b, a, c.j_a, c.n_a, c.pooled_a, c.pooled_b - c.pooled_a, c.separated_up,
+      c.separated_down);
+}
+
+struct MeanSd {
+  std::size_t n = 0;
+  double mean = 0.0;
+  double var = 0.0;  ///< sample variance
+};
+MeanSd mean_sd(const std::vector<double>& v) {
+  MeanSd m;
+  m.n = v.size();
+  if (v.empty()) return m;
+  for (double x : v) m.mean += x;
+  m.mean /= static_cast<double>(v.size());
+  if (v.size() > 1) {
+    for (double x : v) m.var += (x - m.mean) * (x - m.mean);
+    m.var /= static_cast<double>(v.size() - 1);
+  }
+  return m;
+}
+
+std::vector<io::ErrorBarSeries> plot_series(const std::vector<ConditionInfo>& conds, const std::vector<std::size_t>& which) {
+  std::vector<io::ErrorBarSeries> out;
+  for (std::size_t k = 0; k < which.size(); ++k) {
+    const ConditionInfo& c = conds[which[k]];
+    io::ErrorBarSeries s;
+    s.label = c.name;
+    s.color = io::series_color(which[k]);
+    for (const auto& r : c.rows)
+      if (r.n_trials > 0) s.points.push_back({r.xi, r.p_jam, r.wilson_lo, r.wilson_hi});
+    if (!s.points.empty()) out.push_back(std::move(s));
+  }
+  return out;
+}
+
+void write_plot(const std::filesystem::path& path, const std::string& title, const std::vector<io::ErrorBarSeries>& s) {
+  double lo = 1e300, hi = -1e300;
+  for (const auto& se : s)
+    for (const auto& p : se.points) {
+      lo = std::min(lo, p.x);
+      hi = std::max(hi, p.x);
+    }
+  io::ErrorBarOptions o;
+  o.plot.title = title;
+  o.plot.x_label = "xi = D / 2R_ave";
+  o.plot.y_label = "jamming probability P_J (95 % Wilson interval)";
+  o.plot.y_min = 0.0;
+  o.plot.y_max = 1.05;
+  const double span = hi > lo ? hi - lo : 1.0;
+  o.plot.x_min = lo - 0.08 * span;
+  o.plot.x_max = hi + 0.08 * span;
+  o.dodge = s.size() > 1 ? 0.012 * span : 0.0;
+  io::plot_points_with_error_bars(s, o, path);
+}
+
+}  // namespace
+
+std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::path& dir, const StudyReportInput& in) {
+  const StudyConfig& st = *in.study;
+  std::vector<std::filesystem::path> written;
+  const std::vector<JammingRow> table = jamming_table(in.records);
+  write_jamming_csv(dir / "jamming.csv", table);
+  written.push_back(dir / "jamming.csv");
+
+  // What each condition is, from its resolved spec and its overrides.
+  std::vector<ConditionInfo> conds;
+  for (std::size_t i = 0; i < st.conditions.size(); ++i) {
+    const auto& c = st.conditions[i];
+    ConditionInfo info;
+    info.index = i;
+    info.name = c.name;
+    info.mono = c.spec.sample.radius_max == c.spec.sample.radius_min;
+    info.model = c.spec.contact.model;
+    info.wet = is_wet_model(info.model);
+    info.fcmax = c.spec.contact.max_bridge_force;
+    info.size_key = fmt::format("{}-{}", c.spec.sample.radius_min, c.spec.sample.radius_max);
+    for (const auto& [k, v] : c.set)
+      if (k.str() != "sample.radius_min" && k.str() != "sample.radius_max")
+        info.model_key += fmt::format("{}={};", k.str(), node_text(v));
+    for (const auto& r : table)
+      if (r.condition == i) info.rows.push_back(r);
+    double sum = 0.0;
+    for (const auto& rec : in.records) {
+      if (rec.spec.condition != i) continue;
+      const auto it = in.details.find(key_of(rec.spec));
+      if (it == in.details.end()) continue;
+      info.details.push_back(&it->second);
+      sum += it->second.mean_radius;
+    }
+    if (!info.details.empty()) info.realised_mean_radius = sum / static_cast<double>(info.details.size());
+    conds.push_back(std::move(info));
+  }
+
+  // Plots: the whole study, and per size distribution when it has both.
+  std::vector<std::size_t> all(conds.size()), mono, poly;
+  for (std::size_t i = 0; i < conds.size(); ++i) {
+    all[i] = i;
+    (conds[i].mono ? mono : poly).push_back(i);
+  }
+  const auto plot = [&](const std::string& file, const std::string& title, const std::vector<std::size_t>& which) {
+    const auto s = plot_series(conds, which);
+    if (s.empty()) return;
+    write_plot(dir / file, title, s);
+    written.push_back(dir / file);
+  };
+  plot("jamming.png", st.title, all);
+  if (!mono.empty() && !poly.empty()) {
+    plot("jamming-mono.png", st.title + ": monodisperse", mono);
+    plot("jamming-poly.png", st.title + ": polydisperse", poly);
+  }
+
+  // report.md
+  std::ostringstream md;
+  const std::size_t done = in.records.size();
+  std::size_t errors = 0;
+  double trial_wall = 0.0;
+  for (const auto& r : in.records) {
+    if (r.result.outcome == trial_outcome::error) ++errors;
+    trial_wall += r.result.wall_s;
+  }
+  md << fmt::format("# Jamming study: {}\n\n", st.title);
+  if (done < in.total_trials)
+    md << fmt::format("**Incomplete: {} of {} trials.** Resume with `{}`.\n\n", done, in.total_trials, in.command);
+  md << fmt::format("- config: `{}`; command: `{}`\n", st.source, in.command);
+  md << fmt::format("- {} conditions, {} trials per (condition, xi), {} trials in all; {} done ({} failed with an error "
+                    "and are left out of N)\n",
+                    st.conditions.size(), st.trials, in.total_trials, done, errors);
+  if (in.ran > 0 && in.wall_s > 0)
+    md << fmt::format("- this run: {} trials in {:.0f} s wall on {} workers = {:.0f} trials/hour (mean {:.1f} s of "
+                      "wall time per trial)\n",
+                      in.ran, in.wall_s, in.workers, 3600.0 * static_cast<double>(in.ran) / in.wall_s,
+                      done ? trial_wall / static_cast<double>(done) : 0.0);
+  md << fmt::format("- base seed {}; each trial's seed is derived from (base seed, condition name, xi, trial)\n",
+                    st.base_seed);
+  if (!st.notes.empty()) md << "\n" << st.notes << "\n";
+
+  md << "\n## Conditions\n\n"
+        "xi = D / (2 R_ave) with R_ave = (radius_min + radius_max) / 2 of the condition's radius range (for the "
+        "paper's [0.80, 1.25] mm sample 1.025 mm, not the paper's stated 1.00 mm: SPEC 4); the realised mean is the "
+        "mean radius of the generated samples, averaged over the trials.\n\n"
+        "| condition | radii (mm) | R_ave (mm) | realised mean (mm) | model | F_cmax (N) | particles | xi |\n"
+        "|---|---|---|---|---|---|---|---|\n";
+  for (std::size_t i = 0; i < conds.size(); ++i) {
+    const auto& c = st.conditions[i];
+    std::string xis;
+    for (double x : c.xi) xis += (xis.empty() ? "" : ", ") + fmt::format("{}", x);
+    md << fmt::format("| {} | {}{} | {:.4g} | {} | {} | {} | {} | {} |\n", c.name, c.spec.sample.radius_min * 1e3,
+                      conds[i].mono ? "" : fmt::format(" - {}", c.spec.sample.radius_max * 1e3), c.mean_radius * 1e3,
+                      conds[i].details.empty() ? "-" : fmt::format("{:.4f}", conds[i].realised_mean_radius * 1e3),
+                      conds[i].model, conds[i].wet ? fmt::format("{:.4g}", conds[i].fcmax) : "-",
+                      c.spec.sample.count, xis);
+  }
+
+  md << "\n## Jamming probability\n\n![P_J vs xi](jamming.png)\n\n"
+        "| condition | xi | D (mm) | N | N_J | P_J | 95 % Wilson | timeouts | errors |\n"
+        "|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& r : table)
+    md << fmt::format("| {} | {} | {:.3f} | {} | {} | {:.3f} | [{:.3f}, {:.3f}] | {} | {} |\n", r.condition_name,
+                      r.xi, r.xi * 2.0 * st.conditions[r.condition].mean_radius * 1e3, r.n_trials, r.n_jammed, r.p_jam,
+                      r.wilson_lo, r.wilson_hi, r.n_timeout, r.n_error);
+
+  md << "\n## The paper's conclusions (SPEC 6 a-d)\n\n"
+        "Tests at 95 %: differences in P_J by a Cochran-Mantel-Haenszel test stratified by xi (pooled over the shared "
+        "xi grid), one-sided in the paper's direction; per xi, whether the two 95 % Wilson intervals separate. "
+        "Pressures: the bottom probe (point 1, the lowest tenth of the right hopper wall) of every trial, its peak "
+        "before the gate opens (filling and settling) and after (discharge), from the trials themselves "
+        "(trial_details.csv), not from extra runs.\n\n";
+
+  // (a)
+  {
+    md << "### (a) The peak bottom-wall pressure occurs during discharge, not during filling\n\n"
+          "| condition | trials | discharge peak > filling peak | fraction [95 % Wilson] | mean filling peak (Pa) | "
+          "mean discharge peak (Pa) |\n|---|---|---|---|---|---|\n";
+    std::size_t k_all = 0, n_all = 0;
+    for (const auto& c : conds) {
+      std::size_t k = 0;
+      std::vector<double> f, d;
+      for (const auto* t : c.details) {
+        if (t->p1_peak_discharge > t->p1_peak_fill) ++k;
+        f.push_back(t->p1_peak_fill);
+        d.push_back(t->p1_peak_discharge);
+      }
+      const std::size_t n = c.details.size();
+      k_all += k;
+      n_all += n;
+      const Interval ci = wilson_interval(k, n);
+      md << fmt::format("| {} | {} | {} | {:.3f} [{:.3f}, {:.3f}] | {:.0f} | {:.0f} |\n", c.name, n, k,
+                        n ? static_cast<double>(k) / static_cast<double>(n) : 0.0, ci.lo, ci.hi, mean_sd(f).mean,
+                        mean_sd(d).mean);
+    }
+    const Interval ci = wilson_interval(k_all, n_all);
+    const double frac = n_all ? static_cast<double>(k_all) / static_cast<double>(n_all) : 0.0;
+    std::string v = n_all == 0         ? "**not tested** (no trial details)"
+                    : ci.lo > 0.5      ? "**supported** at 95 %"
+                    : ci.hi < 0.5      ? "**contradicted** at 95 %"
+                                       : "**not shown** at 95 %";
+    md << fmt::format("\nAll conditions: the discharge peak is the higher in {} of {} trials ({:.3f}, 95 % Wilson "
+                      "[{:.3f}, {:.3f}]): {} (the claim holds for most trials if the interval lies above 1/2).\n\n",
+                      k_all, n_all, frac, ci.lo, ci.hi, v);
+  }
+
+  // Pairs: dry vs wet of the same size distribution; mono vs poly of the same model.
+  struct Pair {
+    std::size_t a, b;
+  };
+  std::vector<Pair> dry_wet, mono_poly;
+  for (const auto& a : conds)
+    for (const auto& b : conds) {
+      if (!a.wet && b.wet && a.size_key == b.size_key) dry_wet.push_back({a.index, b.index});
+      if (a.mono && !b.mono && a.model_key == b.model_key) mono_poly.push_back({a.index, b.index});
+    }
+
+  // (b)
+  {
+    md << "### (b) The peak bottom-wall pressure is higher for dry than for wet particles\n\n";
+    if (dry_wet.empty()) md << "Not tested: the study has no dry and wet conditions of the same size distribution.\n\n";
+    for (const auto& p : dry_wet) {
+      std::vector<double> da, db;
+      for (const auto* t : conds[p.a].details) da.push_back(t->p1_peak_discharge);
+      for (const auto* t : conds[p.b].details) db.push_back(t->p1_peak_discharge);
+      const MeanSd ma = mean_sd(da), mb = mean_sd(db);
+      if (ma.n < 2 || mb.n < 2) {
+        md << fmt::format("- {} vs {}: not tested (too few trials with details)\n", conds[p.a].name, conds[p.b].name);
+        continue;
+      }
+      const double se = std::sqrt(ma.var / static_cast<double>(ma.n) + mb.var / static_cast<double>(mb.n));
+      const double z = se > 0 ? (ma.mean - mb.mean) / se : 0.0;
+      const double pg = 1.0 - normal_cdf(z);
+      const std::string v = pg < 0.05 ? fmt::format("**supported** at 95 % (Welch z = {:.2f}, one-sided p = {})", z, fmt_p(pg))
+                            : (z < 0 && 2 * (1 - normal_cdf(-z)) < 0.05)
+                                ? fmt::format("**contradicted**: wet significantly higher (Welch z = {:.2f})", z)
+                                : fmt::format("**not shown** at 95 % (Welch z = {:.2f}, one-sided p = {})", z, fmt_p(pg));
+      md << fmt::format("- {} (dry) vs {} (wet, {}): mean discharge peak {:.0f} ± {:.0f} Pa vs {:.0f} ± {:.0f} Pa "
+                        "(mean ± standard error; {} and {} trials, pooled over xi; difference {:+.1f} %): {}\n",
+                        conds[p.a].name, conds[p.b].name, conds[p.b].model, ma.mean,
+                        std::sqrt(ma.var / static_cast<double>(ma.n)), mb.mean,
+                        std::sqrt(mb.var / static_cast<double>(mb.n)), ma.n, mb.n,
+                        mb.mean > 0 ? 100.0 * (ma.mean - mb.mean) / mb.mean : 0.0, v);
+    }
+    md << "\n";
+  }
+
+  // (c)
+  {
+    md << "### (c) P_J of the polydisperse sample > P_J of the monodisperse one\n\n";
+    if (mono_poly.empty()) md << "Not tested: the study has no mono/poly pair with the same contact model.\n\n";
+    for (const auto& p : mono_poly) {
+      const auto c = compare_jamming(conds[p.a].rows, conds[p.b].rows);
+      md << fmt::format("- {} vs {}: {}: {}\n", conds[p.b].name, conds[p.a].name,
+                        comparison_numbers(c, conds[p.a].name, conds[p.b].name), verdict_greater(c));
+    }
+    md << "\n";
+  }
+
+  // (d)
+  {
+    md << "### (d) P_J(wet, F_cmax = 1 N) > P_J(dry); F_cmax = 0.0005 N is close to dry\n\n";
+    if (dry_wet.empty()) md << "Not tested: the study has no dry and wet conditions of the same size distribution.\n\n";
+    for (const auto& p : dry_wet) {
+      const auto& w = conds[p.b];
+      const auto c = compare_jamming(conds[p.a].rows, w.rows);
+      const std::string nums = comparison_numbers(c, conds[p.a].name, w.name);
+      if (w.fcmax >= 0.1) {
+        md << fmt::format("- {} ({}, F_cmax = {:.4g} N) jams more than {}: {}: {}\n", w.name, w.model, w.fcmax,
+                          conds[p.a].name, nums, verdict_greater(c));
+      } else {
+        const bool close = c.strata > 0 && c.p_two_sided >= 0.05;
+        md << fmt::format(
+            "- {} ({}, F_cmax = {:.4g} N) is close to {}: {}: {} (two-sided CMH p = {}; \"close\" = no difference "
+            "detected at 95 %, which bounds it only as tightly as N allows){}\n",
+            w.name, w.model, w.fcmax, conds[p.a].name, nums,
+            c.strata == 0 ? "**not tested**" : close ? "**supported**" : "**not supported**: it differs",
+            fmt_p(c.p_two_sided),
+            w.model == "bond" ? fmt::format("; one-sided test of wet > dry (the paper's Fig. 7 claim for the "
+                                            "monodisperse sample): {}",
+                                            verdict_greater(c))
+                              : "");
+      }
+    }
+    md << "\n";
+  }
+
+  md << "## Outputs and re-running a trial\n\n"
+        "- `trials.csv`: one row per trial (condition, xi, trial, seed, outcome, particles discharged, time to the "
+        "jam or to empty after the gate opened (s), arch size, wall time); `trial_details.csv`: realised mean radius, "
+        "outlet width, settled flag, fill height, porosity and the bottom probe's peaks before and after the gate "
+        "opened; `jamming.csv`: N, N_J, P_J and the 95 % Wilson interval per (condition, xi).\n"
+        "- Any trial alone, with the same overrides and seed (XI_INDEX counts from 0 in the condition's xi list):\n\n"
+     << fmt::format("      {} --trial CONDITION/XI_INDEX/TRIAL --out DIR\n\n", in.rerun_prefix);
+  std::size_t shown = 0;
+  for (const auto& r : in.records) {
+    if (r.result.outcome != trial_outcome::jammed || shown >= 3) continue;
+    md << fmt::format("  e.g. the jam {}/{}/{} (xi = {}, {} discharged, arch of {}): `{} --trial {}`\n",
+                      r.spec.condition_name, r.spec.xi_index, r.spec.trial, r.spec.xi, r.result.particles_discharged,
+                      r.result.arch_size, in.rerun_prefix,
+                      format_trial_ref(r.spec.condition_name, r.spec.xi_index, r.spec.trial));
+    ++shown;
+  }
+  write_file_atomically(dir / "report.md", md.str());
+  written.push_back(dir / "report.md");
+  return written;
+}
+
+}  // namespace wetsilo

@@ -1,0 +1,92 @@
+// The silo trial of a jamming study (SPEC 6): builds one trial's silo from
+// the study config (condition overrides, outlet width from xi, derived seed),
+// runs fill -> settle -> discharge with run_silo, and reports the outcome.
+//
+// Besides the TrialResult columns of trials.csv, each trial measures a few
+// things the paper's conclusions (a)-(b) and SPEC 4 need: the realised mean
+// radius, the settled state and the bottom probe's peak pressure before and
+// after the gate opens (TrialDetails). They travel back in
+// TrialResult::message (the one field that both runners, threads and MPI,
+// carry back from a trial without writing it to trials.csv) as one text line
+// starting "details ", and the study writes them to trial_details.csv.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "wetsilo/io/study_config.hpp"
+#include "wetsilo/silo/experiment.hpp"
+#include "wetsilo/study/trial.hpp"
+
+namespace wetsilo {
+
+/// The seed of trial `trial` of (condition, xi): derive_trial_seed with its
+/// top bit cleared, so that it fits the config's `seed` key (a TOML integer,
+/// int64) and `wetsilo run --trial` passes the very same value.
+std::uint64_t study_trial_seed(std::uint64_t base_seed, std::string_view condition, double xi, std::size_t trial);
+
+/// Every trial of the study, canonical order (condition, xi_index, trial).
+std::vector<TrialSpec> make_trial_specs(const StudyConfig& study);
+
+/// One trial of the study named CONDITION/XI_INDEX/TRIAL, checked against
+/// the study (ConfigError for an unknown condition or an index out of range).
+struct ResolvedTrial {
+  TrialSpec spec;
+  toml::table table;  ///< the trial's complete silo config
+};
+ResolvedTrial resolve_trial(const StudyConfig& study, const TrialRef& ref);
+
+/// What a trial measures beyond trials.csv's columns.
+struct TrialDetails {
+  double mean_radius = 0.0;       ///< realised mean radius of the sample (m)
+  double outlet_width = 0.0;      ///< D (m)
+  bool settled = false;           ///< the settling criterion was met
+  double fill_height = 0.0;       ///< m
+  double porosity = 0.0;          ///< settled
+  double p1_peak_fill = 0.0;      ///< Pa, bottom probe, max over filling and settling
+  double p1_peak_discharge = 0.0; ///< Pa, bottom probe, max after the gate opened
+};
+
+std::string encode_details(const TrialDetails& d);
+std::optional<TrialDetails> decode_details(std::string_view message);
+TrialDetails details_of(const SiloResult& res, const SiloSpec& spec);
+/// outcome, particles discharged, time to the jam or to empty (discharge_time), arch size.
+TrialResult trial_result_of(const SiloResult& res);
+
+/// The TrialFn of a study (captures `study` by reference; thread-safe).
+TrialFn make_silo_trial_fn(const StudyConfig& study);
+
+/// trial_details.csv: one row per trial that reported details, appended
+/// durably (one write + fdatasync) as trials finish, read back on resume
+/// (incomplete or malformed lines are skipped), rewritten sorted at the end.
+class TrialDetailsLog {
+ public:
+  static constexpr std::string_view header =
+      "condition,xi,trial,mean_radius_m,outlet_width_m,settled,fill_height_m,porosity,p1_peak_fill_pa,"
+      "p1_peak_discharge_pa";
+  using Key = std::tuple<std::string, std::uint64_t, std::size_t>;  ///< name, quantize_xi, trial
+
+  explicit TrialDetailsLog(std::filesystem::path path);
+  ~TrialDetailsLog();
+  TrialDetailsLog(const TrialDetailsLog&) = delete;
+  TrialDetailsLog& operator=(const TrialDetailsLog&) = delete;
+
+  void append(const TrialSpec& spec, const TrialDetails& d);
+  std::optional<TrialDetails> find(const TrialSpec& spec) const;
+  /// Rewrites the file atomically with the rows of `specs` that have details, in that order.
+  void rewrite(const std::vector<TrialSpec>& specs);
+
+ private:
+  std::filesystem::path path_;
+  int fd_ = -1;
+  mutable std::mutex mutex_;
+  std::map<Key, std::pair<double, TrialDetails>> rows_;  ///< key -> (xi, details)
+};
+
+}  // namespace wetsilo
