@@ -216,6 +216,8 @@ SiloSpec read_silo_spec(ConfigReader& r) {
   }
   s.skin = r.get_double("neighbor.skin", 0.5 * sa.radius_max, Range::positive(), "m");
   s.sort_every = static_cast<int>(r.get_int("neighbor.sort_every", 25, Range::closed(0, 1e6)));
+  // Not physics: any value gives bit-identical results (tests/physics/test_threads.cpp).
+  s.threads = static_cast<int>(r.get_int("parallel.threads", 1, Range::closed(1, 256)));
   s.max_overlap_fraction =
       r.get_double("safety.max_overlap_fraction", 0.25, {0.0, 1.0, true, false}, "of the smaller radius");
 

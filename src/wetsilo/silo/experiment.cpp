@@ -39,6 +39,7 @@ Simulation make_silo_simulation(const SiloSpec& spec) {
   p.skin = spec.skin;
   p.max_overlap_fraction = spec.max_overlap_fraction;
   p.sort_every = spec.sort_every;
+  p.threads = spec.threads;
   Simulation sim(p, make_model_set(spec.contact));
   const SiloGeometry g(spec.geometry);
   for (const Segment& w : g.walls()) sim.add_wall(w);

@@ -76,6 +76,7 @@ struct SiloSpec {
   double gravity = 9.8;
   double skin = 0.0;  ///< m (resolved)
   int sort_every = 25;
+  int threads = 1;  ///< threads inside the simulation (results do not depend on it)
   double max_overlap_fraction = 0.25;
   SettleSpec settle;
   DischargeSpec discharge;

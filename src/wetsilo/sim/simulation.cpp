@@ -94,6 +94,7 @@ void Simulation::rebuild() {
   built_at_ = p_.position;
   ++builds_;
   dirty_ = false;
+  if (params_.threads > 1) build_gather_index();
 }
 
 void Simulation::initialize() {
@@ -118,21 +119,27 @@ void Simulation::step() {
   const double dt = params_.dt;
   const double half = 0.5 * dt;
   const double skin_half2 = 0.25 * params_.skin * params_.skin;
-  bool need = dirty_;
-  const std::size_t n = p_.size();
-  for (std::size_t i = 0; i < n; ++i) {
+  int need = dirty_ ? 1 : 0;
+  const auto n = static_cast<std::ptrdiff_t>(p_.size());
+  // Per-particle updates: independent, so threads change nothing in the result.
+#pragma omp parallel for schedule(static) num_threads(params_.threads) reduction(| : need) if (params_.threads > 1)
+  for (std::ptrdiff_t si = 0; si < n; ++si) {
+    const auto i = static_cast<std::size_t>(si);
     p_.velocity[i] += (half * p_.inv_mass[i]) * p_.force[i];
     p_.angular_velocity[i] += half * p_.inv_inertia[i] * p_.torque[i];
     p_.position[i] += dt * p_.velocity[i];
     // Written so that a NaN displacement also triggers a rebuild (and the check).
-    if (!(norm2(p_.position[i] - built_at_[i]) <= skin_half2)) need = true;
+    if (!(norm2(p_.position[i] - built_at_[i]) <= skin_half2)) need = 1;
   }
   if (need) {
     check_health();
     rebuild();
   }
   compute_forces();
-  for (std::size_t i = 0; i < p_.size(); ++i) {
+  const auto m = static_cast<std::ptrdiff_t>(p_.size());
+#pragma omp parallel for schedule(static) num_threads(params_.threads) if (params_.threads > 1)
+  for (std::ptrdiff_t si = 0; si < m; ++si) {
+    const auto i = static_cast<std::size_t>(si);
     p_.velocity[i] += (half * p_.inv_mass[i]) * p_.force[i];
     p_.angular_velocity[i] += half * p_.inv_inertia[i] * p_.torque[i];
   }
@@ -148,8 +155,112 @@ void Simulation::step() {
 }
 
 void Simulation::compute_forces() {
-  std::visit([&](const auto& m) { compute_forces_with(m); }, models_);
+  std::visit(
+      [&](const auto& m) {
+        if (params_.threads > 1)
+          compute_forces_threaded(m);
+        else
+          compute_forces_with(m);
+      },
+      models_);
 }
+
+void Simulation::evaluate_forces() {
+  if (dirty_) rebuild();
+  compute_forces();
+}
+
+namespace {
+
+/// The force of one pair entry (on the owner i; -f on the partner) and the
+/// torque factor t (torque on i is R_i t, on j R_j t). on = false: out of
+/// reach, nothing acts. The same code serves the serial and threaded loops.
+struct PairResult {
+  Vec f;
+  double t;
+  bool on;
+};
+
+template <class M>
+[[gnu::always_inline]] inline PairResult pair_entry(const Particles& p, ContactList& pairs, std::size_t i,
+                                                    std::uint32_t k, const M& pm, double pair_reach, double dt,
+                                                    ContactEvents& ev, double& max_ov) {
+  const Vec xi = p.position[i];
+  const double ri = p.radius[i];
+  const std::uint32_t j = pairs.partner[k];
+  ContactHistory& h = pairs.history[k];
+  const Vec dx = p.position[j] - xi;
+  const double d2 = norm2(dx);
+  const double sum_r = ri + p.radius[j];
+  const double cut = sum_r + pair_reach;
+  if (d2 >= cut * cut && h.flags == 0) {
+    h.shear = {};
+    pairs.normal_force[k] = 0.0;
+    return {{}, 0.0, false};
+  }
+  const double d = std::sqrt(d2);
+  ContactGeometry geo;
+  geo.normal = dx / d;
+  geo.gap = d - sum_r;
+  geo.radius_i = ri;
+  geo.radius_j = p.radius[j];
+  const double mi = p.mass[i], mj = p.mass[j];
+  geo.mass_eff = mi * mj / (mi + mj);
+  geo.mass_eff_root = mi == mj ? kInvSqrt2 * p.sqrt_mass[i] : std::sqrt(geo.mass_eff);
+  geo.velocity = (p.velocity[i] + cross(p.angular_velocity[i], ri * geo.normal)) -
+                 (p.velocity[j] + cross(p.angular_velocity[j], -p.radius[j] * geo.normal));
+  geo.dt = dt;
+  const ContactForce cf = pm.force(geo, h, ev);
+  pairs.normal_force[k] = cf.normal;
+  max_ov = std::max(max_ov, -geo.gap / std::min(ri, p.radius[j]));
+  return {cf.tangential - cf.normal * geo.normal, cross(geo.normal, cf.tangential), true};
+}
+
+/// The force of one wall entry on particle i and its torque; on = false when
+/// out of reach (or past an open end).
+struct WallResult {
+  Vec f;
+  double torque;
+  bool on;
+};
+
+template <class M>
+[[gnu::always_inline]] inline WallResult wall_entry(const Particles& p, const std::vector<Segment>& walls,
+                                                    ContactList& wl, std::size_t i, std::uint32_t k, const M& wm,
+                                                    double wall_reach, double dt, ContactEvents& ev,
+                                                    double& max_ov) {
+  const Vec xi = p.position[i];
+  const double ri = p.radius[i];
+  const Segment& w = walls[wl.partner[k]];
+  ContactHistory& h = wl.history[k];
+  const SegmentClosest2 c = closest_on_segment2(w, xi);
+  const double cut = ri + wall_reach;
+  if ((c.distance2 >= cut * cut && h.flags == 0) || !std::isfinite(c.distance2) || c.distance2 <= 0.0) {
+    h.shear = {};
+    wl.normal_force[k] = 0.0;
+    wl.force[k] = {};
+    return {{}, 0.0, false};
+  }
+  const double dist = std::sqrt(c.distance2);
+  ContactGeometry geo;
+  geo.normal = (c.point - xi) / dist;
+  geo.gap = dist - ri;
+  geo.radius_i = ri;
+  geo.radius_j = 0.0;
+  geo.mass_eff = p.mass[i];
+  geo.mass_eff_root = p.sqrt_mass[i];
+  geo.velocity = p.velocity[i] + cross(p.angular_velocity[i], ri * geo.normal);
+  geo.dt = dt;
+  const ContactForce cf = wm.force(geo, h, ev);
+  const Vec f = cf.tangential - cf.normal * geo.normal;
+  wl.force[k] = f;
+  wl.normal_force[k] = cf.normal;
+  wl.point[k] = c.point;
+  max_ov = std::max(max_ov, -geo.gap / ri);
+  return {f, ri * cross(geo.normal, cf.tangential), true};
+}
+
+}  // namespace
 
 template <class M>
 void Simulation::compute_forces_with(const ModelSet<M>& models) {
@@ -169,72 +280,122 @@ void Simulation::compute_forces_with(const ModelSet<M>& models) {
   double max_ov = 0.0;
   ContactEvents ev;
 
+  // The order of the sums below is the reference order: the threaded path
+  // reproduces it exactly (see compute_forces_threaded).
   for (std::size_t i = 0; i < n; ++i) {
-    const Vec xi = p_.position[i];
-    const double ri = p_.radius[i];
     for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k) {
+      const PairResult r = pair_entry(p_, pairs_, i, k, pm, pair_reach, dt, ev, max_ov);
+      if (!r.on) continue;
       const std::uint32_t j = pairs_.partner[k];
-      ContactHistory& h = pairs_.history[k];
-      const Vec dx = p_.position[j] - xi;
-      const double d2 = norm2(dx);
-      const double sum_r = ri + p_.radius[j];
-      const double cut = sum_r + pair_reach;
-      if (d2 >= cut * cut && h.flags == 0) {
-        h.shear = {};
-        pairs_.normal_force[k] = 0.0;
-        continue;
-      }
-      const double d = std::sqrt(d2);
-      ContactGeometry geo;
-      geo.normal = dx / d;
-      geo.gap = d - sum_r;
-      geo.radius_i = ri;
-      geo.radius_j = p_.radius[j];
-      const double mi = p_.mass[i], mj = p_.mass[j];
-      geo.mass_eff = mi * mj / (mi + mj);
-      geo.mass_eff_root = mi == mj ? kInvSqrt2 * p_.sqrt_mass[i] : std::sqrt(geo.mass_eff);
-      geo.velocity = (p_.velocity[i] + cross(p_.angular_velocity[i], ri * geo.normal)) -
-                     (p_.velocity[j] + cross(p_.angular_velocity[j], -p_.radius[j] * geo.normal));
-      geo.dt = dt;
-      const ContactForce cf = pm.force(geo, h, ev);
-      const Vec f = cf.tangential - cf.normal * geo.normal;  // on i
-      p_.force[i] += f;
-      p_.force[j] -= f;
-      const double t = cross(geo.normal, cf.tangential);
-      p_.torque[i] += ri * t;
-      p_.torque[j] += p_.radius[j] * t;
-      pairs_.normal_force[k] = cf.normal;
-      max_ov = std::max(max_ov, -geo.gap / std::min(ri, p_.radius[j]));
+      p_.force[i] += r.f;
+      p_.force[j] -= r.f;
+      p_.torque[i] += p_.radius[i] * r.t;
+      p_.torque[j] += p_.radius[j] * r.t;
     }
     for (std::uint32_t k = wall_list_.first[i]; k < wall_list_.first[i + 1]; ++k) {
-      const Segment& w = walls_[wall_list_.partner[k]];
-      ContactHistory& h = wall_list_.history[k];
-      const SegmentClosest2 c = closest_on_segment2(w, xi);
-      const double cut = ri + wall_reach;
-      if ((c.distance2 >= cut * cut && h.flags == 0) || !std::isfinite(c.distance2) || c.distance2 <= 0.0) {
-        h.shear = {};
-        wall_list_.normal_force[k] = 0.0;
-        wall_list_.force[k] = {};
-        continue;
+      const WallResult r = wall_entry(p_, walls_, wall_list_, i, k, wm, wall_reach, dt, ev, max_ov);
+      if (!r.on) continue;
+      p_.force[i] += r.f;
+      p_.torque[i] += r.torque;
+    }
+  }
+  max_overlap_ = max_ov;
+  events_ += ev;
+}
+
+void Simulation::build_gather_index() {
+  const std::size_t n = p_.size();
+  gather_first_.assign(n + 1, 0);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k) {
+      ++gather_first_[i + 1];
+      ++gather_first_[pairs_.partner[k] + 1];
+    }
+  for (std::size_t i = 0; i < n; ++i) gather_first_[i + 1] += gather_first_[i];
+  gather_k_.resize(gather_first_[n]);
+  std::vector<std::uint32_t> fill(gather_first_.begin(), gather_first_.end() - 1);
+  // Visiting k in ascending order leaves every particle's entries ascending.
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k) {
+      gather_k_[fill[i]++] = k << 1;
+      gather_k_[fill[pairs_.partner[k]]++] = k << 1 | 1u;
+    }
+  pair_f_.resize(pairs_.size());
+  pair_t_.resize(pairs_.size());
+  pair_on_.resize(pairs_.size());
+  wall_t_.resize(wall_list_.size());
+  wall_on_.resize(wall_list_.size());
+}
+
+// Two passes: (1) every entry's force, rows in parallel, each entry written
+// by one thread only; (2) per particle, the sum of its entries in exactly the
+// order the serial loop adds them: gravity, then its pair entries by
+// ascending k, with its own wall entries inserted where the serial loop
+// meets them (after the last pair entry of its own row). The results are
+// therefore bit-identical to the serial loop for any thread count.
+template <class M>
+void Simulation::compute_forces_threaded(const ModelSet<M>& models) {
+  const std::size_t n = p_.size();
+  if (gather_first_.size() != n + 1 || gather_k_.size() != 2 * pairs_.size() || wall_on_.size() != wall_list_.size())
+    build_gather_index();
+  const Vec g = params_.gravity;
+  const double dt = params_.dt;
+  const M pm = models.particle;
+  const M wm = models.wall;
+  const double pair_reach = pm.reach();
+  const double wall_reach = wm.reach();
+  double max_ov = 0.0;
+  ContactEvents ev;
+  const auto ni = static_cast<std::ptrdiff_t>(n);
+#pragma omp parallel num_threads(params_.threads) reduction(max : max_ov)
+  {
+    ContactEvents local;
+#pragma omp for schedule(static)
+    for (std::ptrdiff_t si = 0; si < ni; ++si) {
+      const auto i = static_cast<std::size_t>(si);
+      for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k) {
+        const PairResult r = pair_entry(p_, pairs_, i, k, pm, pair_reach, dt, local, max_ov);
+        pair_f_[k] = r.f;
+        pair_t_[k] = r.t;
+        pair_on_[k] = r.on;
       }
-      const double dist = std::sqrt(c.distance2);
-      ContactGeometry geo;
-      geo.normal = (c.point - xi) / dist;
-      geo.gap = dist - ri;
-      geo.radius_i = ri;
-      geo.radius_j = 0.0;
-      geo.mass_eff = p_.mass[i];
-      geo.mass_eff_root = p_.sqrt_mass[i];
-      geo.velocity = p_.velocity[i] + cross(p_.angular_velocity[i], ri * geo.normal);
-      geo.dt = dt;
-      const ContactForce cf = wm.force(geo, h, ev);
-      const Vec f = cf.tangential - cf.normal * geo.normal;
-      p_.force[i] += f;
-      p_.torque[i] += ri * cross(geo.normal, cf.tangential);
-      wall_list_.force[k] = f;
-      wall_list_.normal_force[k] = cf.normal;
-      wall_list_.point[k] = c.point;
-      max_ov = std::max(max_ov, -geo.gap / ri);
+      for (std::uint32_t k = wall_list_.first[i]; k < wall_list_.first[i + 1]; ++k) {
+        const WallResult r = wall_entry(p_, walls_, wall_list_, i, k, wm, wall_reach, dt, local, max_ov);
+        wall_t_[k] = r.torque;
+        wall_on_[k] = r.on;
+      }
+    }
+#pragma omp critical(wetsilo_events)
+    ev += local;  // integer counts: the order does not matter
+#pragma omp for schedule(static)
+    for (std::ptrdiff_t si = 0; si < ni; ++si) {
+      const auto i = static_cast<std::size_t>(si);
+      Vec f = p_.mass[i] * g;
+      double tq = 0.0;
+      const double ri = p_.radius[i];
+      const std::uint32_t row_end = pairs_.first[i + 1];
+      bool walls_done = false;
+      const auto add_walls = [&] {
+        for (std::uint32_t k = wall_list_.first[i]; k < wall_list_.first[i + 1]; ++k)
+          if (wall_on_[k]) {
+            f += wall_list_.force[k];
+            tq += wall_t_[k];
+          }
+        walls_done = true;
+      };
+      for (std::uint32_t e = gather_first_[i]; e < gather_first_[i + 1]; ++e) {
+        const std::uint32_t k = gather_k_[e] >> 1;
+        if (!walls_done && k >= row_end) add_walls();
+        if (!pair_on_[k]) continue;
+        if (gather_k_[e] & 1u)
+          f -= pair_f_[k];
+        else
+          f += pair_f_[k];
+        tq += ri * pair_t_[k];
+      }
+      if (!walls_done) add_walls();
+      p_.force[i] = f;
+      p_.torque[i] = tq;
     }
   }
   max_overlap_ = max_ov;

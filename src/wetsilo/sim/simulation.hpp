@@ -31,6 +31,10 @@ struct SimulationParams {
   double skin = 0.0;                   ///< neighbour skin (m)
   double max_overlap_fraction = 0.25;  ///< stop when an overlap exceeds this fraction of the smaller radius
   int sort_every = 25;                 ///< spatially sort particles every this many list builds (0: never)
+  /// Threads for the force and integration loops (1: serial). The results are
+  /// bit-identical for every value: the threaded path stores each contact's
+  /// force and sums them per particle in the serial loop's order.
+  int threads = 1;
 };
 
 /// Contact period pi sqrt(m_eff / k) of the linear spring.
@@ -54,6 +58,9 @@ class Simulation {
   void initialize();
   /// One time step.
   void step();
+  /// Recomputes the forces of the current state without moving anything
+  /// (rebuilding the lists first if needed); for benchmarks and tests.
+  void evaluate_forces();
 
   /// Removes the particles for which pred(slot) is true; returns their ids
   /// and masses through `removed`. The lists are rebuilt before the next force.
@@ -88,6 +95,9 @@ class Simulation {
   void compute_forces();
   template <class M>
   void compute_forces_with(const ModelSet<M>& m);
+  template <class M>
+  void compute_forces_threaded(const ModelSet<M>& m);
+  void build_gather_index();
   void check_health() const;
 
   SimulationParams params_;
@@ -107,6 +117,12 @@ class Simulation {
   std::uint64_t builds_ = 0;
   double max_overlap_ = 0.0;
   ContactEvents events_;
+  // Threaded path only: per-entry results and, per particle, the pair
+  // entries that touch it (k << 1 | 1 when it is the partner), ascending k.
+  std::vector<std::uint32_t> gather_first_, gather_k_;
+  std::vector<Vec> pair_f_;
+  std::vector<double> pair_t_, wall_t_;
+  std::vector<char> pair_on_, wall_on_;
 };
 
 template <class Pred>

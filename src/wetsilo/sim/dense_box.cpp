@@ -1,0 +1,44 @@
+#include "wetsilo/sim/dense_box.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "wetsilo/core/constants.hpp"
+#include "wetsilo/core/rng.hpp"
+
+namespace wetsilo {
+
+Simulation make_dense_box(const DenseBoxSpec& spec) {
+  const double r = spec.radius;
+  const double pitch = 1.99 * r * (1.0 + spec.spread);
+  const auto side = static_cast<std::size_t>(std::ceil(std::sqrt(static_cast<double>(spec.count))));
+  const double rmin = r * (1.0 - spec.spread);
+  const double density = 2000.0, thickness = 2.0 * r;
+  const double mmin = density * kPi * rmin * rmin * thickness;
+  SimulationParams p;
+  p.dt = contact_period(0.5 * mmin, spec.contact.particle.normal_stiffness) / 50.0;
+  p.skin = 0.5 * r;
+  p.threads = spec.threads;
+  Simulation sim(p, make_model_set(spec.contact));
+  Rng rng(spec.seed);
+  for (std::size_t k = 0; k < spec.count; ++k) {
+    const double x = (static_cast<double>(k % side) + 0.5) * pitch;
+    const double y = (static_cast<double>(k / side) + 0.5) * pitch;
+    const double ri = rng.uniform(rmin, r * (1.0 + spec.spread));
+    const ParticleId id = sim.add_particle({x, y}, ri, density * kPi * ri * ri * thickness, 0.5);
+    const double a = rng.uniform(0.0, 2.0 * kPi), s = spec.speed * std::sqrt(rng.uniform());
+    sim.particles().velocity[id] = {s * std::cos(a), s * std::sin(a)};
+  }
+  const double w = static_cast<double>(side) * pitch;
+  const double h = static_cast<double>((spec.count + side - 1) / side) * pitch;
+  const std::size_t nf = std::max<std::size_t>(spec.floor_segments, 1);
+  for (std::size_t s = 0; s < nf; ++s)
+    sim.add_wall({{w * static_cast<double>(s) / static_cast<double>(nf), 0.0},
+                  {w * static_cast<double>(s + 1) / static_cast<double>(nf), 0.0}, true, true, true, "floor"});
+  sim.add_wall({{0.0, 0.0}, {0.0, 2.0 * h}, true, true, true, "left"});
+  sim.add_wall({{w, 0.0}, {w, 2.0 * h}, true, true, true, "right"});
+  sim.add_wall({{0.0, 2.0 * h}, {w, 2.0 * h}, true, true, true, "lid"});
+  return sim;
+}
+
+}  // namespace wetsilo

@@ -1,0 +1,79 @@
+// Threads inside one simulation change nothing in the result, bit for bit:
+// the threaded force loop sums each particle's contact forces in the serial
+// loop's order (src/wetsilo/sim/simulation.cpp).
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <vector>
+
+#include "wetsilo/sim/dense_box.hpp"
+
+namespace wetsilo {
+namespace {
+
+struct FinalState {
+  std::vector<ParticleId> id;
+  std::vector<Vec> position, velocity, force;
+  std::vector<double> omega;
+  ContactEvents events;
+  std::uint64_t builds = 0;
+  std::uint64_t force_hash = 0;  ///< of the force and torque bits after every step
+};
+
+// FNV-1a over raw bytes: any difference in any bit of any step shows.
+void hash_bytes(std::uint64_t& h, const void* data, std::size_t n) {
+  const auto* b = static_cast<const unsigned char*>(data);
+  for (std::size_t k = 0; k < n; ++k) h = (h ^ b[k]) * 1099511628211ull;
+}
+
+// Polydisperse (unequal masses), wet with liquid bridges that form, stretch
+// and rupture, fast enough to rebuild and re-sort the lists several times.
+FinalState run_with_threads(int threads) {
+  DenseBoxSpec b;
+  b.count = 700;
+  b.speed = 2.0;
+  b.seed = 5;
+  b.threads = threads;
+  b.floor_segments = 7;
+  b.contact.model = "bridge_linear";
+  b.contact.max_bridge_force = 5e-4;
+  b.contact.rupture_distance = 2e-5;
+  Simulation sim = make_dense_box(b);
+  sim.initialize();
+  sim.start_wetting();
+  const Particles& p = sim.particles();
+  std::uint64_t h = 14695981039346656037ull;
+  for (int s = 0; s < 3000; ++s) {
+    sim.step();
+    hash_bytes(h, p.force.data(), p.force.size() * sizeof(Vec));
+    hash_bytes(h, p.torque.data(), p.torque.size() * sizeof(double));
+  }
+  return {p.id, p.position, p.velocity, p.force, p.angular_velocity, sim.events(), sim.list_builds(), h};
+}
+
+template <class T>
+bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0;
+}
+
+void expect_identical(const FinalState& a, const FinalState& b) {
+  EXPECT_EQ(a.id, b.id);
+  EXPECT_TRUE(same_bits(a.position, b.position));
+  EXPECT_TRUE(same_bits(a.velocity, b.velocity));
+  EXPECT_TRUE(same_bits(a.force, b.force));
+  EXPECT_EQ(a.force_hash, b.force_hash);
+  EXPECT_TRUE(same_bits(a.omega, b.omega));
+  EXPECT_EQ(a.events.bridges_formed, b.events.bridges_formed);
+  EXPECT_EQ(a.events.bridges_ruptured, b.events.bridges_ruptured);
+}
+
+TEST(Threads, TwoAndThreeThreadsGiveTheSerialBits) {
+  const FinalState one = run_with_threads(1);
+  ASSERT_GE(one.builds, 3u);                   // lists rebuilt (and sorted) on the way
+  ASSERT_GT(one.events.bridges_ruptured, 0u);  // bridges formed and broke
+  expect_identical(one, run_with_threads(2));
+  expect_identical(one, run_with_threads(3));
+}
+
+}  // namespace
+}  // namespace wetsilo
