@@ -42,6 +42,18 @@ constexpr Vec2 cross(double w, Vec2 r) { return {-w * r.y, w * r.x}; }
 constexpr Vec2 rotate(Vec2 a, double c, double s) { return {c * a.x - s * a.y, s * a.x + c * a.y}; }
 /// Perpendicular (rotated +90 degrees).
 constexpr Vec2 perp(Vec2 a) { return {-a.y, a.x}; }
+/// Turns a vector that lay in the tangent plane of an earlier normal into the
+/// tangent plane of the unit normal n, keeping its length: the projection
+/// s - (s.n) n rescaled to |s|. In 2D the tangent plane is the line of
+/// t = perp(n), so this is sign(s.t) |s| t: one square root, no division.
+/// (A vector along n has no tangential part: zero.)
+inline Vec2 rotate_to_tangent(Vec2 s, Vec2 n) {
+  const Vec2 t = perp(n);
+  const double st = dot(s, t);
+  if (st == 0.0) return {};
+  const double len = std::sqrt(dot(s, s));
+  return (st > 0.0 ? len : -len) * t;
+}
 
 using Vec = Vec2;
 using Spin = double;

@@ -11,7 +11,9 @@ namespace wetsilo {
 Simulation make_dense_box(const DenseBoxSpec& spec) {
   const double r = spec.radius;
   const double pitch = 1.99 * r * (1.0 + spec.spread);
-  const auto side = static_cast<std::size_t>(std::ceil(std::sqrt(static_cast<double>(spec.count))));
+  const std::size_t side = spec.columns > 0
+                               ? spec.columns
+                               : static_cast<std::size_t>(std::ceil(std::sqrt(static_cast<double>(spec.count))));
   const double rmin = r * (1.0 - spec.spread);
   const double density = 2000.0, thickness = 2.0 * r;
   const double mmin = density * kPi * rmin * rmin * thickness;
@@ -23,8 +25,9 @@ Simulation make_dense_box(const DenseBoxSpec& spec) {
   Rng rng(spec.seed);
   for (std::size_t k = 0; k < spec.count; ++k) {
     const double x = (static_cast<double>(k % side) + 0.5) * pitch;
-    const double y = (static_cast<double>(k / side) + 0.5) * pitch;
     const double ri = rng.uniform(rmin, r * (1.0 + spec.spread));
+    // A single row sits on the floor with a small overlap.
+    const double y = spec.columns >= spec.count ? 0.99 * ri : (static_cast<double>(k / side) + 0.5) * pitch;
     const ParticleId id = sim.add_particle({x, y}, ri, density * kPi * ri * ri * thickness, 0.5);
     const double a = rng.uniform(0.0, 2.0 * kPi), s = spec.speed * std::sqrt(rng.uniform());
     sim.particles().velocity[id] = {s * std::cos(a), s * std::sin(a)};

@@ -22,6 +22,9 @@ struct DenseBoxSpec {
   int threads = 1;
   /// Floor made of this many segments (the wall kernel's load); >= 1.
   std::size_t floor_segments = 1;
+  /// Disks per lattice row; 0: a square block. count = columns gives one
+  /// row resting on the floor, every disk touching it.
+  std::size_t columns = 0;
   ContactSpec contact;  ///< model "dry" by default
 };
 

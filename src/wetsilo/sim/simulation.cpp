@@ -91,6 +91,8 @@ void Simulation::rebuild() {
     p_.permute(order);
   }
   search_.build(p_, walls_, {params_.skin, pair_reach, wall_reach}, pairs_, wall_list_);
+  walls_prepared_.resize(walls_.size());
+  for (std::size_t w = 0; w < walls_.size(); ++w) walls_prepared_[w] = prepare(walls_[w]);
   built_at_ = p_.position;
   ++builds_;
   dirty_ = false;
@@ -200,7 +202,7 @@ template <class M>
   }
   const double d = std::sqrt(d2);
   ContactGeometry geo;
-  geo.normal = dx / d;
+  geo.normal = (1.0 / d) * dx;
   geo.gap = d - sum_r;
   geo.radius_i = ri;
   geo.radius_j = p.radius[j];
@@ -212,7 +214,9 @@ template <class M>
   geo.dt = dt;
   const ContactForce cf = pm.force(geo, h, ev);
   pairs.normal_force[k] = cf.normal;
-  max_ov = std::max(max_ov, -geo.gap / std::min(ri, p.radius[j]));
+  // max_ov = max(overlap / smaller radius), dividing only for a new maximum.
+  const double rmin = std::min(ri, p.radius[j]);
+  if (-geo.gap > max_ov * rmin) max_ov = -geo.gap / rmin;
   return {cf.tangential - cf.normal * geo.normal, cross(geo.normal, cf.tangential), true};
 }
 
@@ -225,13 +229,13 @@ struct WallResult {
 };
 
 template <class M>
-[[gnu::always_inline]] inline WallResult wall_entry(const Particles& p, const std::vector<Segment>& walls,
+[[gnu::always_inline]] inline WallResult wall_entry(const Particles& p, const std::vector<PreparedSegment>& walls,
                                                     ContactList& wl, std::size_t i, std::uint32_t k, const M& wm,
                                                     double wall_reach, double dt, ContactEvents& ev,
                                                     double& max_ov) {
   const Vec xi = p.position[i];
   const double ri = p.radius[i];
-  const Segment& w = walls[wl.partner[k]];
+  const PreparedSegment& w = walls[wl.partner[k]];
   ContactHistory& h = wl.history[k];
   const SegmentClosest2 c = closest_on_segment2(w, xi);
   const double cut = ri + wall_reach;
@@ -243,7 +247,7 @@ template <class M>
   }
   const double dist = std::sqrt(c.distance2);
   ContactGeometry geo;
-  geo.normal = (c.point - xi) / dist;
+  geo.normal = (1.0 / dist) * (c.point - xi);
   geo.gap = dist - ri;
   geo.radius_i = ri;
   geo.radius_j = 0.0;
@@ -256,7 +260,7 @@ template <class M>
   wl.force[k] = f;
   wl.normal_force[k] = cf.normal;
   wl.point[k] = c.point;
-  max_ov = std::max(max_ov, -geo.gap / ri);
+  if (-geo.gap > max_ov * ri) max_ov = -geo.gap / ri;
   return {f, ri * cross(geo.normal, cf.tangential), true};
 }
 
@@ -293,7 +297,7 @@ void Simulation::compute_forces_with(const ModelSet<M>& models) {
       p_.torque[j] += p_.radius[j] * r.t;
     }
     for (std::uint32_t k = wall_list_.first[i]; k < wall_list_.first[i + 1]; ++k) {
-      const WallResult r = wall_entry(p_, walls_, wall_list_, i, k, wm, wall_reach, dt, ev, max_ov);
+      const WallResult r = wall_entry(p_, walls_prepared_, wall_list_, i, k, wm, wall_reach, dt, ev, max_ov);
       if (!r.on) continue;
       p_.force[i] += r.f;
       p_.torque[i] += r.torque;
@@ -360,7 +364,7 @@ void Simulation::compute_forces_threaded(const ModelSet<M>& models) {
         pair_on_[k] = r.on;
       }
       for (std::uint32_t k = wall_list_.first[i]; k < wall_list_.first[i + 1]; ++k) {
-        const WallResult r = wall_entry(p_, walls_, wall_list_, i, k, wm, wall_reach, dt, local, max_ov);
+        const WallResult r = wall_entry(p_, walls_prepared_, wall_list_, i, k, wm, wall_reach, dt, local, max_ov);
         wall_t_[k] = r.torque;
         wall_on_[k] = r.on;
       }

@@ -104,6 +104,7 @@ class Simulation {
   AnyModelSet models_;
   Particles p_;
   std::vector<Segment> walls_;
+  std::vector<PreparedSegment> walls_prepared_;  // same order, refreshed at each build
   NeighborSearch search_;
   ContactList pairs_, wall_list_;
   std::vector<Vec> built_at_;

@@ -34,12 +34,7 @@ struct LinearSpringDashpot {
   /// increment; returns the trial force (spring + dashpot). Stores the spring.
   [[nodiscard]] Vec tangential_trial(const ContactGeometry& g, ContactHistory& h) const {
     Vec s = h.shear;
-    const double s2 = norm2(s);
-    if (s2 > 0.0) {
-      s -= dot(s, g.normal) * g.normal;
-      const double p2 = norm2(s);
-      s = p2 > 0.0 ? s * std::sqrt(s2 / p2) : Vec{};
-    }
+    if (s.x != 0.0 || s.y != 0.0) s = rotate_to_tangent(s, g.normal);
     const Vec vt = g.tangential_velocity();
     s -= (tangential_stiffness * g.dt) * vt;
     h.shear = s;
