@@ -4,6 +4,7 @@
 #include <benchmark/benchmark.h>
 
 #include "wetsilo/io/config_reader.hpp"
+#include "wetsilo/io/run_pictures.hpp"
 #include "wetsilo/io/silo_config.hpp"
 #include "wetsilo/silo/experiment.hpp"
 
@@ -16,6 +17,7 @@ namespace {
 wetsilo::SiloSpec default_spec() {
   wetsilo::ConfigReader r(wetsilo::parse_config_file(WETSILO_SOURCE_DIR "/examples/paper/dry.toml"));
   wetsilo::SiloSpec s = wetsilo::read_silo_spec(r);
+  (void)wetsilo::io::read_picture_options(r);  // the example's [output] pictures: read, and not drawn here
   r.finish();
   return s;
 }

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "cmd_bridge.hpp"
+#include "cmd_render.hpp"
 #include "cmd_study.hpp"
 #include "commands.hpp"
 
@@ -28,6 +29,8 @@ int main(int argc, char** argv) {
   reg(add_bridge_command(app, bridge), [&] { return bridge_command(bridge); });
   StudyOptions study;
   reg(add_study_command(app, study), [&] { return study_command(study); });
+  RenderOptions render;
+  reg(add_render_command(app, render), [&] { return render_command(render); });
 
   try {
     app.parse(argc, argv);

@@ -8,37 +8,19 @@
 #include <string>
 
 #include "../tools/demo_silo_frame.hpp"
+#include "support/media.hpp"
 #include "wetsilo/io/movie.hpp"
 
 namespace fs = std::filesystem;
 using namespace wetsilo::io;
+using wetsilo::testing::have_ffmpeg;
 
 namespace {
-
-bool have_ffmpeg() {
-  static const bool ok = std::system("command -v ffmpeg >/dev/null 2>&1 && "
-                                     "command -v ffprobe >/dev/null 2>&1") == 0;
-  return ok;
-}
 
 fs::path out_dir() {
   fs::path dir = fs::path(::testing::TempDir()) / "wetsilo_movie";
   fs::create_directories(dir);
   return dir;
-}
-
-/// ffprobe's decoded frame count and size of the first video stream: "N,W,H".
-std::string probe(const fs::path& movie) {
-  const std::string cmd = "ffprobe -v error -count_frames -select_streams v:0 "
-                          "-show_entries stream=nb_read_frames,width,height -of csv=p=0 '" +
-                          movie.string() + "'";
-  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(cmd.c_str(), "r"), pclose);
-  if (!pipe) return {};
-  std::string out;
-  char buf[256];
-  while (std::fgets(buf, sizeof buf, pipe.get())) out += buf;
-  while (!out.empty() && (out.back() == '\n' || out.back() == '\r')) out.pop_back();
-  return out;
 }
 
 void write_demo_movie(const fs::path& path, int frames, int w, int h) {
@@ -66,17 +48,17 @@ TEST(PictureMovie, Mp4HasEveryFrame) {
   ASSERT_TRUE(fs::exists(path));
   EXPECT_FALSE(fs::exists(path.string() + ".part"));
   EXPECT_FALSE(fs::exists(path.string() + ".ffmpeg.log"));
-  EXPECT_EQ(probe(path), "160,240,7");
+  EXPECT_EQ(wetsilo::testing::ffprobe_video(path), "160,240,7");
 }
 
 TEST(PictureMovie, OddSizeIsPaddedAndGifWorks) {
   if (!have_ffmpeg()) GTEST_SKIP() << "ffmpeg/ffprobe not installed";
   const fs::path mp4 = out_dir() / "odd.mp4";
   write_demo_movie(mp4, 5, 161, 241);
-  EXPECT_EQ(probe(mp4), "162,242,5");
+  EXPECT_EQ(wetsilo::testing::ffprobe_video(mp4), "162,242,5");
   const fs::path gif = out_dir() / "demo.gif";
   write_demo_movie(gif, 4, 120, 180);
-  EXPECT_EQ(probe(gif), "120,180,4");
+  EXPECT_EQ(wetsilo::testing::ffprobe_video(gif), "120,180,4");
 }
 
 TEST(PictureMovie, ClearErrors) {

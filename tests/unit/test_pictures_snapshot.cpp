@@ -10,11 +10,15 @@
 #include <string>
 
 #include "../tools/demo_silo_frame.hpp"
+#include "support/png.hpp"
 #include "wetsilo/io/frame.hpp"
 #include "wetsilo/io/snapshot.hpp"
 
 namespace fs = std::filesystem;
 using namespace wetsilo::io;
+using wetsilo::testing::phys_ppm;
+using wetsilo::testing::read_bytes;
+using wetsilo::testing::read_png;
 
 namespace {
 
@@ -25,38 +29,6 @@ fs::path picture_dir(const std::string& name) {
   fs::path dir = keep ? fs::path(keep) : fs::path(::testing::TempDir()) / ("wetsilo_" + name);
   fs::create_directories(dir);
   return dir;
-}
-
-std::string read_bytes(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-struct Png {
-  int width = 0, height = 0;
-  Image image;
-};
-
-/// Reads a PNG back through cairo into an Image.
-Png read_png(const fs::path& p) {
-  cairo_surface_t* s = cairo_image_surface_create_from_png(p.c_str());
-  Png out;
-  if (cairo_surface_status(s) != CAIRO_STATUS_SUCCESS) {
-    cairo_surface_destroy(s);
-    ADD_FAILURE() << "cannot read " << p;
-    return out;
-  }
-  out.width = cairo_image_surface_get_width(s);
-  out.height = cairo_image_surface_get_height(s);
-  out.image.width = out.width;
-  out.image.height = out.height;
-  const int stride = cairo_image_surface_get_stride(s);
-  const unsigned char* data = cairo_image_surface_get_data(s);
-  for (int y = 0; y < out.height; ++y) {
-    out.image.bgra.insert(out.image.bgra.end(), data + y * stride, data + y * stride + 4 * out.width);
-  }
-  cairo_surface_destroy(s);
-  return out;
 }
 
 /// A 0.1 m box (left and right walls, a closed gate at the bottom) with one
@@ -104,16 +76,6 @@ void expect_color(const Image& img, double x, double y, Rgb want, int tol, const
   EXPECT_EQ(p.a, 255) << what;
 }
 
-/// The pixels per metre of the PNG's pHYs chunk, or -1 when there is none.
-long phys_ppm(const std::string& png) {
-  const auto at = png.find("pHYs");
-  if (at == std::string::npos || at + 13 > png.size()) return -1;
-  auto byte = [&](std::size_t k) { return static_cast<unsigned char>(png[k]); };
-  const long x = (long{byte(at + 4)} << 24) | (long{byte(at + 5)} << 16) |
-                 (long{byte(at + 6)} << 8) | long{byte(at + 7)};
-  return byte(at + 12) == 1 ? x : -1;
-}
-
 }  // namespace
 
 TEST(PictureSnapshot, ViridisEndsAndMiddle) {
@@ -130,7 +92,7 @@ TEST(PictureSnapshot, KnownPixelsSizeAndDpi) {
   const fs::path png = picture_dir("snapshot") / "snapshot_box.png";
   render_snapshot(f, o, png);
 
-  const Png back = read_png(png);
+  const wetsilo::testing::Png back = read_png(png);
   ASSERT_EQ(back.width, 400);
   ASSERT_EQ(back.height, 500);
   EXPECT_EQ(phys_ppm(read_bytes(png)), std::lround(100.0 / 0.0254));

@@ -12,50 +12,21 @@
 #include <nlohmann/json.hpp>
 
 #include "../tools/demo_silo_frame.hpp"
+#include "support/media.hpp"
 #include "wetsilo/io/vtk.hpp"
 
 namespace fs = std::filesystem;
 using namespace wetsilo::io;
 using nlohmann::json;
+using wetsilo::testing::have_python_vtk;
+using wetsilo::testing::read_with_vtk;
 
 namespace {
-
-/// The first python3 that can import VTK: Debian's python3-vtk9 belongs to
-/// /usr/bin/python3, which a python3 earlier on PATH (pyenv, venv) may lack.
-/// Empty when there is none.
-const std::string& python_with_vtk() {
-  static const std::string found = [] {
-    for (const char* py : {"/usr/bin/python3", "python3"}) {
-      const std::string cmd =
-          std::string(py) + " -c 'import vtkmodules.vtkIOXML' >/dev/null 2>&1";
-      if (std::system(cmd.c_str()) == 0) return std::string(py);
-    }
-    return std::string();
-  }();
-  return found;
-}
-
-bool have_python_vtk() { return !python_with_vtk().empty(); }
 
 fs::path out_dir() {
   fs::path dir = fs::path(::testing::TempDir()) / "wetsilo_vtk";
   fs::create_directories(dir);
   return dir;
-}
-
-/// Runs the VTK reader script on `file`; its JSON, or null (with a failure) on error.
-json read_with_vtk(const fs::path& file) {
-  const fs::path script = fs::path(WETSILO_SOURCE_DIR) / "tests" / "tools" / "read_vtk.py";
-  const fs::path out = file.string() + ".json";
-  const std::string cmd = python_with_vtk() + " '" + script.string() + "' '" + file.string() + "' > '" +
-                          out.string() + "'";
-  const int rc = std::system(cmd.c_str());
-  if (rc != 0) {
-    ADD_FAILURE() << cmd << " failed with status " << rc;
-    return nullptr;
-  }
-  std::ifstream in(out);
-  return json::parse(in);
 }
 
 }  // namespace

@@ -425,9 +425,13 @@ struct Uses {
 /// Draws snapshot `r` of `f` (its caption as the phase) with the run's look
 /// or the request's own.
 void draw_request(Frame& f, const SnapshotLook& look, const SnapshotRequest& r, const fs::path& file) {
-  const SnapshotLook l = r.view || r.color_by ? make_look(r.view.value_or(look.view), look.width_px,
-                                                         r.color_by.value_or(look.color_by), look.force_chains)
-                                              : look;
+  SnapshotLook l = r.view || r.color_by ? make_look(r.view.value_or(look.view), look.width_px,
+                                                   r.color_by.value_or(look.color_by), look.force_chains)
+                                        : look;
+  // Another colouring of the run's view keeps the run's picture size (the
+  // silo then sits centred, as large as the height allows); a close-up has
+  // its own.
+  if (!r.view) l.height_px = look.height_px;
   std::string phase = std::exchange(f.phase, r.caption);
   try {
     render_snapshot(f, snapshot_options(f, l), file);
