@@ -2,6 +2,7 @@
 // binary on small silos: which files, how many frames (ffprobe), VTK read back
 // by VTK, byte-identical redraws, a jam's arch, and the output.* key errors.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -69,20 +70,32 @@ std::vector<json> index_lines(const fs::path& run) {
   return out;
 }
 
-/// One small discharge with every picture on, run once for the tests below.
+/// One small discharge with every picture on, run once for the tests below
+/// (once per process: ctest runs each test alone, two at a time with -j2, so
+/// the folder is the process's own).
 class RunPicturesTest : public ::testing::Test {
  protected:
-  static fs::path dir() { return fs::temp_directory_path() / "wetsilo_test_run_pictures"; }
+  static fs::path dir() {
+    return fs::temp_directory_path() / ("wetsilo_test_run_pictures_" + std::to_string(::getpid()));
+  }
   static fs::path run() { return dir() / "out"; }
 
-  static void SetUpTestSuite() {
-    fs::remove_all(dir());
+  /// The run, once per process, in SetUp rather than SetUpTestSuite: a
+  /// failure there is then each test's failure, not a skip.
+  static void run_once() {
+    if (exit_code_ != -1) return;
+    std::error_code ec;
+    fs::remove_all(dir(), ec);
     fs::create_directories(dir());
     write_text(dir() / "c.toml", testing::small_silo_toml(8.0, 4));
-    const bool movie = testing::have_ffmpeg();
-    const auto r = run_cli(fmt_args(movie));
+    const auto r = run_cli(fmt_args(testing::have_ffmpeg()));
     exit_code_ = r.exit_code;
     output_ = r.output;
+  }
+
+  static void TearDownTestSuite() {
+    std::error_code ec;
+    fs::remove_all(dir(), ec);
   }
 
   static std::string fmt_args(bool movie) {
@@ -97,7 +110,10 @@ class RunPicturesTest : public ::testing::Test {
     return a;
   }
 
-  void SetUp() override { ASSERT_EQ(exit_code_, 0) << output_; }
+  void SetUp() override {
+    run_once();
+    ASSERT_EQ(exit_code_, 0) << output_;
+  }
 
   static inline int exit_code_ = -1;
   static inline std::string output_;
@@ -279,6 +295,10 @@ TEST(RunPictures, JamEndsWithTheArchHighlighted) {
   ASSERT_NE(settled, names.end());
   EXPECT_GT(red_pixels(dir / "out" / "snapshots" / *arch), 200);
   EXPECT_EQ(red_pixels(dir / "out" / "snapshots" / *settled), 0);
+  // The close-up's own view is saved with its frame: render redraws it too.
+  const auto again = run_cli("render " + (dir / "out").string() + " --out " + (dir / "again").string() + " --no-plots");
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_TRUE(read_bytes(dir / "out" / "snapshots" / *arch) == read_bytes(dir / "again" / "snapshots" / *arch));
 }
 
 /// The message read_picture_options stops with for `toml` ("" when none).

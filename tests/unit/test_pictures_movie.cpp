@@ -23,12 +23,14 @@ fs::path out_dir() {
   return dir;
 }
 
-void write_demo_movie(const fs::path& path, int frames, int w, int h) {
+void write_demo_movie(const fs::path& path, int frames, int w, int h, int scale_width_px = 0) {
   SnapshotOptions o;
   o.width_px = w;
   o.height_px = h;
   o.dpi = 60.0;
-  MovieWriter movie(path, w, h, MovieOptions{10.0});
+  MovieOptions mo{10.0};
+  mo.scale_width_px = scale_width_px;
+  MovieWriter movie(path, w, h, mo);
   auto f = wetsilo::testing::demo_silo_frame(300);
   for (int k = 0; k < frames; ++k) {
     f.time = 0.01 * k;
@@ -59,6 +61,17 @@ TEST(PictureMovie, OddSizeIsPaddedAndGifWorks) {
   const fs::path gif = out_dir() / "demo.gif";
   write_demo_movie(gif, 4, 120, 180);
   EXPECT_EQ(wetsilo::testing::ffprobe_video(gif), "120,180,4");
+}
+
+TEST(PictureMovie, ScaledDownToTheGivenWidth) {
+  if (!have_ffmpeg()) GTEST_SKIP() << "ffmpeg/ffprobe not installed";
+  const fs::path gif = out_dir() / "small.gif";
+  write_demo_movie(gif, 3, 200, 300, 99);  // 99 -> 100 wide (even), 150 high
+  EXPECT_EQ(wetsilo::testing::ffprobe_video(gif), "100,150,3");
+  const fs::path mp4 = out_dir() / "small.mp4";
+  write_demo_movie(mp4, 3, 200, 300, 80);
+  EXPECT_EQ(wetsilo::testing::ffprobe_video(mp4), "80,120,3");
+  EXPECT_THROW(MovieWriter(out_dir() / "x.gif", 64, 64, MovieOptions{25.0, 20, "ffmpeg", -1}), std::invalid_argument);
 }
 
 TEST(PictureMovie, ClearErrors) {

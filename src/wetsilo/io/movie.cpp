@@ -70,6 +70,10 @@ MovieWriter::MovieWriter(std::filesystem::path out, int width_px, int height_px,
   if (!(options.fps > 0.0) || !std::isfinite(options.fps)) {
     throw std::invalid_argument(fmt::format("MovieWriter: fps = {} must be > 0", options.fps));
   }
+  if (options.scale_width_px < 0 || options.scale_width_px > 16384) {
+    throw std::invalid_argument(
+        fmt::format("MovieWriter: scale_width_px = {} must be in [0, 16384]", options.scale_width_px));
+  }
   if (options.crf < 0 || options.crf > 51) {
     throw std::invalid_argument(fmt::format("MovieWriter: crf = {} must be in [0, 51]", options.crf));
   }
@@ -82,9 +86,16 @@ MovieWriter::MovieWriter(std::filesystem::path out, int width_px, int height_px,
                                    "error", "-y", "-f", "rawvideo", "-pix_fmt", "bgra", "-s",
                                    fmt::format("{}x{}", width_, height_), "-r",
                                    fps_text(options.fps), "-i", "-"};
+  // scale first (to an even width, -2: an even height in proportion), then
+  // pad odd sizes for yuv420p.
+  const std::string scale =
+      options.scale_width_px > 0
+          ? fmt::format("scale={}:-2:flags=lanczos,", options.scale_width_px + options.scale_width_px % 2)
+          : std::string();
   if (ext == ".mp4") {
-    for (const char* a : {"-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2:color=white", "-c:v", "libx264",
-                          "-pix_fmt", "yuv420p", "-movflags", "+faststart"}) {
+    args.emplace_back("-vf");
+    args.push_back(scale + "pad=ceil(iw/2)*2:ceil(ih/2)*2:color=white");
+    for (const char* a : {"-c:v", "libx264", "-pix_fmt", "yuv420p", "-movflags", "+faststart"}) {
       args.emplace_back(a);
     }
     args.emplace_back("-crf");
@@ -93,7 +104,7 @@ MovieWriter::MovieWriter(std::filesystem::path out, int width_px, int height_px,
     args.emplace_back("mp4");
   } else {
     args.emplace_back("-vf");
-    args.emplace_back("split[a][b];[a]palettegen=stats_mode=full[p];[b][p]paletteuse");
+    args.push_back(scale + "split[a][b];[a]palettegen=stats_mode=full[p];[b][p]paletteuse");
     args.emplace_back("-f");
     args.emplace_back("gif");
   }

@@ -6,6 +6,7 @@
 //   .mp4: -c:v libx264 -pix_fmt yuv420p; odd sizes are padded by one white
 //         pixel (yuv420p needs even dimensions).
 //   .gif: one palette for the whole movie (palettegen + paletteuse).
+//   MovieOptions::scale_width_px scales either (lanczos) before encoding.
 #pragma once
 
 #include <sys/types.h>
@@ -22,6 +23,9 @@ struct MovieOptions {
   double fps = 25.0;
   int crf = 20;                  ///< libx264 quality (0 lossless .. 51); mp4 only
   std::string ffmpeg = "ffmpeg";  ///< program, looked up on PATH
+  /// > 0: ffmpeg scales the frames down to this width (rounded up to even),
+  /// the height in proportion; 0: the frames' size.
+  int scale_width_px = 0;
 };
 
 class MovieWriter {

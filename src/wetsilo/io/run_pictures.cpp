@@ -69,6 +69,15 @@ ColorBy color_by_from_name(const std::string& name) {
 
 namespace {
 
+/// "A small GIF": at most this wide (ffmpeg scales it down); the mp4 keeps the snapshots' size.
+constexpr int kGifMaxWidthPx = 480;
+
+MovieOptions gif_options(double fps, int width_px) {
+  MovieOptions m{fps};
+  if (width_px > kGifMaxWidthPx) m.scale_width_px = kGifMaxWidthPx;
+  return m;
+}
+
 const char* color_by_name(ColorBy c) {
   switch (c) {
     case ColorBy::speed: return "speed";
@@ -598,7 +607,9 @@ void RunPictures::State::capture(const Simulation& sim, const std::string& phase
       if (!mp4 && !gif) {
         const MovieOptions mo{o.movie_fps};
         if (o.movie) mp4 = std::make_unique<MovieWriter>(out / "movie.mp4", look->width_px, look->height_px, mo);
-        if (o.gif) gif = std::make_unique<MovieWriter>(out / "movie.gif", look->width_px, look->height_px, mo);
+        if (o.gif)
+          gif = std::make_unique<MovieWriter>(out / "movie.gif", look->width_px, look->height_px,
+                                              gif_options(o.movie_fps, look->width_px));
       }
       const Image img = render_snapshot_image(f, snapshot_options(f, *look));
       if (mp4) mp4->add_frame(img);
@@ -816,7 +827,9 @@ RenderReport render_run(const fs::path& run_dir, const fs::path& out_dir, const 
     if (in_movie) {
       if (!mp4_writer && !gif_writer) {
         if (mp4) mp4_writer = std::make_unique<MovieWriter>(out_dir / "movie.mp4", look.width_px, look.height_px, MovieOptions{fps});
-        if (gif) gif_writer = std::make_unique<MovieWriter>(out_dir / "movie.gif", look.width_px, look.height_px, MovieOptions{fps});
+        if (gif)
+          gif_writer = std::make_unique<MovieWriter>(out_dir / "movie.gif", look.width_px, look.height_px,
+                                                     gif_options(fps, look.width_px));
       }
       const Image img = render_snapshot_image(f, snapshot_options(f, look));
       if (mp4_writer) mp4_writer->add_frame(img);

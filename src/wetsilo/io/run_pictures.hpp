@@ -13,7 +13,8 @@
 //                           shaded, the bottom probe's peak marked (Fig. 6);
 //   plots/pressure_p1.png   the bottom probe alone;
 //   plots/discharge.png     particles in the silo and discharged mass vs time.
-//   movie.mp4, movie.gif    with output.movie / output.gif;
+//   movie.mp4, movie.gif    with output.movie / output.gif (the mp4 at the
+//                           snapshots' size, the GIF at most 480 px wide);
 //   vtk/particles_NNNNNN.vtp, vtk/contacts_NNNNNN.vtp, vtk/walls_closed.vtp,
 //   vtk/walls_open.vtp, vtk/run.pvd   with output.vtk (parts 0 particles,
 //                           1 contacts, 2 walls; TimeValue = simulated time);
