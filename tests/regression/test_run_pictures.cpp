@@ -333,6 +333,16 @@ TEST(RunPictures, BadOutputKeysNameKeyValueAndWhatIsAllowed) {
             "time); -0.5 is not");
   EXPECT_EQ(picture_error("[output]\nvtk_every = 0.0\n"),
             "config error: output.vtk_every = 0.0: expected a value > 0 (s of simulated time per VTK step)");
+  EXPECT_EQ(picture_error("[output]\nmovie = true\nmovie_frame_interval = 0.001\n"),
+            "config error: output.movie_frame_interval = 0.001: expected a value >= output.interval = 0.002 s "
+            "(pictures are taken at output rows)");
+  EXPECT_EQ(picture_error("[output]\nmovie_frame_interval = 0.001\n"), "") << "no movie: not checked";
+  EXPECT_EQ(picture_error("[output]\ninterval = 0.01\nvtk = true\nvtk_every = 0.005\n"),
+            "config error: output.vtk_every = 0.005: expected a value >= output.interval = 0.01 s (pictures are "
+            "taken at output rows)");
+  EXPECT_EQ(picture_error("[output]\nsnapshot_every = 0.0015\n"),
+            "config error: output.snapshot_every = 0.0015: expected a value >= output.interval = 0.002 s (pictures "
+            "are taken at output rows)");
   EXPECT_EQ(picture_error("[output]\nview = \"zoom\"\n"),
             "config error: output.view = \"zoom\": expected one of \"fill\" | \"silo\"");
   EXPECT_EQ(picture_error("[output]\nmovei = true\n"),

@@ -56,6 +56,18 @@ PictureOptions read_picture_options(ConfigReader& r) {
   o.plot_width_px = static_cast<int>(r.get_int("output.plot_width_px", 1200, Range::closed(300, 8000)));
   o.plot_height_px = static_cast<int>(r.get_int("output.plot_height_px", 750, Range::closed(200, 8000)));
   o.frames = r.get_bool("output.frames", true);
+  // Periodic pictures are taken at output rows, at most one a row: a shorter
+  // period would silently give fewer pictures than asked for.
+  if (const auto row = r.resolved()["output"]["interval"].value<double>()) {
+    const auto at_least_a_row = [&](const char* key, double v) {
+      if (v > 0.0 && v < *row * (1.0 - 1e-9))
+        ConfigReader::fail(key, fmt::format("{}", v),
+                           fmt::format("a value >= output.interval = {} s (pictures are taken at output rows)", *row));
+    };
+    at_least_a_row("output.snapshot_every", o.snapshot_every);
+    if (o.movie || o.gif) at_least_a_row("output.movie_frame_interval", o.movie_frame_interval);
+    if (o.vtk) at_least_a_row("output.vtk_every", o.vtk_every);
+  }
   return o;
 }
 

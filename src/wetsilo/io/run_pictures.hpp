@@ -66,7 +66,9 @@ struct PictureOptions {
 };
 
 /// Reads the output.* picture keys (not output.interval). Call after
-/// read_silo_spec so that color_by = "bridges" can be checked against the model.
+/// read_silo_spec so that color_by = "bridges" can be checked against the
+/// model, and the periods of the pictures asked for (snapshot_every,
+/// movie_frame_interval, vtk_every) against output.interval.
 PictureOptions read_picture_options(ConfigReader& reader);
 
 /// ColorBy of an output.color_by keyword; throws std::invalid_argument.
