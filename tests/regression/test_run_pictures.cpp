@@ -242,7 +242,7 @@ TEST(RunPictures, RenderNeedsSavedFrames) {
   EXPECT_NE(r.output.find("jpg"), std::string::npos) << r.output;
 }
 
-TEST(RunPictures, PicturesOffLeaveOnlyTheEndSnapshot) {
+TEST(RunPictures, PlotsAndFramesOffStillLeaveTheEndSnapshot) {
   const auto dir = fresh_dir("pictures_off");
   write_text(dir / "c.toml", testing::small_silo_toml(8.0, 4));
   const auto r = run_cli("run " + (dir / "c.toml").string() + " --out " + (dir / "out").string() +
@@ -299,6 +299,22 @@ TEST(RunPictures, JamEndsWithTheArchHighlighted) {
   const auto again = run_cli("render " + (dir / "out").string() + " --out " + (dir / "again").string() + " --no-plots");
   ASSERT_EQ(again.exit_code, 0) << again.output;
   EXPECT_TRUE(read_bytes(dir / "out" / "snapshots" / *arch) == read_bytes(dir / "again" / "snapshots" / *arch));
+}
+
+TEST(RunPictures, MovieColourScaleOnlyGrows) {
+  io::Frame f;
+  f.walls = {{0.0, 0.0, 0.0, 0.1}, {0.1, 0.0, 0.1, 0.1}};
+  f.particles.resize(1);
+  f.particles[0] = {0.05, 0.05, 0.005, 0.03, 0.0};
+  const io::SnapshotLook look = io::make_look({0.0, 0.0, 0.1, 0.1}, 400, io::ColorBy::speed, true);
+  double so_far = 0.0;
+  EXPECT_EQ(io::movie_frame_options(f, look, so_far).color_max, 0.05);  // at least 0.05 m/s
+  f.particles[0].vx = 0.3;
+  EXPECT_EQ(io::movie_frame_options(f, look, so_far).color_max, 0.5);  // 1, 2, 2.5, 5 x 10^k above 0.3
+  f.particles[0].vx = 0.01;
+  EXPECT_EQ(io::movie_frame_options(f, look, so_far).color_max, 0.5) << "the movie's scale does not shrink";
+  EXPECT_EQ(io::snapshot_options(f, look).color_max, 0.05) << "a snapshot's scale is its own";
+  EXPECT_EQ(so_far, 0.5);
 }
 
 /// The message read_picture_options stops with for `toml` ("" when none).

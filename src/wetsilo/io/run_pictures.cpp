@@ -180,6 +180,15 @@ SnapshotOptions snapshot_options(const Frame& frame, const SnapshotLook& look) {
   return o;
 }
 
+SnapshotOptions movie_frame_options(const Frame& frame, const SnapshotLook& look, double& color_max_so_far) {
+  SnapshotOptions o = snapshot_options(frame, look);
+  if (o.color_max) {
+    color_max_so_far = std::max(color_max_so_far, *o.color_max);
+    o.color_max = color_max_so_far;
+  }
+  return o;
+}
+
 // ---------------------------------------------------------------- plots
 
 namespace {
@@ -476,6 +485,7 @@ struct RunPictures::State {
   bool fill_end_done = false, half_done = false;
   std::size_t next_request = 0;
   std::uint64_t movie_k = 0, vtk_k = 0, every_k = 0;
+  double movie_color_max = 0.0;  ///< see movie_frame_options
 
   bool snapshots_ok = true, movie_ok = true, vtk_ok = true, frames_ok = true;
   std::unique_ptr<MovieWriter> mp4, gif;
@@ -623,7 +633,7 @@ void RunPictures::State::capture(const Simulation& sim, const std::string& phase
           gif = std::make_unique<MovieWriter>(out / "movie.gif", look->width_px, look->height_px,
                                               gif_options(o.movie_fps, look->width_px));
       }
-      const Image img = render_snapshot_image(f, snapshot_options(f, *look));
+      const Image img = render_snapshot_image(f, movie_frame_options(f, *look, movie_color_max));
       if (mp4) mp4->add_frame(img);
       if (gif) gif->add_frame(img);
     });
@@ -813,6 +823,7 @@ RenderReport render_run(const fs::path& run_dir, const fs::path& out_dir, const 
 
   fs::create_directories(out_dir / "snapshots");
   std::unique_ptr<MovieWriter> mp4_writer, gif_writer;
+  double movie_color_max = 0.0;
   const bool movie = ov.movie && (mp4 || gif);
   std::ifstream index(frames / "index.jsonl");
   if (!index) throw std::runtime_error("cannot read " + (frames / "index.jsonl").string());
@@ -843,7 +854,7 @@ RenderReport render_run(const fs::path& run_dir, const fs::path& out_dir, const 
           gif_writer = std::make_unique<MovieWriter>(out_dir / "movie.gif", look.width_px, look.height_px,
                                                      gif_options(fps, look.width_px));
       }
-      const Image img = render_snapshot_image(f, snapshot_options(f, look));
+      const Image img = render_snapshot_image(f, movie_frame_options(f, look, movie_color_max));
       if (mp4_writer) mp4_writer->add_frame(img);
       if (gif_writer) gif_writer->add_frame(img);
       ++report.movie_frames;

@@ -95,6 +95,12 @@ SnapshotLook make_look(const ViewBox& view, int width_px, ColorBy color_by, bool
 /// at least 0.05 m/s; bridges from 0 to the most per particle).
 SnapshotOptions snapshot_options(const Frame& frame, const SnapshotLook& look);
 
+/// snapshot_options for the next frame of a movie: the colour scale only
+/// grows (the largest upper limit so far, kept in `color_max_so_far`, 0 at
+/// the start), so that a colour means the same speed from frame to frame
+/// once the fastest motion has been seen.
+SnapshotOptions movie_frame_options(const Frame& frame, const SnapshotLook& look, double& color_max_so_far);
+
 /// The series of one run that the plots show (read back from timeseries.csv).
 struct RunCurves {
   std::vector<double> time;
