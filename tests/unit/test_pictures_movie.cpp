@@ -8,18 +8,14 @@
 #include <string>
 
 #include "../tools/demo_silo_frame.hpp"
+#include "support/media.hpp"
 #include "wetsilo/io/movie.hpp"
 
 namespace fs = std::filesystem;
 using namespace wetsilo::io;
+using wetsilo::testing::have_ffmpeg;
 
 namespace {
-
-bool have_ffmpeg() {
-  static const bool ok = std::system("command -v ffmpeg >/dev/null 2>&1 && "
-                                     "command -v ffprobe >/dev/null 2>&1") == 0;
-  return ok;
-}
 
 fs::path out_dir() {
   fs::path dir = fs::path(::testing::TempDir()) / "wetsilo_movie";
@@ -27,26 +23,14 @@ fs::path out_dir() {
   return dir;
 }
 
-/// ffprobe's decoded frame count and size of the first video stream: "N,W,H".
-std::string probe(const fs::path& movie) {
-  const std::string cmd = "ffprobe -v error -count_frames -select_streams v:0 "
-                          "-show_entries stream=nb_read_frames,width,height -of csv=p=0 '" +
-                          movie.string() + "'";
-  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(cmd.c_str(), "r"), pclose);
-  if (!pipe) return {};
-  std::string out;
-  char buf[256];
-  while (std::fgets(buf, sizeof buf, pipe.get())) out += buf;
-  while (!out.empty() && (out.back() == '\n' || out.back() == '\r')) out.pop_back();
-  return out;
-}
-
-void write_demo_movie(const fs::path& path, int frames, int w, int h) {
+void write_demo_movie(const fs::path& path, int frames, int w, int h, int scale_width_px = 0) {
   SnapshotOptions o;
   o.width_px = w;
   o.height_px = h;
   o.dpi = 60.0;
-  MovieWriter movie(path, w, h, MovieOptions{10.0});
+  MovieOptions mo{10.0};
+  mo.scale_width_px = scale_width_px;
+  MovieWriter movie(path, w, h, mo);
   auto f = wetsilo::testing::demo_silo_frame(300);
   for (int k = 0; k < frames; ++k) {
     f.time = 0.01 * k;
@@ -66,17 +50,28 @@ TEST(PictureMovie, Mp4HasEveryFrame) {
   ASSERT_TRUE(fs::exists(path));
   EXPECT_FALSE(fs::exists(path.string() + ".part"));
   EXPECT_FALSE(fs::exists(path.string() + ".ffmpeg.log"));
-  EXPECT_EQ(probe(path), "160,240,7");
+  EXPECT_EQ(wetsilo::testing::ffprobe_video(path), "160,240,7");
 }
 
 TEST(PictureMovie, OddSizeIsPaddedAndGifWorks) {
   if (!have_ffmpeg()) GTEST_SKIP() << "ffmpeg/ffprobe not installed";
   const fs::path mp4 = out_dir() / "odd.mp4";
   write_demo_movie(mp4, 5, 161, 241);
-  EXPECT_EQ(probe(mp4), "162,242,5");
+  EXPECT_EQ(wetsilo::testing::ffprobe_video(mp4), "162,242,5");
   const fs::path gif = out_dir() / "demo.gif";
   write_demo_movie(gif, 4, 120, 180);
-  EXPECT_EQ(probe(gif), "120,180,4");
+  EXPECT_EQ(wetsilo::testing::ffprobe_video(gif), "120,180,4");
+}
+
+TEST(PictureMovie, ScaledDownToTheGivenWidth) {
+  if (!have_ffmpeg()) GTEST_SKIP() << "ffmpeg/ffprobe not installed";
+  const fs::path gif = out_dir() / "small.gif";
+  write_demo_movie(gif, 3, 200, 300, 99);  // 99 -> 100 wide (even), 150 high
+  EXPECT_EQ(wetsilo::testing::ffprobe_video(gif), "100,150,3");
+  const fs::path mp4 = out_dir() / "small.mp4";
+  write_demo_movie(mp4, 3, 200, 300, 80);
+  EXPECT_EQ(wetsilo::testing::ffprobe_video(mp4), "80,120,3");
+  EXPECT_THROW(MovieWriter(out_dir() / "x.gif", 64, 64, MovieOptions{25.0, 20, "ffmpeg", -1}), std::invalid_argument);
 }
 
 TEST(PictureMovie, ClearErrors) {

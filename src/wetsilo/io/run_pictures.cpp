@@ -56,6 +56,18 @@ PictureOptions read_picture_options(ConfigReader& r) {
   o.plot_width_px = static_cast<int>(r.get_int("output.plot_width_px", 1200, Range::closed(300, 8000)));
   o.plot_height_px = static_cast<int>(r.get_int("output.plot_height_px", 750, Range::closed(200, 8000)));
   o.frames = r.get_bool("output.frames", true);
+  // Periodic pictures are taken at output rows, at most one a row: a shorter
+  // period would silently give fewer pictures than asked for.
+  if (const auto row = r.resolved()["output"]["interval"].value<double>()) {
+    const auto at_least_a_row = [&](const char* key, double v) {
+      if (v > 0.0 && v < *row * (1.0 - 1e-9))
+        ConfigReader::fail(key, fmt::format("{}", v),
+                           fmt::format("a value >= output.interval = {} s (pictures are taken at output rows)", *row));
+    };
+    at_least_a_row("output.snapshot_every", o.snapshot_every);
+    if (o.movie || o.gif) at_least_a_row("output.movie_frame_interval", o.movie_frame_interval);
+    if (o.vtk) at_least_a_row("output.vtk_every", o.vtk_every);
+  }
   return o;
 }
 
@@ -68,6 +80,15 @@ ColorBy color_by_from_name(const std::string& name) {
 }
 
 namespace {
+
+/// "A small GIF": at most this wide (ffmpeg scales it down); the mp4 keeps the snapshots' size.
+constexpr int kGifMaxWidthPx = 480;
+
+MovieOptions gif_options(double fps, int width_px) {
+  MovieOptions m{fps};
+  if (width_px > kGifMaxWidthPx) m.scale_width_px = kGifMaxWidthPx;
+  return m;
+}
 
 const char* color_by_name(ColorBy c) {
   switch (c) {
@@ -155,6 +176,15 @@ SnapshotOptions snapshot_options(const Frame& frame, const SnapshotLook& look) {
     for (const FrameParticle& p : frame.particles) v = std::max(v, p.scalar);
     o.color_min = 0.0;
     o.color_max = std::max(1.0, std::ceil(v));
+  }
+  return o;
+}
+
+SnapshotOptions movie_frame_options(const Frame& frame, const SnapshotLook& look, double& color_max_so_far) {
+  SnapshotOptions o = snapshot_options(frame, look);
+  if (o.color_max) {
+    color_max_so_far = std::max(color_max_so_far, *o.color_max);
+    o.color_max = color_max_so_far;
   }
   return o;
 }
@@ -425,9 +455,13 @@ struct Uses {
 /// Draws snapshot `r` of `f` (its caption as the phase) with the run's look
 /// or the request's own.
 void draw_request(Frame& f, const SnapshotLook& look, const SnapshotRequest& r, const fs::path& file) {
-  const SnapshotLook l = r.view || r.color_by ? make_look(r.view.value_or(look.view), look.width_px,
-                                                         r.color_by.value_or(look.color_by), look.force_chains)
-                                              : look;
+  SnapshotLook l = r.view || r.color_by ? make_look(r.view.value_or(look.view), look.width_px,
+                                                   r.color_by.value_or(look.color_by), look.force_chains)
+                                        : look;
+  // Another colouring of the run's view keeps the run's picture size (the
+  // silo then sits centred, as large as the height allows); a close-up has
+  // its own.
+  if (!r.view) l.height_px = look.height_px;
   std::string phase = std::exchange(f.phase, r.caption);
   try {
     render_snapshot(f, snapshot_options(f, l), file);
@@ -451,6 +485,7 @@ struct RunPictures::State {
   bool fill_end_done = false, half_done = false;
   std::size_t next_request = 0;
   std::uint64_t movie_k = 0, vtk_k = 0, every_k = 0;
+  double movie_color_max = 0.0;  ///< see movie_frame_options
 
   bool snapshots_ok = true, movie_ok = true, vtk_ok = true, frames_ok = true;
   std::unique_ptr<MovieWriter> mp4, gif;
@@ -594,9 +629,11 @@ void RunPictures::State::capture(const Simulation& sim, const std::string& phase
       if (!mp4 && !gif) {
         const MovieOptions mo{o.movie_fps};
         if (o.movie) mp4 = std::make_unique<MovieWriter>(out / "movie.mp4", look->width_px, look->height_px, mo);
-        if (o.gif) gif = std::make_unique<MovieWriter>(out / "movie.gif", look->width_px, look->height_px, mo);
+        if (o.gif)
+          gif = std::make_unique<MovieWriter>(out / "movie.gif", look->width_px, look->height_px,
+                                              gif_options(o.movie_fps, look->width_px));
       }
-      const Image img = render_snapshot_image(f, snapshot_options(f, *look));
+      const Image img = render_snapshot_image(f, movie_frame_options(f, *look, movie_color_max));
       if (mp4) mp4->add_frame(img);
       if (gif) gif->add_frame(img);
     });
@@ -786,6 +823,7 @@ RenderReport render_run(const fs::path& run_dir, const fs::path& out_dir, const 
 
   fs::create_directories(out_dir / "snapshots");
   std::unique_ptr<MovieWriter> mp4_writer, gif_writer;
+  double movie_color_max = 0.0;
   const bool movie = ov.movie && (mp4 || gif);
   std::ifstream index(frames / "index.jsonl");
   if (!index) throw std::runtime_error("cannot read " + (frames / "index.jsonl").string());
@@ -812,9 +850,11 @@ RenderReport render_run(const fs::path& run_dir, const fs::path& out_dir, const 
     if (in_movie) {
       if (!mp4_writer && !gif_writer) {
         if (mp4) mp4_writer = std::make_unique<MovieWriter>(out_dir / "movie.mp4", look.width_px, look.height_px, MovieOptions{fps});
-        if (gif) gif_writer = std::make_unique<MovieWriter>(out_dir / "movie.gif", look.width_px, look.height_px, MovieOptions{fps});
+        if (gif)
+          gif_writer = std::make_unique<MovieWriter>(out_dir / "movie.gif", look.width_px, look.height_px,
+                                                     gif_options(fps, look.width_px));
       }
-      const Image img = render_snapshot_image(f, snapshot_options(f, look));
+      const Image img = render_snapshot_image(f, movie_frame_options(f, look, movie_color_max));
       if (mp4_writer) mp4_writer->add_frame(img);
       if (gif_writer) gif_writer->add_frame(img);
       ++report.movie_frames;

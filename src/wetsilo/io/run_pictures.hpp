@@ -13,7 +13,8 @@
 //                           shaded, the bottom probe's peak marked (Fig. 6);
 //   plots/pressure_p1.png   the bottom probe alone;
 //   plots/discharge.png     particles in the silo and discharged mass vs time.
-//   movie.mp4, movie.gif    with output.movie / output.gif;
+//   movie.mp4, movie.gif    with output.movie / output.gif (the mp4 at the
+//                           snapshots' size, the GIF at most 480 px wide);
 //   vtk/particles_NNNNNN.vtp, vtk/contacts_NNNNNN.vtp, vtk/walls_closed.vtp,
 //   vtk/walls_open.vtp, vtk/run.pvd   with output.vtk (parts 0 particles,
 //                           1 contacts, 2 walls; TimeValue = simulated time);
@@ -65,7 +66,9 @@ struct PictureOptions {
 };
 
 /// Reads the output.* picture keys (not output.interval). Call after
-/// read_silo_spec so that color_by = "bridges" can be checked against the model.
+/// read_silo_spec so that color_by = "bridges" can be checked against the
+/// model, and the periods of the pictures asked for (snapshot_every,
+/// movie_frame_interval, vtk_every) against output.interval.
 PictureOptions read_picture_options(ConfigReader& reader);
 
 /// ColorBy of an output.color_by keyword; throws std::invalid_argument.
@@ -91,6 +94,12 @@ SnapshotLook make_look(const ViewBox& view, int width_px, ColorBy color_by, bool
 /// frame itself (speed from 0 to a round number above the fastest particle,
 /// at least 0.05 m/s; bridges from 0 to the most per particle).
 SnapshotOptions snapshot_options(const Frame& frame, const SnapshotLook& look);
+
+/// snapshot_options for the next frame of a movie: the colour scale only
+/// grows (the largest upper limit so far, kept in `color_max_so_far`, 0 at
+/// the start), so that a colour means the same speed from frame to frame
+/// once the fastest motion has been seen.
+SnapshotOptions movie_frame_options(const Frame& frame, const SnapshotLook& look, double& color_max_so_far);
 
 /// The series of one run that the plots show (read back from timeseries.csv).
 struct RunCurves {
