@@ -6,12 +6,9 @@
 //   NeighborBuild the Verlet-list build with history transfer
 //   WallContacts  one row of disks resting on a floor of N/10 segments
 // Counters: particle_steps_per_s (disks x evaluations / s) and
-// bytes_per_particle (resident memory added by the system / N).
+// bytes_per_particle (Simulation::memory_bytes() / N: every array it holds).
 //   build/release/bench/wetsilo_bench --benchmark_filter='ContactLoop|Step|Neighbor|Wall'
 #include <benchmark/benchmark.h>
-
-#include <fstream>
-#include <string>
 
 #include "wetsilo/sim/dense_box.hpp"
 
@@ -20,18 +17,11 @@ namespace {
 using wetsilo::DenseBoxSpec;
 using wetsilo::Simulation;
 
-/// Resident set size of this process (bytes), from /proc/self/statm.
-double resident_bytes() {
-  std::ifstream f("/proc/self/statm");
-  double pages = 0.0, rss = 0.0;
-  f >> pages >> rss;
-  return rss * 4096.0;
-}
-
-void set_counters(benchmark::State& state, double n, double rss_before, double rss_after) {
+void set_counters(benchmark::State& state, const Simulation& sim) {
+  const auto n = static_cast<double>(sim.particles().size());
   state.counters["particle_steps_per_s"] =
       benchmark::Counter(n * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
-  state.counters["bytes_per_particle"] = (rss_after - rss_before) / n;
+  state.counters["bytes_per_particle"] = static_cast<double>(sim.memory_bytes()) / n;
 }
 
 DenseBoxSpec box(benchmark::State& state) {
@@ -42,28 +32,24 @@ DenseBoxSpec box(benchmark::State& state) {
 }
 
 void BM_ContactLoop(benchmark::State& state) {
-  const double rss0 = resident_bytes();
   Simulation sim = wetsilo::make_dense_box(box(state));
   sim.initialize();
-  const double rss1 = resident_bytes();
   for (auto _ : state) {
     sim.evaluate_forces();
     benchmark::DoNotOptimize(sim.particles().force.data());
   }
-  set_counters(state, static_cast<double>(sim.particles().size()), rss0, rss1);
+  set_counters(state, sim);
 }
 BENCHMARK(BM_ContactLoop)->RangeMultiplier(10)->Range(1000, 1000000)->Unit(benchmark::kMillisecond);
 
 void BM_Step(benchmark::State& state) {
   DenseBoxSpec b = box(state);
   b.threads = static_cast<int>(state.range(1));
-  const double rss0 = resident_bytes();
   Simulation sim = wetsilo::make_dense_box(b);
   sim.initialize();
   for (int s = 0; s < 5; ++s) sim.step();
-  const double rss1 = resident_bytes();
   for (auto _ : state) sim.step();
-  set_counters(state, static_cast<double>(sim.particles().size()), rss0, rss1);
+  set_counters(state, sim);
   state.counters["list_builds"] = static_cast<double>(sim.list_builds());
 }
 BENCHMARK(BM_Step)
@@ -83,7 +69,7 @@ void BM_NeighborBuild(benchmark::State& state) {
     search.build(sim.particles(), sim.walls(), np, pairs, walls);
     benchmark::DoNotOptimize(pairs.partner.data());
   }
-  set_counters(state, static_cast<double>(sim.particles().size()), 0.0, 0.0);
+  set_counters(state, sim);
   state.counters["pair_entries_per_particle"] =
       static_cast<double>(pairs.size()) / static_cast<double>(sim.particles().size());
 }
@@ -99,7 +85,7 @@ void BM_WallContacts(benchmark::State& state) {
     sim.evaluate_forces();
     benchmark::DoNotOptimize(sim.particles().force.data());
   }
-  set_counters(state, static_cast<double>(sim.particles().size()), 0.0, 0.0);
+  set_counters(state, sim);
   state.counters["wall_entries_per_particle"] =
       static_cast<double>(sim.wall_contacts().size()) / static_cast<double>(sim.particles().size());
 }

@@ -10,6 +10,8 @@
 #include <sstream>
 #include <string>
 
+#include <unistd.h>
+
 namespace wetsilo::testing {
 
 struct CliResult {
@@ -39,7 +41,9 @@ inline std::string read_text(const std::filesystem::path& p) {
 
 /// A fresh empty folder under the system temp dir.
 inline std::filesystem::path fresh_dir(const std::string& name) {
-  const auto d = std::filesystem::temp_directory_path() / ("wetsilo_test_" + name);
+  // Per process: ctest -j runs tests side by side (and other checkouts may too).
+  const auto d = std::filesystem::temp_directory_path() /
+                 ("wetsilo_test_" + std::to_string(static_cast<long>(::getpid())) + "_" + name);
   std::filesystem::remove_all(d);
   std::filesystem::create_directories(d);
   return d;

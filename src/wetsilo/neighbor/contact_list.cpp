@@ -185,4 +185,23 @@ void NeighborSearch::build(const Particles& p, const std::vector<Segment>& walls
       if (const ContactHistory* h = archive_walls_.find(p.id[i], wall_list.partner[k])) wall_list.history[k] = *h;
 }
 
+namespace {
+template <class V>
+std::size_t bytes_of(const V& v) {
+  return v.capacity() * sizeof(typename V::value_type);
+}
+}  // namespace
+
+std::size_t ContactList::memory_bytes() const {
+  return bytes_of(first) + bytes_of(partner) + bytes_of(history) + bytes_of(normal_force) + bytes_of(point) +
+         bytes_of(force);
+}
+
+std::size_t NeighborSearch::memory_bytes() const {
+  std::size_t b = bytes_of(cell_start_) + bytes_of(cell_items_) + bytes_of(candidates_);
+  for (const HistoryArchive* a : {&archive_pairs_, &archive_walls_})
+    b += bytes_of(a->first_by_id) + bytes_of(a->key) + bytes_of(a->history);
+  return b;
+}
+
 }  // namespace wetsilo

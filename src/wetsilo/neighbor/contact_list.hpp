@@ -28,6 +28,8 @@ struct ContactList {
   std::vector<Vec> force;            ///< last total force of the wall on the particle (walls only)
 
   [[nodiscard]] std::size_t size() const { return partner.size(); }
+  /// Bytes held by the arrays (capacity).
+  [[nodiscard]] std::size_t memory_bytes() const;
 };
 
 /// Keeps the histories of the previous build, keyed by ids, for the transfer.
@@ -57,6 +59,8 @@ class NeighborSearch {
              ContactList& pairs, ContactList& wall_list);
   /// Cell-order permutation of the particles (for spatial sorting).
   [[nodiscard]] std::vector<std::size_t> spatial_order(const Particles& p, double cell) const;
+  /// Bytes held by the cell grid, the candidates and the archives (capacity).
+  [[nodiscard]] std::size_t memory_bytes() const;
 
  private:
   std::vector<std::uint32_t> cell_start_, cell_items_;

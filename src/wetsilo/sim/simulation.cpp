@@ -414,6 +414,13 @@ double Simulation::kinetic_energy() const {
   return e;
 }
 
+std::size_t Simulation::memory_bytes() const {
+  const auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
+  return p_.memory_bytes() + pairs_.memory_bytes() + wall_list_.memory_bytes() + search_.memory_bytes() +
+         bytes(built_at_) + bytes(keep_) + bytes(walls_prepared_) + bytes(gather_first_) + bytes(gather_k_) +
+         bytes(pair_f_) + bytes(pair_t_) + bytes(wall_t_) + bytes(pair_on_) + bytes(wall_on_);
+}
+
 std::size_t Simulation::count_pairs_with(std::uint32_t flag) const {
   std::size_t c = 0;
   for (const auto& h : pairs_.history) c += h.has(flag) ? 1 : 0;

@@ -87,6 +87,8 @@ class Simulation {
   [[nodiscard]] double kinetic_energy() const;
   /// Number of pair entries with the given history flag set.
   [[nodiscard]] std::size_t count_pairs_with(std::uint32_t flag) const;
+  /// Bytes held by the particles, lists, search structures and buffers.
+  [[nodiscard]] std::size_t memory_bytes() const;
   /// Largest overlap / smaller radius seen in the last force evaluation.
   [[nodiscard]] double max_overlap_fraction() const { return max_overlap_; }
 
