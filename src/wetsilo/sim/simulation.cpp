@@ -121,29 +121,43 @@ void Simulation::step() {
   const double dt = params_.dt;
   const double half = 0.5 * dt;
   const double skin_half2 = 0.25 * params_.skin * params_.skin;
-  int need = dirty_ ? 1 : 0;
-  const auto n = static_cast<std::ptrdiff_t>(p_.size());
-  // Per-particle updates: independent, so threads change nothing in the result.
-#pragma omp parallel for schedule(static) num_threads(params_.threads) reduction(| : need) if (params_.threads > 1)
-  for (std::ptrdiff_t si = 0; si < n; ++si) {
-    const auto i = static_cast<std::size_t>(si);
+  // Per-particle updates: independent, so threads change nothing in the
+  // result. (The serial loops stay outside OpenMP: an inactive parallel
+  // region still costs a library call per step.)
+  const auto kick_drift = [&](std::size_t i) {
     p_.velocity[i] += (half * p_.inv_mass[i]) * p_.force[i];
     p_.angular_velocity[i] += half * p_.inv_inertia[i] * p_.torque[i];
     p_.position[i] += dt * p_.velocity[i];
     // Written so that a NaN displacement also triggers a rebuild (and the check).
-    if (!(norm2(p_.position[i] - built_at_[i]) <= skin_half2)) need = 1;
+    return !(norm2(p_.position[i] - built_at_[i]) <= skin_half2);
+  };
+  const auto kick = [&](std::size_t i) {
+    p_.velocity[i] += (half * p_.inv_mass[i]) * p_.force[i];
+    p_.angular_velocity[i] += half * p_.inv_inertia[i] * p_.torque[i];
+  };
+  int need = dirty_ ? 1 : 0;
+  const std::size_t n = p_.size();
+  if (params_.threads > 1) {
+    const auto sn = static_cast<std::ptrdiff_t>(n);
+#pragma omp parallel for schedule(static) num_threads(params_.threads) reduction(| : need)
+    for (std::ptrdiff_t si = 0; si < sn; ++si)
+      if (kick_drift(static_cast<std::size_t>(si))) need = 1;
+  } else {
+    for (std::size_t i = 0; i < n; ++i)
+      if (kick_drift(i)) need = 1;
   }
   if (need) {
     check_health();
     rebuild();
   }
   compute_forces();
-  const auto m = static_cast<std::ptrdiff_t>(p_.size());
-#pragma omp parallel for schedule(static) num_threads(params_.threads) if (params_.threads > 1)
-  for (std::ptrdiff_t si = 0; si < m; ++si) {
-    const auto i = static_cast<std::size_t>(si);
-    p_.velocity[i] += (half * p_.inv_mass[i]) * p_.force[i];
-    p_.angular_velocity[i] += half * p_.inv_inertia[i] * p_.torque[i];
+  const std::size_t m = p_.size();
+  if (params_.threads > 1) {
+    const auto sm = static_cast<std::ptrdiff_t>(m);
+#pragma omp parallel for schedule(static) num_threads(params_.threads)
+    for (std::ptrdiff_t si = 0; si < sm; ++si) kick(static_cast<std::size_t>(si));
+  } else {
+    for (std::size_t i = 0; i < m; ++i) kick(i);
   }
   time_ += dt;
   ++steps_;
