@@ -26,27 +26,45 @@ void hash_bytes(std::uint64_t& h, const void* data, std::size_t n) {
   for (std::size_t k = 0; k < n; ++k) h = (h ^ b[k]) * 1099511628211ull;
 }
 
+ContactSpec linear_bridges() {
+  ContactSpec c;
+  c.model = "bridge_linear";
+  c.max_bridge_force = 5e-4;
+  c.rupture_distance = 2e-5;
+  return c;
+}
+
+// Liquid migration: films move into bridges and back after the force pass,
+// in a fixed order; the films are hashed too.
+ContactSpec migrating_bridges() {
+  ContactSpec c;
+  c.model = "willett";
+  c.bridge_volume = 0.5e-12;
+  c.liquid_per_particle = 1.5e-12;
+  c.wet_walls = true;
+  return c;
+}
+
 // Polydisperse (unequal masses), wet with liquid bridges that form, stretch
 // and rupture, fast enough to rebuild and re-sort the lists several times.
-FinalState run_with_threads(int threads) {
+FinalState run_with_threads(int threads, const ContactSpec& contact = linear_bridges(), int steps = 3000) {
   DenseBoxSpec b;
   b.count = 700;
   b.speed = 2.0;
   b.seed = 5;
   b.threads = threads;
   b.floor_segments = 7;
-  b.contact.model = "bridge_linear";
-  b.contact.max_bridge_force = 5e-4;
-  b.contact.rupture_distance = 2e-5;
+  b.contact = contact;
   Simulation sim = make_dense_box(b);
   sim.initialize();
   sim.start_wetting();
   const Particles& p = sim.particles();
   std::uint64_t h = 14695981039346656037ull;
-  for (int s = 0; s < 3000; ++s) {
+  for (int s = 0; s < steps; ++s) {
     sim.step();
     hash_bytes(h, p.force.data(), p.force.size() * sizeof(Vec));
     hash_bytes(h, p.torque.data(), p.torque.size() * sizeof(double));
+    hash_bytes(h, p.liquid.data(), p.liquid.size() * sizeof(double));
   }
   return {p.id, p.position, p.velocity, p.force, p.angular_velocity, sim.events(), sim.list_builds(), h};
 }
@@ -73,6 +91,14 @@ TEST(Threads, TwoAndThreeThreadsGiveTheSerialBits) {
   ASSERT_GT(one.events.bridges_ruptured, 0u);  // bridges formed and broke
   expect_identical(one, run_with_threads(2));
   expect_identical(one, run_with_threads(3));
+}
+
+TEST(Threads, LiquidMigrationGivesTheSerialBits) {
+  const FinalState one = run_with_threads(1, migrating_bridges(), 2000);
+  ASSERT_GE(one.builds, 3u);
+  ASSERT_GT(one.events.bridges_ruptured, 0u);
+  expect_identical(one, run_with_threads(2, migrating_bridges(), 2000));
+  expect_identical(one, run_with_threads(3, migrating_bridges(), 2000));
 }
 
 }  // namespace

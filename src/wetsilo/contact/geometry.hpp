@@ -15,6 +15,10 @@ struct ContactGeometry {
   double mass_eff_root = 0.0;  ///< sqrt(mass_eff), for the dashpots (the engine has it cheaply)
   Vec velocity;           ///< velocity of i relative to j at the contact point
   double dt = 0.0;        ///< time step (for incremental springs)
+  /// Liquid films (m^3) of i and j at the start of the step; filled only for
+  /// laws that migrate liquid (liquid_j = 0 for a wall).
+  double liquid_i = 0.0;
+  double liquid_j = 0.0;
 
   [[nodiscard]] double overlap() const { return -gap; }
   /// Approach speed along the normal (positive when closing).

@@ -15,13 +15,17 @@ namespace wetsilo {
 
 struct ContactHistory {
   Vec shear{};                 ///< tangential spring force (N), kept in the tangent plane
-  double liquid_volume = 0.0;  ///< bridge volume (m^3) for volume-carrying laws
+  double liquid_volume = 0.0;  ///< bridge volume (m^3) for volume-carrying laws (and liquid migration)
   std::uint32_t flags = 0;
 
   static constexpr std::uint32_t kBridge = 1u << 0;      ///< a liquid bridge exists
   static constexpr std::uint32_t kBonded = 1u << 1;      ///< an intact contact bond
   static constexpr std::uint32_t kBondBroken = 1u << 2;  ///< a bond that has broken (stays dry)
   static constexpr std::uint32_t kTouched = 1u << 3;     ///< surfaces have touched since the bridge formed
+  /// Liquid migration: set by the law in the step a bridge forms or ruptures,
+  /// cleared by the engine once it has moved the liquid (after the force pass).
+  static constexpr std::uint32_t kBridgeFormedNow = 1u << 4;
+  static constexpr std::uint32_t kBridgeRupturedNow = 1u << 5;
 
   [[nodiscard]] bool has(std::uint32_t f) const { return (flags & f) != 0; }
   void set(std::uint32_t f) { flags |= f; }

@@ -21,6 +21,10 @@ using LinearBridgeModel = ContactModel<LinearBridge>;
 using WillettModel = ContactModel<CapillaryBridge<WillettCapillary>>;
 using RabinovichModel = ContactModel<CapillaryBridge<RabinovichCapillary>>;
 using SoulieModel = ContactModel<CapillaryBridge<SoulieCapillary>>;
+// The same laws with liquid migration (laws/liquid_migration.hpp).
+using WillettMigrationModel = ContactModel<CapillaryBridge<WillettCapillary, true>>;
+using RabinovichMigrationModel = ContactModel<CapillaryBridge<RabinovichCapillary, true>>;
+using SoulieMigrationModel = ContactModel<CapillaryBridge<SoulieCapillary, true>>;
 
 /// The particle-particle and the particle-wall instance of one model.
 template <class Model>
@@ -31,7 +35,9 @@ struct ModelSet {
 };
 
 using AnyModelSet = std::variant<ModelSet<DryModel>, ModelSet<BondModel>, ModelSet<LinearBridgeModel>,
-                                 ModelSet<WillettModel>, ModelSet<RabinovichModel>, ModelSet<SoulieModel>>;
+                                 ModelSet<WillettModel>, ModelSet<RabinovichModel>, ModelSet<SoulieModel>,
+                                 ModelSet<WillettMigrationModel>, ModelSet<RabinovichMigrationModel>,
+                                 ModelSet<SoulieMigrationModel>>;
 
 /// Everything needed to build a model set, as plain values (filled by io/config).
 struct ContactSpec {
@@ -44,7 +50,10 @@ struct ContactSpec {
   bool bond_new_contacts = false;
   bool wet_walls = false;
   // Literature capillary laws (willett, rabinovich, soulie):
-  double bridge_volume = 0.0;  ///< V (m^3)
+  double bridge_volume = 0.0;  ///< V (m^3); with liquid migration the largest bridge volume V_max
+  /// Liquid migration (capillary laws only): initial film of every particle
+  /// (m^3); 0 = off, every bridge holds bridge_volume.
+  double liquid_per_particle = 0.0;
   double surface_tension = 0.0728;
   double contact_angle = 0.0;  ///< rad
   double viscosity = 0.0;      ///< Pa s

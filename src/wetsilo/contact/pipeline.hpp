@@ -21,8 +21,13 @@
 
 namespace wetsilo {
 
+/// True for cohesion laws whose bridges take liquid from the particles' films.
+template <class Law>
+constexpr bool migrates_liquid_v = requires { requires Law::migrates_liquid; };
+
 template <class CohesionLaw>
 struct ContactModel {
+  static constexpr bool migrates_liquid = migrates_liquid_v<CohesionLaw>;
   LinearSpringDashpot dry;
   CohesionLaw cohesion;
 

@@ -15,15 +15,24 @@ ModelSet<Model> with_dry(const ContactSpec& s, Model p, Model w) {
   return {p, w, s.wet_walls};
 }
 
-template <class Law>
-AnyModelSet capillary(const ContactSpec& s) {
-  ContactModel<CapillaryBridge<Law>> m;
+template <class Law, bool Migrate>
+AnyModelSet capillary_with(const ContactSpec& s) {
+  ContactModel<CapillaryBridge<Law, Migrate>> m;
   m.cohesion.volume = s.bridge_volume;
   m.cohesion.surface_tension = s.surface_tension;
   m.cohesion.contact_angle = s.contact_angle;
   m.cohesion.viscosity = s.viscosity;
   m.cohesion.viscous_cutoff = s.viscous_cutoff;
+  m.cohesion.migration.max_bridge_volume = s.bridge_volume;
+  m.cohesion.migration.liquid_per_particle = s.liquid_per_particle;
   return with_dry(s, m, m);
+}
+
+/// Fixed-volume bridges, or liquid migration when particles carry liquid.
+template <class Law>
+AnyModelSet capillary(const ContactSpec& s) {
+  if (s.liquid_per_particle > 0.0) return capillary_with<Law, true>(s);
+  return capillary_with<Law, false>(s);
 }
 
 struct Row {

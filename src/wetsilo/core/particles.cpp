@@ -33,6 +33,7 @@ void for_each_array(Particles& p, F&& f) {
   f(p.inv_mass);
   f(p.inv_inertia);
   f(p.sqrt_mass);
+  f(p.liquid);
 }
 
 }  // namespace

@@ -26,6 +26,7 @@ struct Particles {
   std::vector<double> inv_mass;
   std::vector<double> inv_inertia;
   std::vector<double> sqrt_mass;  ///< sqrt(m), for the dashpots
+  std::vector<double> liquid;     ///< liquid film volume (m^3); used by liquid migration only
 
   [[nodiscard]] std::size_t size() const { return id.size(); }
   [[nodiscard]] bool empty() const { return id.empty(); }
@@ -42,6 +43,7 @@ struct Particles {
     inv_mass.push_back(1.0 / m);
     inv_inertia.push_back(1.0 / inertia);
     sqrt_mass.push_back(std::sqrt(m));
+    liquid.push_back(0.0);
   }
   /// Bytes held by the arrays (capacity).
   [[nodiscard]] std::size_t memory_bytes() const;

@@ -8,13 +8,15 @@ std::string timeseries_csv(const SiloResult& r) {
   std::string out = "time_s,phase,particles_in_silo,discharged_mass_kg,kinetic_energy_j";
   const std::size_t np = r.probes.size();
   for (std::size_t k = 0; k < np; ++k) out += fmt::format(",p{}_pa", k + 1);
-  out += ",bridges,bonds,bridges_formed,bridges_ruptured,bonds_broken\n";
+  out += ",bridges,bonds,bridges_formed,bridges_ruptured,bonds_broken";
+  out += r.liquid_migration ? ",liquid_films_m3,liquid_bridges_m3\n" : "\n";
   for (const TimeseriesRow& row : r.rows) {
     out += fmt::format("{:.6f},{},{},{},{}", row.time, phase_name(row.phase), row.particles_in_silo,
                        row.discharged_mass, row.kinetic_energy);
     for (std::size_t k = 0; k < np; ++k) out += fmt::format(",{}", k < row.pressure.size() ? row.pressure[k] : 0.0);
-    out += fmt::format(",{},{},{},{},{}\n", row.bridges, row.bonds, row.bridges_formed, row.bridges_ruptured,
+    out += fmt::format(",{},{},{},{},{}", row.bridges, row.bonds, row.bridges_formed, row.bridges_ruptured,
                        row.bonds_broken);
+    out += r.liquid_migration ? fmt::format(",{},{}\n", row.liquid_films, row.liquid_bridges) : "\n";
   }
   return out;
 }
@@ -62,6 +64,14 @@ nlohmann::json summary_json(const SiloResult& r, const SiloSpec& spec) {
                   {"formed", r.events.bridges_formed},
                   {"ruptured", r.events.bridges_ruptured}};
   j["bonds"] = {{"intact_at_end", r.bonds_end}, {"broken", r.events.bonds_broken}};
+  if (r.liquid_migration) {
+    const LiquidTotals& l = r.liquid;
+    j["liquid"] = {{"films_m3", l.films},
+                   {"bridges_m3", l.bridges},
+                   {"removed_m3", l.removed},
+                   {"added_m3", l.added},
+                   {"imbalance_relative", l.added > 0.0 ? (l.total() - l.added) / l.added : 0.0}};
+  }
   j["steps"] = r.steps;
   j["list_builds"] = r.list_builds;
   j["particle_steps"] = r.particle_steps;

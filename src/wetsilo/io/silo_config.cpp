@@ -166,6 +166,12 @@ SiloSpec read_silo_spec(ConfigReader& r) {
       r.record("contact.bridge_volume", c.bridge_volume);
     }
   }
+  // Liquid migration (laws/liquid_migration.hpp): particles carry a film;
+  // contact.bridge_volume is then the largest bridge volume.
+  if (only_for("contact.liquid_per_particle", capillary, "the capillary laws") && r.has("contact.liquid_per_particle"))
+    c.liquid_per_particle = r.get_double("contact.liquid_per_particle", std::nullopt, Range::positive(),
+                                         "m^3, initial liquid film of every particle (turns liquid migration on; "
+                                         "contact.bridge_volume is then the largest bridge volume)");
   if (only_for("contact.viscosity", capillary, "the capillary laws"))
     c.viscosity = r.get_double("contact.viscosity", 0.0, Range::non_negative(), "Pa s, 0 = no viscous force");
   if (only_for("contact.viscous_cutoff", capillary, "the capillary laws"))

@@ -185,6 +185,11 @@ SiloResult run_silo(const SiloSpec& spec, const SiloCallbacks& cb) {
     r.bridges_formed = sim.events().bridges_formed;
     r.bridges_ruptured = sim.events().bridges_ruptured;
     r.bonds_broken = sim.events().bonds_broken;
+    if (sim.migrates_liquid()) {
+      const LiquidTotals lt = sim.liquid_totals();
+      r.liquid_films = lt.films;
+      r.liquid_bridges = lt.bridges;
+    }
     return r;
   };
 
@@ -306,6 +311,8 @@ SiloResult run_silo(const SiloSpec& spec, const SiloCallbacks& cb) {
   res.events = sim.events();
   res.bridges_end = sim.count_pairs_with(ContactHistory::kBridge);
   res.bonds_end = sim.count_pairs_with(ContactHistory::kBonded);
+  res.liquid_migration = sim.migrates_liquid();
+  res.liquid = sim.liquid_totals();
   res.wall_seconds = std::chrono::duration<double>(clock::now() - wall_start).count();
   res.particle_steps_per_s = res.wall_seconds > 0.0 ? particle_steps / res.wall_seconds : 0.0;
 

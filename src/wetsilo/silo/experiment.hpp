@@ -28,6 +28,7 @@ struct TimeseriesRow {
   std::size_t bridges = 0;            ///< liquid bridges alive
   std::size_t bonds = 0;              ///< intact bonds
   std::uint64_t bridges_formed = 0, bridges_ruptured = 0, bonds_broken = 0;  ///< cumulative
+  double liquid_films = 0.0, liquid_bridges = 0.0;  ///< m^3, with liquid migration only
 };
 
 struct ProbeSummary {
@@ -69,6 +70,8 @@ struct SiloResult {
   std::uint64_t list_builds = 0;
   ContactEvents events;
   std::size_t bridges_end = 0, bonds_end = 0;
+  bool liquid_migration = false;  ///< the model moves liquid between films and bridges
+  LiquidTotals liquid;            ///< at the end
 };
 
 struct Progress {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <type_traits>
 
 #include "wetsilo/core/constants.hpp"
 
@@ -27,11 +28,25 @@ double stable_time_step(double min_mass, double inertia_factor, const LinearSpri
   return 0.5 * 2.0 / std::sqrt(w2);
 }
 
-Simulation::Simulation(SimulationParams params, AnyModelSet models) : params_(params), models_(std::move(models)) {}
+Simulation::Simulation(SimulationParams params, AnyModelSet models) : params_(params), models_(std::move(models)) {
+  std::visit(
+      [&](const auto& m) {
+        using M = std::decay_t<decltype(m.particle)>;
+        if constexpr (M::migrates_liquid) {
+          migrating_ = true;
+          liquid_per_particle_ = m.particle.cohesion.migration.liquid_per_particle;
+        }
+      },
+      models_);
+}
 
 ParticleId Simulation::add_particle(Vec position, double radius, double mass, double inertia_factor) {
   const ParticleId id = next_id_++;
   p_.add(id, position, radius, mass, inertia_factor * mass * radius * radius);
+  if (migrating_) {
+    p_.liquid.back() = liquid_per_particle_;
+    liquid_added_ += liquid_per_particle_;
+  }
   built_at_.push_back(position);
   dirty_ = true;
   return id;
@@ -44,6 +59,16 @@ std::size_t Simulation::add_wall(Segment s) {
 }
 
 void Simulation::set_wall_active(std::size_t wall, bool active) {
+  if (migrating_ && !active && walls_.at(wall).active && wall_list_.first.size() == p_.size() + 1)
+    for (std::size_t i = 0; i < p_.size(); ++i)
+      for (std::uint32_t k = wall_list_.first[i]; k < wall_list_.first[i + 1]; ++k) {
+        ContactHistory& h = wall_list_.history[k];
+        if (wall_list_.partner[k] != wall || !h.has(ContactHistory::kBridge)) continue;
+        p_.liquid[i] += h.liquid_volume;  // the wall's bridge ruptures: all back to the particle
+        h.liquid_volume = 0.0;
+        h.clear(ContactHistory::kBridge);
+        ++events_.bridges_ruptured;
+      }
   walls_.at(wall).active = active;
   dirty_ = true;
 }
@@ -212,6 +237,10 @@ template <class M>
   geo.velocity = (p.velocity[i] + cross(p.angular_velocity[i], ri * geo.normal)) -
                  (p.velocity[j] + cross(p.angular_velocity[j], -p.radius[j] * geo.normal));
   geo.dt = dt;
+  if constexpr (M::migrates_liquid) {
+    geo.liquid_i = p.liquid[i];
+    geo.liquid_j = p.liquid[j];
+  }
   const ContactForce cf = pm.force(geo, h, ev);
   pairs.normal_force[k] = cf.normal;
   // max_ov = max(overlap / smaller radius), dividing only for a new maximum.
@@ -255,6 +284,7 @@ template <class M>
   geo.mass_eff_root = p.sqrt_mass[i];
   geo.velocity = p.velocity[i] + cross(p.angular_velocity[i], ri * geo.normal);
   geo.dt = dt;
+  if constexpr (M::migrates_liquid) geo.liquid_i = p.liquid[i];
   const ContactForce cf = wm.force(geo, h, ev);
   const Vec f = cf.tangential - cf.normal * geo.normal;
   wl.force[k] = f;
@@ -305,6 +335,8 @@ void Simulation::compute_forces_with(const ModelSet<M>& models) {
   }
   max_overlap_ = max_ov;
   events_ += ev;
+  if constexpr (M::migrates_liquid)
+    if (ev.bridges_formed + ev.bridges_ruptured > 0) move_liquid(models);
 }
 
 void Simulation::build_gather_index() {
@@ -404,6 +436,151 @@ void Simulation::compute_forces_threaded(const ModelSet<M>& models) {
   }
   max_overlap_ = max_ov;
   events_ += ev;
+  if constexpr (M::migrates_liquid)
+    if (ev.bridges_formed + ev.bridges_ruptured > 0) move_liquid(models);
+}
+
+// Liquid migration, after the force pass and outside the per-entry kernels
+// (they may write nothing but their own entry): the bridges that formed or
+// ruptured in this step, visited serially in the serial force loop's order
+// (row by row: a particle's pair entries by ascending k, then its wall
+// entries), so the films get the same bits for any thread count. Rules in
+// contact/laws/liquid_migration.hpp: formations first, from the films as they
+// were at the start of the step, scaled down on a particle whose new bridges
+// ask for more than its film; then ruptures give their liquid back.
+template <class M>
+void Simulation::move_liquid(const ModelSet<M>& models) {
+  const LiquidMigration& pr = models.particle.cohesion.migration;
+  const LiquidMigration& wr = models.wall.cohesion.migration;
+  const std::size_t n = p_.size();
+  std::vector<double>& film = p_.liquid;
+  constexpr std::uint32_t kFormed = ContactHistory::kBridgeFormedNow;
+  constexpr std::uint32_t kRuptured = ContactHistory::kBridgeRupturedNow;
+  // 1. What the new bridges ask of each film.
+  bool formed = false;
+  liquid_scale_.assign(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k) {
+      if (!pairs_.history[k].has(kFormed)) continue;
+      const std::uint32_t j = pairs_.partner[k];
+      const LiquidIntake take = pr.pair_intake(film[i], film[j]);
+      liquid_scale_[i] += take.from_i;
+      liquid_scale_[j] += take.from_j;
+      formed = true;
+    }
+    for (std::uint32_t k = wall_list_.first[i]; k < wall_list_.first[i + 1]; ++k) {
+      if (!wall_list_.history[k].has(kFormed)) continue;
+      liquid_scale_[i] += wr.wall_intake(film[i]).from_i;
+      formed = true;
+    }
+  }
+  if (formed) {
+    // 2. Demand -> the factor each request from this film is scaled by.
+    for (std::size_t i = 0; i < n; ++i)
+      liquid_scale_[i] = liquid_scale_[i] > film[i] ? film[i] / liquid_scale_[i] : 1.0;
+    // 3. Take the liquid, the requests computed from the start-of-step films.
+    liquid_start_ = film;
+    const auto take_from = [&](std::size_t a, double request) {
+      const double got = std::min(request * liquid_scale_[a], film[a]);
+      film[a] -= got;
+      return got;
+    };
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k) {
+        ContactHistory& h = pairs_.history[k];
+        if (!h.has(kFormed)) continue;
+        const std::uint32_t j = pairs_.partner[k];
+        const LiquidIntake take = pr.pair_intake(liquid_start_[i], liquid_start_[j]);
+        const double a = take_from(i, take.from_i);
+        const double b = take_from(j, take.from_j);
+        h.liquid_volume = a + b;
+        h.clear(kFormed);
+      }
+      for (std::uint32_t k = wall_list_.first[i]; k < wall_list_.first[i + 1]; ++k) {
+        ContactHistory& h = wall_list_.history[k];
+        if (!h.has(kFormed)) continue;
+        h.liquid_volume = take_from(i, wr.wall_intake(liquid_start_[i]).from_i);
+        h.clear(kFormed);
+      }
+    }
+  }
+  // 4. Ruptured bridges give their liquid back.
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k) {
+      ContactHistory& h = pairs_.history[k];
+      if (!h.has(kRuptured)) continue;
+      const double v = h.liquid_volume;
+      const double back = LiquidMigration::pair_return_to_i(v);
+      film[i] += back;
+      film[pairs_.partner[k]] += v - back;
+      h.liquid_volume = 0.0;
+      h.clear(kRuptured);
+    }
+    for (std::uint32_t k = wall_list_.first[i]; k < wall_list_.first[i + 1]; ++k) {
+      ContactHistory& h = wall_list_.history[k];
+      if (!h.has(kRuptured)) continue;
+      film[i] += h.liquid_volume;
+      h.liquid_volume = 0.0;
+      h.clear(kRuptured);
+    }
+  }
+}
+
+// Called by remove_if with keep_ set, before the lists are archived: every
+// living bridge of a particle that leaves ruptures (half back to a partner
+// that stays, by the pair rule), then the leaving films count as removed.
+void Simulation::release_liquid_of_removed() {
+  const std::size_t n = p_.size();
+  if (pairs_.first.size() == n + 1)
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k) {
+        const std::uint32_t j = pairs_.partner[k];
+        ContactHistory& h = pairs_.history[k];
+        if ((keep_[i] && keep_[j]) || !h.has(ContactHistory::kBridge)) continue;
+        const double v = h.liquid_volume;
+        const double back = LiquidMigration::pair_return_to_i(v);
+        p_.liquid[i] += back;
+        p_.liquid[j] += v - back;
+        h.liquid_volume = 0.0;
+        h.clear(ContactHistory::kBridge);
+        ++events_.bridges_ruptured;
+      }
+  if (wall_list_.first.size() == n + 1)
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::uint32_t k = wall_list_.first[i]; k < wall_list_.first[i + 1]; ++k) {
+        ContactHistory& h = wall_list_.history[k];
+        if (keep_[i] || !h.has(ContactHistory::kBridge)) continue;
+        p_.liquid[i] += h.liquid_volume;
+        h.liquid_volume = 0.0;
+        h.clear(ContactHistory::kBridge);
+        ++events_.bridges_ruptured;
+      }
+  for (std::size_t i = 0; i < n; ++i)
+    if (!keep_[i]) liquid_removed_ += p_.liquid[i];
+  // The lists are cleared until the next build: remember what their bridges hold.
+  archived_bridge_liquid_ = 0.0;
+  for (std::size_t i = 0; i + 1 < pairs_.first.size(); ++i)
+    for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k)
+      if (keep_[i] && keep_[pairs_.partner[k]] && pairs_.history[k].has(ContactHistory::kBridge))
+        archived_bridge_liquid_ += pairs_.history[k].liquid_volume;
+  for (std::size_t i = 0; i + 1 < wall_list_.first.size(); ++i)
+    for (std::uint32_t k = wall_list_.first[i]; k < wall_list_.first[i + 1]; ++k)
+      if (keep_[i] && wall_list_.history[k].has(ContactHistory::kBridge))
+        archived_bridge_liquid_ += wall_list_.history[k].liquid_volume;
+}
+
+LiquidTotals Simulation::liquid_totals() const {
+  LiquidTotals t;
+  if (!migrating_) return t;
+  for (double v : p_.liquid) t.films += v;
+  if (archived_) t.bridges = archived_bridge_liquid_;
+  for (const auto& h : pairs_.history)
+    if (h.has(ContactHistory::kBridge)) t.bridges += h.liquid_volume;
+  for (const auto& h : wall_list_.history)
+    if (h.has(ContactHistory::kBridge)) t.bridges += h.liquid_volume;
+  t.removed = liquid_removed_;
+  t.added = liquid_added_;
+  return t;
 }
 
 double Simulation::kinetic_energy() const {

@@ -37,6 +37,17 @@ struct SimulationParams {
   int threads = 1;
 };
 
+/// Where the liquid is (m^3), for models with liquid migration
+/// (contact/laws/liquid_migration.hpp); films + bridges + removed == added
+/// up to round-off.
+struct LiquidTotals {
+  double films = 0.0;    ///< in the films of the particles present
+  double bridges = 0.0;  ///< in living bridges (pairs and walls)
+  double removed = 0.0;  ///< carried off by removed (discharged) particles
+  double added = 0.0;    ///< brought in with the particles' initial films
+  [[nodiscard]] double total() const { return films + bridges + removed; }
+};
+
 /// Contact period pi sqrt(m_eff / k) of the linear spring.
 double contact_period(double mass_eff, double stiffness);
 /// Largest stable step of the explicit integrator for the stiffest contact
@@ -50,8 +61,11 @@ class Simulation {
   Simulation(SimulationParams params, AnyModelSet models);
 
   /// Adds a particle at rest; returns its stable id. Inertia = factor * m R^2.
+  /// With liquid migration it carries the model's initial liquid film.
   ParticleId add_particle(Vec position, double radius, double mass, double inertia_factor);
   std::size_t add_wall(Segment s);
+  /// Deactivating a wall ruptures its liquid-migration bridges (the liquid
+  /// goes back to the particles).
   void set_wall_active(std::size_t wall, bool active);
 
   /// Builds the lists and computes the forces of the current state.
@@ -87,6 +101,9 @@ class Simulation {
   [[nodiscard]] double kinetic_energy() const;
   /// Number of pair entries with the given history flag set.
   [[nodiscard]] std::size_t count_pairs_with(std::uint32_t flag) const;
+  /// The liquid budget (all zero unless the model migrates liquid).
+  [[nodiscard]] LiquidTotals liquid_totals() const;
+  [[nodiscard]] bool migrates_liquid() const { return migrating_; }
   /// Largest overlap / smaller radius seen in the last force evaluation.
   [[nodiscard]] double max_overlap_fraction() const { return max_overlap_; }
 
@@ -97,6 +114,9 @@ class Simulation {
   void compute_forces_with(const ModelSet<M>& m);
   template <class M>
   void compute_forces_threaded(const ModelSet<M>& m);
+  template <class M>
+  void move_liquid(const ModelSet<M>& m);
+  void release_liquid_of_removed();
   void build_gather_index();
   void check_health() const;
 
@@ -112,6 +132,11 @@ class Simulation {
   bool dirty_ = true;
   bool archived_ = false;  // histories already archived (by a removal) for the next build
   bool wet_ = false;
+  bool migrating_ = false;
+  double liquid_per_particle_ = 0.0;
+  double liquid_added_ = 0.0, liquid_removed_ = 0.0;
+  double archived_bridge_liquid_ = 0.0;  // in the bridges while the lists wait for their rebuild
+  std::vector<double> liquid_start_, liquid_scale_;  // scratch of move_liquid
   ParticleId next_id_ = 0;
   double time_ = 0.0;
   std::uint64_t steps_ = 0;
@@ -137,6 +162,7 @@ void Simulation::remove_if(Pred pred, std::vector<std::pair<ParticleId, double>>
       if (removed) removed->emplace_back(p_.id[i], p_.mass[i]);
     }
   if (!any) return;
+  if (migrating_) release_liquid_of_removed();
   search_.archive(p_, pairs_, wall_list_);
   p_.compact(keep_);
   std::size_t out = 0;

@@ -15,27 +15,44 @@
 // bridge lives. s_min (the cut-off, e.g. surface roughness) keeps it finite.
 // A wall is treated as a sphere of the particle's radius (wet walls are off
 // by default).
+//
+// Migrate = true: the bridge volume is not fixed but taken from the two
+// particles' liquid films when the bridge forms and given back when it
+// ruptures (laws/liquid_migration.hpp: rules and sources). The law then only
+// decides and records; the engine moves the liquid between films after the
+// force pass (it may write nothing but this contact's history here):
+//   formation: kBridge | kBridgeFormedNow, liquid_volume = the request;
+//   rupture:   kBridgeRupturedNow, liquid_volume kept until it is returned.
+// The force and the rupture distance (1 + theta/2) V^(1/3) use the bridge's
+// own V; a bridge without liquid exerts no capillary force. A volume outside
+// the range of the fitted law (e.g. Willett's f4 >= 0 for V/R^3 below about
+// 1e-8) holds its liquid but exerts no capillary force either.
 #pragma once
 
 #include <cmath>
 #include <optional>
+#include <stdexcept>
 
 #include "wetsilo/contact/bridge/capillary.hpp"
 #include "wetsilo/contact/geometry.hpp"
 #include "wetsilo/contact/history.hpp"
 #include "wetsilo/contact/laws/cohesion.hpp"
+#include "wetsilo/contact/laws/liquid_migration.hpp"
 #include "wetsilo/core/constants.hpp"
 
 namespace wetsilo {
 
-template <class Law>
+template <class Law, bool Migrate = false>
 struct CapillaryBridge {
-  double volume = 0.0;           ///< V, liquid volume of one bridge (m^3)
+  /// The engine moves liquid between films and bridges for this law.
+  static constexpr bool migrates_liquid = Migrate;
+  double volume = 0.0;           ///< V, liquid volume of one bridge (m^3); V_max when migrating
   double surface_tension = 0.0728;
   double contact_angle = 0.0;    ///< rad
   double viscosity = 0.0;        ///< eta (Pa s); 0: no viscous force
   double viscous_cutoff = 1e-6;  ///< s_min (m)
   bool active = false;
+  LiquidMigration migration;     ///< used when Migrate (migration.max_bridge_volume == volume)
 
   [[nodiscard]] double rupture_distance() const { return lian_rupture_distance(volume, contact_angle); }
   [[nodiscard]] double reach(double /*normal_stiffness*/) const { return rupture_distance(); }
@@ -51,8 +68,12 @@ struct CapillaryBridge {
     return *cache_;
   }
 
+  /// Lian's rupture distance of a bridge of volume v >= 0 (0 for no liquid).
+  [[nodiscard]] double rupture_distance_of(double v) const { return (1.0 + 0.5 * contact_angle) * std::cbrt(v); }
+
   Cohesion update(const ContactGeometry& g, ContactHistory& h, ContactEvents& ev) const {
     if (!active) return {};
+    if constexpr (Migrate) return update_migrating(g, h, ev);
     const double r2 = g.radius_j > 0.0 ? g.radius_j : g.radius_i;
     if (!h.has(ContactHistory::kBridge)) {
       if (g.gap > 0.0) return {};
@@ -66,17 +87,50 @@ struct CapillaryBridge {
       return {};
     }
     double f = law(g.radius_i, r2).force(std::max(g.gap, 0.0));
-    if (viscosity > 0.0) {
-      const double rs = g.radius_i * r2 / (g.radius_i + r2);
-      const double s = std::max(g.gap, viscous_cutoff);
-      f -= 6.0 * kPi * viscosity * rs * rs * g.normal_speed() / s;
-    }
+    if (viscosity > 0.0) f += viscous_force(g, r2);
     return {f, false};
   }
 
   template <class H, class E>
   bool breaks(double, double, H&, E&) const {
     return false;
+  }
+
+ private:
+  /// Viscous normal force as an attraction (negative = repulsive, when approaching).
+  [[nodiscard]] double viscous_force(const ContactGeometry& g, double r2) const {
+    const double rs = g.radius_i * r2 / (g.radius_i + r2);
+    const double s = std::max(g.gap, viscous_cutoff);
+    return -6.0 * kPi * viscosity * rs * rs * g.normal_speed() / s;
+  }
+
+  Cohesion update_migrating(const ContactGeometry& g, ContactHistory& h, ContactEvents& ev) const {
+    const bool wall = !(g.radius_j > 0.0);
+    const double r2 = wall ? g.radius_i : g.radius_j;
+    if (!h.has(ContactHistory::kBridge)) {
+      if (g.gap > 0.0) return {};
+      const LiquidIntake take = wall ? migration.wall_intake(g.liquid_i) : migration.pair_intake(g.liquid_i, g.liquid_j);
+      if (!(take.total() > 0.0)) return {};  // no liquid on either side: no bridge
+      h.set(ContactHistory::kBridge | ContactHistory::kBridgeFormedNow);
+      h.liquid_volume = take.total();
+      ++ev.bridges_formed;
+    } else if (g.gap > rupture_distance_of(h.liquid_volume)) {
+      h.clear(ContactHistory::kBridge);
+      h.set(ContactHistory::kBridgeRupturedNow);  // liquid_volume goes back to the films after the pass
+      ++ev.bridges_ruptured;
+      return {};
+    }
+    double f = 0.0;
+    if (h.liquid_volume > 0.0) {
+      try {
+        f = Law(CapillaryParameters{g.radius_i, r2, h.liquid_volume, surface_tension, contact_angle})
+                .force(std::max(g.gap, 0.0));
+      } catch (const std::invalid_argument&) {
+        f = 0.0;  // outside the fitted law's range (see the top of the file)
+      }
+    }
+    if (viscosity > 0.0) f += viscous_force(g, r2);
+    return {f, false};
   }
 
  private:
