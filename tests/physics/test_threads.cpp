@@ -93,6 +93,19 @@ TEST(Threads, TwoAndThreeThreadsGiveTheSerialBits) {
   expect_identical(one, run_with_threads(3));
 }
 
+// Fixed-volume capillary bridges between unequal spheres: the law keeps a
+// cache of the last radii seen, so each thread needs its own copy of it.
+TEST(Threads, CapillaryLawCacheIsNotShared) {
+  ContactSpec c;
+  c.model = "willett";
+  c.bridge_volume = 0.5e-12;
+  c.wet_walls = true;
+  const FinalState one = run_with_threads(1, c, 1500);
+  ASSERT_GT(one.events.bridges_formed, 0u);
+  expect_identical(one, run_with_threads(2, c, 1500));
+  expect_identical(one, run_with_threads(3, c, 1500));
+}
+
 TEST(Threads, LiquidMigrationGivesTheSerialBits) {
   const FinalState one = run_with_threads(1, migrating_bridges(), 2000);
   ASSERT_GE(one.builds, 3u);

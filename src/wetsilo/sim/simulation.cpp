@@ -376,15 +376,17 @@ void Simulation::compute_forces_threaded(const ModelSet<M>& models) {
     build_gather_index();
   const Vec g = params_.gravity;
   const double dt = params_.dt;
-  const M pm = models.particle;
-  const M wm = models.wall;
-  const double pair_reach = pm.reach();
-  const double wall_reach = wm.reach();
+  const double pair_reach = models.particle.reach();
+  const double wall_reach = models.wall.reach();
   double max_ov = 0.0;
   ContactEvents ev;
   const auto ni = static_cast<std::ptrdiff_t>(n);
 #pragma omp parallel num_threads(params_.threads) reduction(max : max_ov)
   {
+    // One copy of the model per thread: a law may keep a mutable cache (the
+    // capillary laws' law-per-radii), which threads must not share.
+    const M pm = models.particle;
+    const M wm = models.wall;
     ContactEvents local;
 #pragma omp for schedule(static)
     for (std::ptrdiff_t si = 0; si < ni; ++si) {
