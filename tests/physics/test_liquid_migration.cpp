@@ -224,8 +224,13 @@ TEST(LiquidMigration, DenseBoxConservesLiquid) {
   for (int s = 0; s < 6000; ++s) {
     sim.step();
     if (s == 3000) sim.set_wall_active(sim.walls().size() - 1, false);  // the lid
-    if (s == 4000)  // the top rows leave, with their films and half their bridges
+    if (s == 4000) {  // the top rows leave, with their films and half their bridges; twice before a rebuild
+      sim.remove_if([&](std::size_t i) { return sim.particles().position[i].y > 0.03; }, &removed);
+      const std::size_t first = removed.size();
       sim.remove_if([&](std::size_t i) { return sim.particles().position[i].y > 0.02; }, &removed);
+      EXPECT_GT(first, 0u);
+      EXPECT_GT(removed.size(), first);
+    }
     if (s % 50 == 0 || s == 4000) {
       const LiquidTotals t = sim.liquid_totals();
       worst = std::max(worst, std::abs(t.total() - added) / added);

@@ -153,6 +153,9 @@ class Simulation {
 
 template <class Pred>
 void Simulation::remove_if(Pred pred, std::vector<std::pair<ParticleId, double>>* removed) {
+  // A second removal before the next build: liquid migration needs the lists
+  // (the bridges of the leaving particles) back first.
+  if (migrating_ && archived_) rebuild();
   bool any = false;
   keep_.assign(p_.size(), 1);
   for (std::size_t i = 0; i < p_.size(); ++i)
