@@ -223,7 +223,10 @@ TEST(LiquidMigration, DenseBoxConservesLiquid) {
   std::vector<std::pair<ParticleId, double>> removed;
   for (int s = 0; s < 6000; ++s) {
     sim.step();
-    if (s == 3000) sim.set_wall_active(sim.walls().size() - 1, false);  // the lid
+    if (s == 3000) {  // a removal, then the lid goes before the lists are rebuilt
+      sim.remove_if([&](std::size_t i) { return sim.particles().position[i].y > 0.04; }, &removed);
+      sim.set_wall_active(sim.walls().size() - 1, false);
+    }
     if (s == 4000) {  // the top rows leave, with their films and half their bridges; twice before a rebuild
       sim.remove_if([&](std::size_t i) { return sim.particles().position[i].y > 0.03; }, &removed);
       const std::size_t first = removed.size();

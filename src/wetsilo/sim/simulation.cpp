@@ -59,6 +59,7 @@ std::size_t Simulation::add_wall(Segment s) {
 }
 
 void Simulation::set_wall_active(std::size_t wall, bool active) {
+  if (migrating_ && !active && archived_) rebuild();  // after a removal: the wall's bridges back in the lists
   if (migrating_ && !active && walls_.at(wall).active && wall_list_.first.size() == p_.size() + 1)
     for (std::size_t i = 0; i < p_.size(); ++i)
       for (std::uint32_t k = wall_list_.first[i]; k < wall_list_.first[i + 1]; ++k) {

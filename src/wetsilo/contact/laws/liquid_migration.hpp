@@ -17,7 +17,8 @@
 //                       coefficient 0: nothing is passed on to other bridges);
 //   particle-wall:      all of V back to the particle.
 // A particle removed from the simulation (discharged) ruptures its bridges
-// first: its half (all, for a wall bridge) leaves with it.
+// first: its half (all, for a wall bridge) leaves with it. A wall that is
+// switched off (the gate) ruptures its bridges: all back to the particles.
 //
 // Several bridges forming on one particle in the same step all see its film
 // at the start of the step; if together they ask for more than the film, each
