@@ -11,6 +11,7 @@
 #include "wetsilo/contact/models.hpp"
 #include "wetsilo/io/config_reader.hpp"
 #include "wetsilo/io/plot.hpp"
+#include "wetsilo/io/silo_config.hpp"
 #include "wetsilo/study/seeds.hpp"
 
 namespace wetsilo {
@@ -162,10 +163,27 @@ std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::pa
     info.model = c.spec.contact.model;
     info.wet = is_wet_model(info.model);
     info.fcmax = c.spec.contact.max_bridge_force;
-    info.size_key = fmt::format("{}-{}", c.spec.sample.radius_min, c.spec.sample.radius_max);
-    for (const auto& [k, v] : c.set)
-      if (k.str() != "sample.radius_min" && k.str() != "sample.radius_max")
-        info.model_key += fmt::format("{}={};", k.str(), node_text(v));
+    // Pairs are matched on the conditions' resolved configs (defaults filled
+    // in), not on the text of their overrides: a condition that sets
+    // contact.model = "dry" has the same law as one that leaves the default.
+    // size_key: the resolved [sample]; model_key: the resolved [contact]
+    // without what is derived from the radii.
+    {
+      toml::table t = trial_table(st, i, c.xi.front(), st.base_seed);
+      t.erase("pictures");
+      ConfigReader r(std::move(t));
+      (void)read_silo_spec(r);
+      const toml::table& res = r.resolved();
+      std::ostringstream size_key, model_key;
+      if (const toml::table* sample = res["sample"].as_table()) size_key << *sample;
+      if (const toml::table* contact = res["contact"].as_table()) {
+        toml::table law = *contact;
+        law.erase("max_bridge_force_derived");
+        model_key << law;
+      }
+      info.size_key = size_key.str();
+      info.model_key = model_key.str();
+    }
     for (const auto& r : table)
       if (r.condition == i) info.rows.push_back(r);
     double sum = 0.0;
@@ -181,11 +199,8 @@ std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::pa
   }
 
   // Plots: the whole study, and per size distribution when it has both.
-  std::vector<std::size_t> all(conds.size()), mono, poly;
-  for (std::size_t i = 0; i < conds.size(); ++i) {
-    all[i] = i;
-    (conds[i].mono ? mono : poly).push_back(i);
-  }
+  std::vector<std::size_t> all(conds.size());
+  for (std::size_t i = 0; i < conds.size(); ++i) all[i] = i;
   const auto plot = [&](const std::string& file, const std::string& title, const std::vector<std::size_t>& which) {
     const auto s = plot_series(conds, which);
     if (s.empty()) return;
@@ -193,9 +208,25 @@ std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::pa
     written.push_back(dir / file);
   };
   plot("jamming.png", st.title, all);
-  if (!mono.empty() && !poly.empty()) {
-    plot("jamming-mono.png", st.title + ": monodisperse", mono);
-    plot("jamming-poly.png", st.title + ": polydisperse", poly);
+  // One plot per wet model (the paper's Fig. 7 is the contact bond, Fig. 8 the
+  // user-defined bridge): that model's conditions with the dry conditions of
+  // the same size distribution (and other settings) as one of them.
+  std::vector<std::string> wet_models;
+  for (const auto& c : conds)
+    if (c.wet && std::find(wet_models.begin(), wet_models.end(), c.model) == wet_models.end())
+      wet_models.push_back(c.model);
+  for (const auto& m : wet_models) {
+    std::vector<std::size_t> which;
+    for (const auto& c : conds) {
+      bool take = c.model == m;
+      if (!c.wet)
+        for (const auto& w : conds) take = take || (w.model == m && w.size_key == c.size_key);
+      if (take) which.push_back(c.index);
+    }
+    const std::string what = m == "bond"            ? "contact-bond model (paper Fig. 7)"
+                             : m == "bridge_linear" ? "user-defined liquid-bridge model (paper Fig. 8)"
+                                                    : m + " model";
+    plot(fmt::format("jamming-{}.png", m), st.title + ": dry vs " + what, which);
   }
 
   // report.md
@@ -240,7 +271,9 @@ std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::pa
                       c.spec.sample.count, xis);
   }
 
-  md << "\n## Jamming probability\n\n![P_J vs xi](jamming.png)\n\n"
+  md << "\n## Jamming probability\n\n![P_J vs xi](jamming.png)\n\n";
+  for (const auto& m : wet_models) md << fmt::format("![P_J vs xi, dry vs {0}](jamming-{0}.png)\n\n", m);
+  md << 
         "| condition | xi | D (mm) | N | N_J | P_J | 95 % Wilson | timeouts | errors |\n"
         "|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& r : table)
@@ -258,34 +291,48 @@ std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::pa
   // (a)
   {
     md << "### (a) The peak bottom-wall pressure occurs during discharge, not during filling\n\n"
-          "| condition | trials | discharge peak > filling peak | fraction [95 % Wilson] | mean filling peak (Pa) | "
-          "mean discharge peak (Pa) |\n|---|---|---|---|---|---|\n";
-    std::size_t k_all = 0, n_all = 0;
+          "Two readings, per trial: the discharge peak against the peak of the whole time before the gate opens "
+          "(filling and settling: the claim as worded; our sample is dropped from a loose random placement, so "
+          "filling includes the impacts of a falling sample, which the paper's in-place PFC generation does not "
+          "have), and against the peak of the settling phase alone (the packing at rest).\n\n"
+          "| condition | trials | discharge > fill+settle peak [95 % Wilson] | discharge > settling peak [95 % Wilson] "
+          "| mean fill+settle peak (Pa) | mean settling peak (Pa) | mean discharge peak (Pa) |\n"
+          "|---|---|---|---|---|---|---|\n";
+    std::size_t k_all = 0, k_settle_all = 0, n_all = 0;
     for (const auto& c : conds) {
-      std::size_t k = 0;
-      std::vector<double> f, d;
+      std::size_t k = 0, ks = 0;
+      std::vector<double> f, se, d;
       for (const auto* t : c.details) {
         if (t->p1_peak_discharge > t->p1_peak_fill) ++k;
+        if (t->p1_peak_discharge > t->p1_peak_settle) ++ks;
         f.push_back(t->p1_peak_fill);
+        se.push_back(t->p1_peak_settle);
         d.push_back(t->p1_peak_discharge);
       }
       const std::size_t n = c.details.size();
       k_all += k;
+      k_settle_all += ks;
       n_all += n;
-      const Interval ci = wilson_interval(k, n);
-      md << fmt::format("| {} | {} | {} | {:.3f} [{:.3f}, {:.3f}] | {:.0f} | {:.0f} |\n", c.name, n, k,
-                        n ? static_cast<double>(k) / static_cast<double>(n) : 0.0, ci.lo, ci.hi, mean_sd(f).mean,
-                        mean_sd(d).mean);
+      const auto frac = [n](std::size_t x) {
+        const Interval ci = wilson_interval(x, n);
+        return fmt::format("{}/{} = {:.2f} [{:.2f}, {:.2f}]", x, n,
+                           n ? static_cast<double>(x) / static_cast<double>(n) : 0.0, ci.lo, ci.hi);
+      };
+      md << fmt::format("| {} | {} | {} | {} | {:.0f} | {:.0f} | {:.0f} |\n", c.name, n, frac(k), frac(ks),
+                        mean_sd(f).mean, mean_sd(se).mean, mean_sd(d).mean);
     }
-    const Interval ci = wilson_interval(k_all, n_all);
-    const double frac = n_all ? static_cast<double>(k_all) / static_cast<double>(n_all) : 0.0;
-    std::string v = n_all == 0         ? "**not tested** (no trial details)"
-                    : ci.lo > 0.5      ? "**supported** at 95 %"
-                    : ci.hi < 0.5      ? "**contradicted** at 95 %"
-                                       : "**not shown** at 95 %";
-    md << fmt::format("\nAll conditions: the discharge peak is the higher in {} of {} trials ({:.3f}, 95 % Wilson "
-                      "[{:.3f}, {:.3f}]): {} (the claim holds for most trials if the interval lies above 1/2).\n\n",
-                      k_all, n_all, frac, ci.lo, ci.hi, v);
+    const auto verdict = [&](std::size_t k) {
+      const Interval ci = wilson_interval(k, n_all);
+      const std::string v = n_all == 0    ? "**not tested** (no trial details)"
+                            : ci.lo > 0.5 ? "**supported** at 95 %"
+                            : ci.hi < 0.5 ? "**contradicted** at 95 %"
+                                          : "**not shown** at 95 %";
+      return fmt::format("{} of {} trials ({:.3f}, 95 % Wilson [{:.3f}, {:.3f}]): {}", k, n_all,
+                         n_all ? static_cast<double>(k) / static_cast<double>(n_all) : 0.0, ci.lo, ci.hi, v);
+    };
+    md << fmt::format("\nAll conditions (the claim holds for most trials if the interval lies above 1/2): the "
+                      "discharge peak is above the filling-and-settling peak in {}; above the settling peak in {}.\n\n",
+                      verdict(k_all), verdict(k_settle_all));
   }
 
   // Pairs: dry vs wet of the same size distribution; mono vs poly of the same model.
@@ -302,7 +349,7 @@ std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::pa
   // (b)
   {
     md << "### (b) The peak bottom-wall pressure is higher for dry than for wet particles\n\n";
-    if (dry_wet.empty()) md << "Not tested: the study has no dry and wet conditions of the same size distribution.\n\n";
+    if (dry_wet.empty()) md << "Not tested: the study has no dry and wet conditions of the same size distribution.\n";
     for (const auto& p : dry_wet) {
       std::vector<double> da, db;
       for (const auto* t : conds[p.a].details) da.push_back(t->p1_peak_discharge);
@@ -332,7 +379,7 @@ std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::pa
   // (c)
   {
     md << "### (c) P_J of the polydisperse sample > P_J of the monodisperse one\n\n";
-    if (mono_poly.empty()) md << "Not tested: the study has no mono/poly pair with the same contact model.\n\n";
+    if (mono_poly.empty()) md << "Not tested: the study has no mono/poly pair with the same contact model.\n";
     for (const auto& p : mono_poly) {
       const auto c = compare_jamming(conds[p.a].rows, conds[p.b].rows);
       md << fmt::format("- {} vs {}: {}: {}\n", conds[p.b].name, conds[p.a].name,
@@ -344,7 +391,7 @@ std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::pa
   // (d)
   {
     md << "### (d) P_J(wet, F_cmax = 1 N) > P_J(dry); F_cmax = 0.0005 N is close to dry\n\n";
-    if (dry_wet.empty()) md << "Not tested: the study has no dry and wet conditions of the same size distribution.\n\n";
+    if (dry_wet.empty()) md << "Not tested: the study has no dry and wet conditions of the same size distribution.\n";
     for (const auto& p : dry_wet) {
       const auto& w = conds[p.b];
       const auto c = compare_jamming(conds[p.a].rows, w.rows);

@@ -9,8 +9,9 @@
 //    z = sum(a_k - E a_k) / sqrt(sum Var a_k), one-sided p = 1 - Phi(z);
 //    plus how many xi have non-overlapping 95 % Wilson intervals.
 //  - The phase of the bottom-probe peak (a): the fraction of trials whose
-//    discharge peak exceeds their filling/settling peak, with its Wilson
-//    interval; supported if the interval's lower bound is above 1/2.
+//    discharge peak exceeds their filling-and-settling peak (and, second
+//    reading, their settling-only peak), with its Wilson interval; supported
+//    if the interval's lower bound is above 1/2.
 //  - Dry vs wet peak pressure (b): Welch's z on the per-trial discharge peaks
 //    pooled over xi, one-sided.
 #pragma once
@@ -55,8 +56,10 @@ ProportionComparison compare_jamming(const std::vector<JammingRow>& a, const std
 /// Standard normal CDF.
 double normal_cdf(double z);
 
-/// Writes jamming.csv, jamming.png (+ jamming-mono.png / jamming-poly.png
-/// when the study has both), and report.md into dir. Returns the files written.
+/// Writes jamming.csv, jamming.png (every condition), jamming-MODEL.png for
+/// each wet model (its conditions and the matching dry ones: jamming-bond.png
+/// is the paper's Fig. 7, jamming-bridge_linear.png its Fig. 8), and
+/// report.md into dir. Returns the files written.
 std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::path& dir, const StudyReportInput& in);
 
 }  // namespace wetsilo

@@ -62,8 +62,8 @@ ResolvedTrial resolve_trial(const StudyConfig& study, const TrialRef& ref) {
 }
 
 std::string encode_details(const TrialDetails& d) {
-  return fmt::format("details {} {} {} {} {} {} {}", d.mean_radius, d.outlet_width, d.settled ? 1 : 0, d.fill_height,
-                     d.porosity, d.p1_peak_fill, d.p1_peak_discharge);
+  return fmt::format("details {} {} {} {} {} {} {} {}", d.mean_radius, d.outlet_width, d.settled ? 1 : 0,
+                     d.fill_height, d.porosity, d.p1_peak_fill, d.p1_peak_settle, d.p1_peak_discharge);
 }
 
 namespace {
@@ -86,14 +86,15 @@ std::vector<std::string_view> split(std::string_view s, char sep) {
   }
 }
 
-/// The seven detail values, from text fields.
+/// The eight detail values, from text fields.
+constexpr std::size_t kDetailFields = 8;
 bool parse_details(const std::vector<std::string_view>& f, std::size_t first, TrialDetails& d) {
-  if (f.size() != first + 7) return false;
+  if (f.size() != first + kDetailFields) return false;
   int settled = 0;
   bool ok = parse_field(f[first], d.mean_radius) && parse_field(f[first + 1], d.outlet_width) &&
             parse_field(f[first + 2], settled) && parse_field(f[first + 3], d.fill_height) &&
             parse_field(f[first + 4], d.porosity) && parse_field(f[first + 5], d.p1_peak_fill) &&
-            parse_field(f[first + 6], d.p1_peak_discharge);
+            parse_field(f[first + 6], d.p1_peak_settle) && parse_field(f[first + 7], d.p1_peak_discharge);
   d.settled = settled != 0;
   return ok && (settled == 0 || settled == 1);
 }
@@ -123,6 +124,7 @@ TrialDetails details_of(const SiloResult& res, const SiloSpec& spec) {
     if (row.pressure.empty()) continue;
     double& peak = row.phase == Phase::discharge ? d.p1_peak_discharge : d.p1_peak_fill;
     peak = std::max(peak, row.pressure[0]);
+    if (row.phase == Phase::settling) d.p1_peak_settle = std::max(d.p1_peak_settle, row.pressure[0]);
   }
   return d;
 }
@@ -171,7 +173,7 @@ TrialDetailsLog::TrialDetailsLog(std::filesystem::path path) : path_(std::move(p
       TrialDetails d;
       double xi = 0.0;
       std::size_t trial = 0;
-      if (f.size() != 10 || !parse_field(f[1], xi) || !parse_field(f[2], trial) || !parse_details(f, 3, d)) continue;
+      if (f.size() != 3 + kDetailFields || !parse_field(f[1], xi) || !parse_field(f[2], trial) || !parse_details(f, 3, d)) continue;
       rows_[{std::string(f[0]), quantize_xi(xi), trial}] = {xi, d};
     }
   }
@@ -180,8 +182,8 @@ TrialDetailsLog::TrialDetailsLog(std::filesystem::path path) : path_(std::move(p
   out += '\n';
   for (const auto& [k, v] : rows_) {
     const auto& d = v.second;
-    out += fmt::format("{},{},{},{},{},{},{},{},{},{}\n", std::get<0>(k), v.first, std::get<2>(k), d.mean_radius,
-                       d.outlet_width, d.settled ? 1 : 0, d.fill_height, d.porosity, d.p1_peak_fill,
+    out += fmt::format("{},{},{},{},{},{},{},{},{},{},{}\n", std::get<0>(k), v.first, std::get<2>(k), d.mean_radius,
+                       d.outlet_width, d.settled ? 1 : 0, d.fill_height, d.porosity, d.p1_peak_fill, d.p1_peak_settle,
                        d.p1_peak_discharge);
   }
   write_file_atomically(path_, out);
@@ -195,8 +197,8 @@ TrialDetailsLog::~TrialDetailsLog() {
 
 void TrialDetailsLog::append(const TrialSpec& s, const TrialDetails& d) {
   const std::string line =
-      fmt::format("{},{},{},{},{},{},{},{},{},{}\n", s.condition_name, s.xi, s.trial, d.mean_radius, d.outlet_width,
-                  d.settled ? 1 : 0, d.fill_height, d.porosity, d.p1_peak_fill, d.p1_peak_discharge);
+      fmt::format("{},{},{},{},{},{},{},{},{},{},{}\n", s.condition_name, s.xi, s.trial, d.mean_radius, d.outlet_width,
+                  d.settled ? 1 : 0, d.fill_height, d.porosity, d.p1_peak_fill, d.p1_peak_settle, d.p1_peak_discharge);
   const std::lock_guard lock(mutex_);
   std::size_t done = 0;
   while (done < line.size()) {
@@ -226,8 +228,8 @@ void TrialDetailsLog::rewrite(const std::vector<TrialSpec>& specs) {
     const auto it = rows_.find({s.condition_name, quantize_xi(s.xi), s.trial});
     if (it == rows_.end()) continue;
     const auto& d = it->second.second;
-    out += fmt::format("{},{},{},{},{},{},{},{},{},{}\n", s.condition_name, s.xi, s.trial, d.mean_radius,
-                       d.outlet_width, d.settled ? 1 : 0, d.fill_height, d.porosity, d.p1_peak_fill,
+    out += fmt::format("{},{},{},{},{},{},{},{},{},{},{}\n", s.condition_name, s.xi, s.trial, d.mean_radius,
+                       d.outlet_width, d.settled ? 1 : 0, d.fill_height, d.porosity, d.p1_peak_fill, d.p1_peak_settle,
                        d.p1_peak_discharge);
   }
   if (fd_ >= 0) ::close(fd_);

@@ -50,6 +50,8 @@ struct TrialDetails {
   double fill_height = 0.0;       ///< m
   double porosity = 0.0;          ///< settled
   double p1_peak_fill = 0.0;      ///< Pa, bottom probe, max over filling and settling
+  double p1_peak_settle = 0.0;    ///< Pa, bottom probe, max over settling only (the packing at rest,
+                                  ///< without the impacts of the falling sample)
   double p1_peak_discharge = 0.0; ///< Pa, bottom probe, max after the gate opened
 };
 
@@ -69,7 +71,7 @@ class TrialDetailsLog {
  public:
   static constexpr std::string_view header =
       "condition,xi,trial,mean_radius_m,outlet_width_m,settled,fill_height_m,porosity,p1_peak_fill_pa,"
-      "p1_peak_discharge_pa";
+      "p1_peak_settle_pa,p1_peak_discharge_pa";
   using Key = std::tuple<std::string, std::uint64_t, std::size_t>;  ///< name, quantize_xi, trial
 
   explicit TrialDetailsLog(std::filesystem::path path);
