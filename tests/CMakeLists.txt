@@ -14,3 +14,7 @@ wetsilo_set_warnings(wetsilo_tests)
 include(GoogleTest)
 gtest_discover_tests(wetsilo_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 add_subdirectory(mpi)
+if(MPI_C_FOUND AND MPIEXEC_EXECUTABLE)
+  # test_study_cli.cpp also runs `mpirun -np 2 wetsilo study` against --jobs 1.
+  target_compile_definitions(wetsilo_tests PRIVATE WETSILO_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+endif()
