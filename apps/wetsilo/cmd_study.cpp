@@ -308,6 +308,39 @@ int study_command(const StudyOptions& opt) {
   in.wall_s = wall;
   in.ran = run.ran;
   in.workers = workers;
+  // runs.csv: one line per invocation (trials run, wall time, workers), so
+  // that a resumed study's report still gives the cost of the whole study.
+  try {
+    const auto runs = out / "runs.csv";
+    std::string text;
+    if (std::ifstream f(runs); f) {
+      std::stringstream ss;
+      ss << f.rdbuf();
+      text = ss.str();
+    }
+    if (text.rfind("trials_run,wall_s,workers,how\n", 0) != 0) text = "trials_run,wall_s,workers,how\n";
+    const std::string how = mpi && ranks > 1 ? "MPI worker ranks" : "threads";
+    text += fmt::format("{},{},{},{}\n", run.ran, wall, workers, how);
+    write_file_atomic(runs, text);
+    std::istringstream lines(text);
+    std::string line;
+    std::getline(lines, line);  // header
+    while (std::getline(lines, line)) {
+      std::istringstream f(line);
+      std::string ran_s, wall_s, workers_s, how_s;
+      if (!std::getline(f, ran_s, ',') || !std::getline(f, wall_s, ',') || !std::getline(f, workers_s, ',') ||
+          !std::getline(f, how_s))
+        continue;
+      try {
+        in.history.push_back({static_cast<std::size_t>(std::stoull(ran_s)), std::stod(wall_s),
+                              static_cast<std::size_t>(std::stoull(workers_s)), how_s});
+      } catch (const std::exception&) {
+        // a hand-edited line: left out of the report
+      }
+    }
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "wetsilo study: warning: runs.csv: {}\n", e.what());
+  }
   try {
     details->rewrite(specs);
     write_study_outputs(out, in);

@@ -254,7 +254,15 @@ StudyConfig read_study_config(toml::table root, std::string source) {
     toml::table t = st.base;
     for (const auto& [k, v] : c.set) set_path(t, k.str(), v, fmt::format("condition \"{}\"", c.name));
     const double rmin = radius_of(t, "sample.radius_min", 1e-3);
-    c.mean_radius = 0.5 * (rmin + radius_of(t, "sample.radius_max", rmin));
+    const double rmax = radius_of(t, "sample.radius_max", rmin);
+    c.mean_radius = 0.5 * (rmin + rmax);
+    // The outlet is xi x 2 R_ave: say what is wrong with the radii before the
+    // silo reports a bad outlet width that no one wrote.
+    if (!(rmin > 0.0) || !(rmax >= rmin) || !std::isfinite(rmax))
+      throw ConfigError(fmt::format("condition \"{}\": config error: sample.radius_min = {}, sample.radius_max = {}: "
+                                    "expected 0 < radius_min <= radius_max (m); the outlet is xi x (radius_min + "
+                                    "radius_max)",
+                                    c.name, rmin, rmax));
     st.conditions.push_back(std::move(c));
   }
 

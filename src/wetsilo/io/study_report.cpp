@@ -18,6 +18,22 @@ namespace wetsilo {
 
 double normal_cdf(double z) { return 0.5 * std::erfc(-z / std::sqrt(2.0)); }
 
+double fisher_greater(std::size_t j_b, std::size_t n_b, std::size_t j_a, std::size_t n_a) {
+  const auto lchoose = [](double n, double k) { return std::lgamma(n + 1) - std::lgamma(k + 1) - std::lgamma(n - k + 1); };
+  const double m = static_cast<double>(j_a + j_b);  // jams in all
+  const double n = static_cast<double>(n_a + n_b);
+  const double nb = static_cast<double>(n_b);
+  const double denom = lchoose(n, nb);
+  double p = 0.0;
+  const std::size_t hi = std::min(j_a + j_b, n_b);
+  for (std::size_t x = j_b; x <= hi; ++x) {
+    const double xd = static_cast<double>(x);
+    if (m - xd > n - nb) continue;  // more jams left for a than a has trials
+    p += std::exp(lchoose(m, xd) + lchoose(n - m, nb - xd) - denom);
+  }
+  return std::min(1.0, p);
+}
+
 ProportionComparison compare_jamming(const std::vector<JammingRow>& a, const std::vector<JammingRow>& b) {
   ProportionComparison c;
   double num = 0.0;
@@ -32,6 +48,15 @@ ProportionComparison compare_jamming(const std::vector<JammingRow>& a, const std
     c.n_b += rb.n_trials;
     c.j_a += ra.n_jammed;
     c.j_b += rb.n_jammed;
+    XiComparison x;
+    x.xi = ra.xi;
+    x.j_a = ra.n_jammed;
+    x.n_a = ra.n_trials;
+    x.j_b = rb.n_jammed;
+    x.n_b = rb.n_trials;
+    x.p_greater = fisher_greater(x.j_b, x.n_b, x.j_a, x.n_a);
+    x.p_less = fisher_greater(x.j_a, x.n_a, x.j_b, x.n_b);
+    c.per_xi.push_back(x);
     if (rb.wilson_lo > ra.wilson_hi) ++c.separated_up;
     if (rb.wilson_hi < ra.wilson_lo) ++c.separated_down;
     // 2x2 table of this xi: rows b / a, columns jammed / not.
@@ -81,6 +106,23 @@ std::string verdict_greater(const ProportionComparison& c) {
     return fmt::format("**contradicted**: significantly the other way (CMH z = {:.2f}, two-sided p = {})", c.z,
                        fmt_p(c.p_two_sided));
   return fmt::format("**not shown** at 95 % (CMH z = {:.2f}, one-sided p = {})", c.z, fmt_p(c.p_greater));
+}
+
+/// "; per xi, b vs a ...: xi = 3.5: 9/20 vs 15/20 (b lower, p = 0.05); ..."
+std::string per_xi_text(const ProportionComparison& c, const std::string& a, const std::string& b) {
+  std::string per_xi;
+  for (const auto& x : c.per_xi) {
+    const std::string what = x.p_greater < 0.05 ? fmt::format("{} higher, p = {}", b, fmt_p(x.p_greater))
+                             : x.p_less < 0.05  ? fmt::format("{} lower, p = {}", b, fmt_p(x.p_less))
+                                                : fmt::format("no difference at 95 %, p = {}",
+                                                             fmt_p(std::min(1.0, 2.0 * std::min(x.p_greater, x.p_less))));
+    per_xi += fmt::format("{}xi = {}: {}/{} vs {}/{} ({})", per_xi.empty() ? "" : "; ", x.xi, x.j_b, x.n_b, x.j_a,
+                          x.n_a, what);
+  }
+  if (per_xi.empty()) return "";
+  return fmt::format(". Per xi, {} vs {} (Fisher exact test, uncorrected for the {} xi: one-sided p of a direction significant at "
+                     "95 %, else the two-sided p): {}",
+                     b, a, c.per_xi.size(), per_xi);
 }
 
 std::string comparison_numbers(const ProportionComparison& c, const std::string& a, const std::string& b) {
@@ -250,6 +292,23 @@ std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::pa
                       "wall time per trial)\n",
                       in.ran, in.wall_s, in.workers, 3600.0 * static_cast<double>(in.ran) / in.wall_s,
                       done ? trial_wall / static_cast<double>(done) : 0.0);
+  if (in.history.size() > 1 || (in.history.size() == 1 && in.ran == 0)) {
+    std::size_t ran = 0;
+    double wall = 0.0;
+    for (const auto& h : in.history) {
+      ran += h.ran;
+      wall += h.wall_s;
+    }
+    md << fmt::format("- all {} runs on this folder (runs.csv): {} trials in {:.0f} s wall = {:.0f} trials/hour; ",
+                      in.history.size(), ran, wall, wall > 0 ? 3600.0 * static_cast<double>(ran) / wall : 0.0);
+    std::string list;
+    for (std::size_t i = 0; i < in.history.size(); ++i)
+      if (in.history[i].ran > 0)
+        list += fmt::format("{}run {}: {} trials in {:.0f} s on {} {}", list.empty() ? "" : ", ", i + 1,
+                            in.history[i].ran, in.history[i].wall_s, in.history[i].workers, in.history[i].how);
+    md << list;
+    md << "\n";
+  }
   md << fmt::format("- base seed {}; each trial's seed is derived from (base seed, condition name, xi, trial)\n",
                     st.base_seed);
   if (!st.notes.empty()) md << "\n" << st.notes << "\n";
@@ -382,8 +441,9 @@ std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::pa
     if (mono_poly.empty()) md << "Not tested: the study has no mono/poly pair with the same contact model.\n";
     for (const auto& p : mono_poly) {
       const auto c = compare_jamming(conds[p.a].rows, conds[p.b].rows);
-      md << fmt::format("- {} vs {}: {}: {}\n", conds[p.b].name, conds[p.a].name,
-                        comparison_numbers(c, conds[p.a].name, conds[p.b].name), verdict_greater(c));
+      md << fmt::format("- {} vs {}: {}: {}{}\n", conds[p.b].name, conds[p.a].name,
+                        comparison_numbers(c, conds[p.a].name, conds[p.b].name), verdict_greater(c),
+                        per_xi_text(c, conds[p.a].name, conds[p.b].name));
     }
     md << "\n";
   }
@@ -397,16 +457,25 @@ std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::pa
       const auto c = compare_jamming(conds[p.a].rows, w.rows);
       const std::string nums = comparison_numbers(c, conds[p.a].name, w.name);
       if (w.fcmax >= 0.1) {
-        md << fmt::format("- {} ({}, F_cmax = {:.4g} N) jams more than {}: {}: {}\n", w.name, w.model, w.fcmax,
-                          conds[p.a].name, nums, verdict_greater(c));
+        md << fmt::format("- {} ({}, F_cmax = {:.4g} N) jams more than {}: {}: {}{}\n", w.name, w.model, w.fcmax,
+                          conds[p.a].name, nums, verdict_greater(c), per_xi_text(c, conds[p.a].name, w.name));
       } else {
         const bool close = c.strata > 0 && c.p_two_sided >= 0.05;
+        // How close: Newcombe's hybrid score interval (1998, method 10) of
+        // the pooled difference, from the two Wilson intervals.
+        const Interval ia = wilson_interval(c.j_a, c.n_a), ib = wilson_interval(c.j_b, c.n_b);
+        const double d = c.pooled_b - c.pooled_a;
+        const double d_lo = d - std::sqrt((c.pooled_b - ib.lo) * (c.pooled_b - ib.lo) +
+                                          (ia.hi - c.pooled_a) * (ia.hi - c.pooled_a));
+        const double d_hi = d + std::sqrt((ib.hi - c.pooled_b) * (ib.hi - c.pooled_b) +
+                                          (c.pooled_a - ia.lo) * (c.pooled_a - ia.lo));
         md << fmt::format(
             "- {} ({}, F_cmax = {:.4g} N) is close to {}: {}: {} (two-sided CMH p = {}; \"close\" = no difference "
-            "detected at 95 %, which bounds it only as tightly as N allows){}\n",
+            "detected at 95 %, which bounds it only as tightly as N allows: the pooled difference is {:+.3f}, 95 % "
+            "Newcombe interval [{:+.3f}, {:+.3f}]){}{}\n",
             w.name, w.model, w.fcmax, conds[p.a].name, nums,
             c.strata == 0 ? "**not tested**" : close ? "**supported**" : "**not supported**: it differs",
-            fmt_p(c.p_two_sided),
+            fmt_p(c.p_two_sided), d, d_lo, d_hi, per_xi_text(c, conds[p.a].name, w.name),
             w.model == "bond" ? fmt::format("; one-sided test of wet > dry (the paper's Fig. 7 claim for the "
                                             "monodisperse sample): {}",
                                             verdict_greater(c))

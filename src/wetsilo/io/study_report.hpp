@@ -38,6 +38,26 @@ struct StudyReportInput {
   double wall_s = 0.0;               ///< this invocation's wall time
   std::size_t ran = 0;               ///< trials run by this invocation
   std::size_t workers = 1;           ///< threads or MPI ranks that ran trials
+  /// Every invocation of the study on this folder (runs.csv), this one last.
+  struct Invocation {
+    std::size_t ran = 0;
+    double wall_s = 0.0;
+    std::size_t workers = 1;
+    std::string how;  ///< "threads" or "MPI worker ranks"
+  };
+  std::vector<Invocation> history;
+};
+
+/// One-sided Fisher exact p of "b jams more than a" at one xi: P(X >= j_b)
+/// for X hypergeometric (j_a + j_b jams among n_a + n_b trials, n_b drawn).
+double fisher_greater(std::size_t j_b, std::size_t n_b, std::size_t j_a, std::size_t n_a);
+
+/// The two conditions at one shared xi.
+struct XiComparison {
+  double xi = 0.0;
+  std::size_t j_a = 0, n_a = 0, j_b = 0, n_b = 0;
+  double p_greater = 1.0;  ///< one-sided Fisher p of b > a
+  double p_less = 1.0;     ///< one-sided Fisher p of b < a
 };
 
 /// One-sided CMH z for "P_J(b) > P_J(a)" stratified by xi; rows of both conditions.
@@ -50,6 +70,7 @@ struct ProportionComparison {
   double z = 0.0;               ///< > 0: b jams more
   double p_greater = 1.0;       ///< one-sided p of "b > a"
   double p_two_sided = 1.0;
+  std::vector<XiComparison> per_xi;  ///< each shared xi (the CMH pools them; a per-xi test shows opposite signs)
 };
 ProportionComparison compare_jamming(const std::vector<JammingRow>& a, const std::vector<JammingRow>& b);
 

@@ -1,0 +1,242 @@
+// The study config (conditions, axes, xi -> outlet width), trial references,
+// the seeds a trial's config carries, the details a trial reports, and the
+// report's Cochran-Mantel-Haenszel comparison.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <string>
+
+#include "wetsilo/io/config_reader.hpp"
+#include "wetsilo/io/study_config.hpp"
+#include "wetsilo/io/study_report.hpp"
+#include "wetsilo/study/seeds.hpp"
+#include "wetsilo/study/silo_trial.hpp"
+
+namespace wetsilo {
+namespace {
+
+toml::table parse(const std::string& text) { return toml::parse(text); }
+
+constexpr const char* kBase = R"(seed = 42
+[sample]
+count = 50
+radius_min = 0.001
+[study]
+trials = 3
+xi = [3.0, 4.5]
+)";
+
+TEST(StudyConfig, ConditionsResolveOutletWidthFromXiAndMeanRadius) {
+  const StudyConfig st = read_study_config(parse(std::string(kBase) + R"(
+[[study.conditions]]
+name = "mono"
+set = { }
+[[study.conditions]]
+name = "poly-wet"
+set = { sample = { radius_min = 0.0008, radius_max = 0.00125 }, "contact.model" = "bridge_linear", "contact.max_bridge_force" = 1.0, "contact.rupture_distance" = 2e-5 }
+xi = [5.0]
+)"),
+                                           "s.toml");
+  ASSERT_EQ(st.conditions.size(), 2U);
+  EXPECT_EQ(st.trials, 3U);
+  EXPECT_EQ(st.base_seed, 42U);
+  EXPECT_DOUBLE_EQ(st.conditions[0].mean_radius, 1.0e-3);
+  EXPECT_DOUBLE_EQ(st.conditions[1].mean_radius, 1.025e-3);  // the range's mean, not the paper's 1.00 mm
+  EXPECT_EQ(st.conditions[0].xi, (std::vector<double>{3.0, 4.5}));
+  EXPECT_EQ(st.conditions[1].xi, (std::vector<double>{5.0}));
+  const SiloSpec s = trial_silo_spec(st, 1, 5.0, 1234);
+  EXPECT_DOUBLE_EQ(s.geometry.outlet_width, 5.0 * 2.0 * 1.025e-3);
+  EXPECT_EQ(s.seed, 1234U);
+  EXPECT_EQ(s.contact.model, "bridge_linear");
+  EXPECT_EQ(s.sample.count, 50U);
+
+  const auto specs = make_trial_specs(st);
+  ASSERT_EQ(specs.size(), 2U * 3U + 1U * 3U);
+  EXPECT_EQ(specs[4].condition_name, "mono");
+  EXPECT_EQ(specs[4].xi_index, 1U);
+  EXPECT_EQ(specs[4].trial, 1U);
+  EXPECT_EQ(specs[4].seed, study_trial_seed(42, "mono", 4.5, 1));
+  for (const auto& t : specs) EXPECT_LE(t.seed, static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()));
+  // The seed is the derived one with its top bit cleared (it must fit TOML's int64 `seed`).
+  EXPECT_EQ(study_trial_seed(42, "mono", 4.5, 1), derive_trial_seed(42, "mono", 4.5, 1) & ~(1ULL << 63));
+
+  const ResolvedTrial r = resolve_trial(st, parse_trial_ref("poly-wet/0/2"));
+  EXPECT_EQ(r.spec.seed, study_trial_seed(42, "poly-wet", 5.0, 2));
+  EXPECT_EQ(r.table["seed"].value<std::int64_t>(), static_cast<std::int64_t>(r.spec.seed));
+  EXPECT_DOUBLE_EQ(r.table["silo"]["outlet_width"].value<double>().value(), 5.0 * 2.0 * 1.025e-3);
+  EXPECT_FALSE(r.table.contains("study"));
+  EXPECT_THROW(resolve_trial(st, parse_trial_ref("poly-wet/1/0")), ConfigError);  // one xi only
+  EXPECT_THROW(resolve_trial(st, parse_trial_ref("mono/0/3")), ConfigError);      // trials 0..2
+  EXPECT_THROW(resolve_trial(st, parse_trial_ref("dry/0/0")), ConfigError);
+}
+
+TEST(StudyConfig, AxesMakeOneConditionPerCombination) {
+  const StudyConfig st = read_study_config(parse(std::string(kBase) + R"(
+[[study.axes]]
+name = "size"
+[[study.axes.levels]]
+name = "mono"
+set = { }
+[[study.axes.levels]]
+name = "poly"
+set = { "sample.radius_min" = 0.0008, "sample.radius_max" = 0.00125 }
+[[study.axes]]
+name = "model"
+[[study.axes.levels]]
+name = "dry"
+set = { }
+[[study.axes.levels]]
+name = "bond"
+set = { contact = { model = "bond", max_bridge_force = 4e-4 } }
+)"),
+                                           "s.toml");
+  ASSERT_EQ(st.conditions.size(), 4U);
+  EXPECT_EQ(st.conditions[0].name, "mono-dry");
+  EXPECT_EQ(st.conditions[1].name, "mono-bond");
+  EXPECT_EQ(st.conditions[2].name, "poly-dry");
+  EXPECT_EQ(st.conditions[3].name, "poly-bond");
+  EXPECT_EQ(st.conditions[3].spec.contact.model, "bond");
+  EXPECT_DOUBLE_EQ(st.conditions[3].spec.sample.radius_max, 0.00125);
+}
+
+std::string error_of(const std::string& text) {
+  try {
+    (void)read_study_config(parse(text), "s.toml");
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(StudyConfig, RefusesWhatAStudyCannotDo) {
+  const std::string base(kBase);
+  EXPECT_NE(error_of("seed = 1\n").find("no [study] table"), std::string::npos);
+  EXPECT_NE(error_of(base).find("no conditions"), std::string::npos);
+  EXPECT_NE(error_of(base + "[[study.conditions]]\nname = \"a\"\nset = { seed = 3 }\n").find("set.seed"),
+            std::string::npos);
+  EXPECT_NE(error_of(base + "[[study.conditions]]\nname = \"a\"\nset = { \"silo.outlet_width\" = 0.01 }\n")
+                .find("give study.xi instead"),
+            std::string::npos);
+  EXPECT_NE(error_of(base + "[[study.conditions]]\nname = \"a/b\"\nset = { }\n").find("name = \"a/b\""),
+            std::string::npos);
+  EXPECT_NE(error_of(base + "[[study.conditions]]\nname = \"a\"\nset = { }\n[[study.conditions]]\nname = \"a\"\nset = { }\n")
+                .find("two conditions are named \"a\""),
+            std::string::npos);
+  // A condition's bad value is reported with the condition, the xi and the key.
+  const std::string bad = error_of(base + "[[study.conditions]]\nname = \"neg\"\nset = { \"sample.radius_min\" = -1 }\n");
+  EXPECT_NE(bad.find("condition \"neg\""), std::string::npos) << bad;
+  EXPECT_NE(bad.find("sample.radius_min"), std::string::npos) << bad;
+  EXPECT_NE(error_of("seed = 1\n[study]\ntrials = 2\nxi = [3.0, 3.0]\n[[study.conditions]]\nname = \"a\"\nset = { }\n")
+                .find("listed twice"),
+            std::string::npos);
+  EXPECT_NE(error_of("seed = 1\n[study]\ntrials = 2\nxi = [3.0]\nbogus = 1\n[[study.conditions]]\nname = \"a\"\nset = { }\n")
+                .find("bogus"),
+            std::string::npos);
+}
+
+TEST(StudyConfig, TrialReferences) {
+  const TrialRef r = parse_trial_ref("poly-wet-0.0005N/2/17");
+  EXPECT_EQ(r.condition, "poly-wet-0.0005N");
+  EXPECT_EQ(r.xi_index, 2U);
+  EXPECT_EQ(r.trial, 17U);
+  EXPECT_EQ(format_trial_ref(r.condition, r.xi_index, r.trial), "poly-wet-0.0005N/2/17");
+  for (const char* bad : {"", "a", "a/1", "/1/2", "a/x/2", "a/1/", "a/1/2x", "a/-1/2"})
+    EXPECT_THROW(parse_trial_ref(bad), ConfigError) << bad;
+}
+
+TEST(StudyTrialDetails, RoundTripThroughTheMessageAndTheLog) {
+  TrialDetails d;
+  d.mean_radius = 1.0192e-3;
+  d.outlet_width = 0.0041;
+  d.settled = true;
+  d.fill_height = 0.0145;
+  d.porosity = 0.2473;
+  d.p1_peak_fill = 872.3208568595843;
+  d.p1_peak_settle = 301.5;
+  d.p1_peak_discharge = 2876.1858209146285;
+  const auto back = decode_details(encode_details(d));
+  ASSERT_TRUE(back);
+  EXPECT_EQ(back->p1_peak_fill, d.p1_peak_fill);
+  EXPECT_EQ(back->p1_peak_settle, d.p1_peak_settle);
+  EXPECT_EQ(back->p1_peak_discharge, d.p1_peak_discharge);
+  EXPECT_EQ(back->settled, true);
+  EXPECT_FALSE(decode_details("details 1 2 3"));
+  EXPECT_FALSE(decode_details("SimulationError: NaN"));
+
+  const auto dir = std::filesystem::temp_directory_path() / "wetsilo_test_details_log";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const TrialSpec a{0, "mono", 0, 3.0, 0, 11};
+  const TrialSpec b{0, "mono", 0, 3.0, 1, 12};
+  {
+    TrialDetailsLog log(dir / "trial_details.csv");
+    log.append(a, d);
+    log.append(b, d);
+  }
+  {  // a torn last line (a crash mid-write) is dropped; the complete row stays
+    std::ifstream in(dir / "trial_details.csv");
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    text.resize(text.size() - 5);
+    std::ofstream(dir / "trial_details.csv", std::ios::trunc) << text;
+  }
+  TrialDetailsLog log(dir / "trial_details.csv");
+  ASSERT_TRUE(log.find(a));
+  EXPECT_EQ(log.find(a)->p1_peak_discharge, d.p1_peak_discharge);
+  EXPECT_FALSE(log.find(b));
+}
+
+JammingRow row(double xi, std::size_t n, std::size_t j) {
+  JammingRow r;
+  r.xi = xi;
+  r.n_trials = n;
+  r.n_jammed = j;
+  r.p_jam = static_cast<double>(j) / static_cast<double>(n);
+  const Interval ci = wilson_interval(j, n);
+  r.wilson_lo = ci.lo;
+  r.wilson_hi = ci.hi;
+  return r;
+}
+
+TEST(StudyReport, MantelHaenszelComparison) {
+  // Identical tables: no difference.
+  const auto same = compare_jamming({row(3, 20, 10), row(4, 20, 5)}, {row(3, 20, 10), row(4, 20, 5)});
+  EXPECT_EQ(same.strata, 2U);
+  EXPECT_DOUBLE_EQ(same.z, 0.0);
+  EXPECT_NEAR(same.p_greater, 0.5, 1e-12);
+  // One stratum, 2x2 table by hand: a = 5/20, b = 15/20; E[b_J] = 20*20/40 = 10,
+  // Var = 20*20*20*20/(40^2*39) = 2.5641; z = 5/sqrt(2.5641) = 3.1225.
+  const auto one = compare_jamming({row(3, 20, 5)}, {row(3, 20, 15)});
+  EXPECT_NEAR(one.z, 5.0 / std::sqrt(160000.0 / (1600.0 * 39.0)), 1e-12);
+  EXPECT_NEAR(one.p_greater, 1.0 - normal_cdf(one.z), 1e-15);
+  EXPECT_EQ(one.separated_up, 1U);
+  EXPECT_DOUBLE_EQ(one.pooled_b, 0.75);
+  // Strata only where both have the xi; all-jammed strata carry no information.
+  const auto partial = compare_jamming({row(3, 10, 10), row(5, 10, 0)}, {row(3, 10, 10), row(4, 10, 3)});
+  EXPECT_EQ(partial.strata, 1U);
+  EXPECT_DOUBLE_EQ(partial.z, 0.0);
+  EXPECT_DOUBLE_EQ(partial.p_greater, 1.0);
+  EXPECT_NEAR(normal_cdf(1.959963984540054), 0.975, 1e-12);
+  ASSERT_EQ(one.per_xi.size(), 1U);
+  EXPECT_LT(one.per_xi[0].p_greater, 0.05);
+  EXPECT_GT(one.per_xi[0].p_less, 0.95);
+}
+
+TEST(StudyReport, FisherExactMatchesTheHypergeometric) {
+  // 6 of 20 jam against 0 of 20: P(X >= 6) = C(20,6) C(20,0) / C(40,6) = 38760 / 3838380.
+  EXPECT_NEAR(fisher_greater(6, 20, 0, 20), 38760.0 / 3838380.0, 1e-12);
+  EXPECT_NEAR(fisher_greater(0, 20, 6, 20), 1.0, 1e-12);  // the other way: certain
+  // 1 of 1 vs 0 of 1: P = 1/2.
+  EXPECT_NEAR(fisher_greater(1, 1, 0, 1), 0.5, 1e-12);
+  // 3/5 vs 1/5: m = 4, n = 10; P(X = 3) = C(4,3) C(6,2) / C(10,5) = 60/252, P(X >= 3) = (60 + 6)/252.
+  EXPECT_NEAR(fisher_greater(3, 5, 1, 5), 66.0 / 252.0, 1e-12);
+  // The other tail of the same table: P(X <= 3) = 1 - P(X = 4) = 1 - 6/252, and the
+  // two one-sided p of one table sum to 1 + P(observed) = 1 + 60/252.
+  EXPECT_NEAR(fisher_greater(1, 5, 3, 5), 246.0 / 252.0, 1e-12);
+  EXPECT_NEAR(fisher_greater(3, 5, 1, 5) + fisher_greater(1, 5, 3, 5), 1.0 + 60.0 / 252.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace wetsilo
