@@ -244,8 +244,9 @@ int study_command(const StudyOptions& opt) {
   const std::size_t jobs = opt.jobs == 0 ? std::max(1U, std::thread::hardware_concurrency()) : opt.jobs;
   const std::size_t workers = mpi && ranks > 1 ? static_cast<std::size_t>(ranks - 1) : jobs;
   if (root && !opt.quiet)
-    fmt::print(stderr, "wetsilo study '{}': {} conditions x xi x {} trials = {} trials on {} {}; results in {}\n",
-               st.title, st.conditions.size(), st.trials, specs.size(), workers,
+    fmt::print(stderr, "wetsilo study '{}': {} conditions, {} (condition, xi) points x {} trials = {} trials on {} {}; "
+               "results in {}\n",
+               st.title, st.conditions.size(), specs.size() / st.trials, st.trials, specs.size(), workers,
                mpi && ranks > 1 ? "MPI worker ranks" : "threads", out.string());
 
   std::optional<TrialDetailsLog> details;
