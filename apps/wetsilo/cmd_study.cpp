@@ -244,8 +244,9 @@ int study_command(const StudyOptions& opt) {
   const std::size_t jobs = opt.jobs == 0 ? std::max(1U, std::thread::hardware_concurrency()) : opt.jobs;
   const std::size_t workers = mpi && ranks > 1 ? static_cast<std::size_t>(ranks - 1) : jobs;
   if (root && !opt.quiet)
-    fmt::print(stderr, "wetsilo study '{}': {} conditions x xi x {} trials = {} trials on {} {}; results in {}\n",
-               st.title, st.conditions.size(), st.trials, specs.size(), workers,
+    fmt::print(stderr, "wetsilo study '{}': {} conditions, {} (condition, xi) points x {} trials = {} trials on {} {}; "
+               "results in {}\n",
+               st.title, st.conditions.size(), specs.size() / st.trials, st.trials, specs.size(), workers,
                mpi && ranks > 1 ? "MPI worker ranks" : "threads", out.string());
 
   std::optional<TrialDetailsLog> details;
@@ -308,6 +309,39 @@ int study_command(const StudyOptions& opt) {
   in.wall_s = wall;
   in.ran = run.ran;
   in.workers = workers;
+  // runs.csv: one line per invocation (trials run, wall time, workers), so
+  // that a resumed study's report still gives the cost of the whole study.
+  try {
+    const auto runs = out / "runs.csv";
+    std::string text;
+    if (std::ifstream f(runs); f) {
+      std::stringstream ss;
+      ss << f.rdbuf();
+      text = ss.str();
+    }
+    if (text.rfind("trials_run,wall_s,workers,how\n", 0) != 0) text = "trials_run,wall_s,workers,how\n";
+    const std::string how = mpi && ranks > 1 ? "MPI worker ranks" : "threads";
+    text += fmt::format("{},{},{},{}\n", run.ran, wall, workers, how);
+    write_file_atomic(runs, text);
+    std::istringstream lines(text);
+    std::string line;
+    std::getline(lines, line);  // header
+    while (std::getline(lines, line)) {
+      std::istringstream f(line);
+      std::string ran_s, wall_s, workers_s, how_s;
+      if (!std::getline(f, ran_s, ',') || !std::getline(f, wall_s, ',') || !std::getline(f, workers_s, ',') ||
+          !std::getline(f, how_s))
+        continue;
+      try {
+        in.history.push_back({static_cast<std::size_t>(std::stoull(ran_s)), std::stod(wall_s),
+                              static_cast<std::size_t>(std::stoull(workers_s)), how_s});
+      } catch (const std::exception&) {
+        // a hand-edited line: left out of the report
+      }
+    }
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "wetsilo study: warning: runs.csv: {}\n", e.what());
+  }
   try {
     details->rewrite(specs);
     write_study_outputs(out, in);

@@ -11,11 +11,28 @@
 #include "wetsilo/contact/models.hpp"
 #include "wetsilo/io/config_reader.hpp"
 #include "wetsilo/io/plot.hpp"
+#include "wetsilo/io/silo_config.hpp"
 #include "wetsilo/study/seeds.hpp"
 
 namespace wetsilo {
 
 double normal_cdf(double z) { return 0.5 * std::erfc(-z / std::sqrt(2.0)); }
+
+double fisher_greater(std::size_t j_b, std::size_t n_b, std::size_t j_a, std::size_t n_a) {
+  const auto lchoose = [](double n, double k) { return std::lgamma(n + 1) - std::lgamma(k + 1) - std::lgamma(n - k + 1); };
+  const double m = static_cast<double>(j_a + j_b);  // jams in all
+  const double n = static_cast<double>(n_a + n_b);
+  const double nb = static_cast<double>(n_b);
+  const double denom = lchoose(n, nb);
+  double p = 0.0;
+  const std::size_t hi = std::min(j_a + j_b, n_b);
+  for (std::size_t x = j_b; x <= hi; ++x) {
+    const double xd = static_cast<double>(x);
+    if (m - xd > n - nb) continue;  // more jams left for a than a has trials
+    p += std::exp(lchoose(m, xd) + lchoose(n - m, nb - xd) - denom);
+  }
+  return std::min(1.0, p);
+}
 
 ProportionComparison compare_jamming(const std::vector<JammingRow>& a, const std::vector<JammingRow>& b) {
   ProportionComparison c;
@@ -31,6 +48,15 @@ ProportionComparison compare_jamming(const std::vector<JammingRow>& a, const std
     c.n_b += rb.n_trials;
     c.j_a += ra.n_jammed;
     c.j_b += rb.n_jammed;
+    XiComparison x;
+    x.xi = ra.xi;
+    x.j_a = ra.n_jammed;
+    x.n_a = ra.n_trials;
+    x.j_b = rb.n_jammed;
+    x.n_b = rb.n_trials;
+    x.p_greater = fisher_greater(x.j_b, x.n_b, x.j_a, x.n_a);
+    x.p_less = fisher_greater(x.j_a, x.n_a, x.j_b, x.n_b);
+    c.per_xi.push_back(x);
     if (rb.wilson_lo > ra.wilson_hi) ++c.separated_up;
     if (rb.wilson_hi < ra.wilson_lo) ++c.separated_down;
     // 2x2 table of this xi: rows b / a, columns jammed / not.
@@ -80,6 +106,23 @@ std::string verdict_greater(const ProportionComparison& c) {
     return fmt::format("**contradicted**: significantly the other way (CMH z = {:.2f}, two-sided p = {})", c.z,
                        fmt_p(c.p_two_sided));
   return fmt::format("**not shown** at 95 % (CMH z = {:.2f}, one-sided p = {})", c.z, fmt_p(c.p_greater));
+}
+
+/// "; per xi, b vs a ...: xi = 3.5: 9/20 vs 15/20 (b lower, p = 0.05); ..."
+std::string per_xi_text(const ProportionComparison& c, const std::string& a, const std::string& b) {
+  std::string per_xi;
+  for (const auto& x : c.per_xi) {
+    const std::string what = x.p_greater < 0.05 ? fmt::format("{} higher, p = {}", b, fmt_p(x.p_greater))
+                             : x.p_less < 0.05  ? fmt::format("{} lower, p = {}", b, fmt_p(x.p_less))
+                                                : fmt::format("no difference at 95 %, p = {}",
+                                                             fmt_p(std::min(1.0, 2.0 * std::min(x.p_greater, x.p_less))));
+    per_xi += fmt::format("{}xi = {}: {}/{} vs {}/{} ({})", per_xi.empty() ? "" : "; ", x.xi, x.j_b, x.n_b, x.j_a,
+                          x.n_a, what);
+  }
+  if (per_xi.empty()) return "";
+  return fmt::format(". Per xi, {} vs {} (Fisher exact test, uncorrected for the {} xi: one-sided p of a direction significant at "
+                     "95 %, else the two-sided p): {}",
+                     b, a, c.per_xi.size(), per_xi);
 }
 
 std::string comparison_numbers(const ProportionComparison& c, const std::string& a, const std::string& b) {
@@ -162,10 +205,27 @@ std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::pa
     info.model = c.spec.contact.model;
     info.wet = is_wet_model(info.model);
     info.fcmax = c.spec.contact.max_bridge_force;
-    info.size_key = fmt::format("{}-{}", c.spec.sample.radius_min, c.spec.sample.radius_max);
-    for (const auto& [k, v] : c.set)
-      if (k.str() != "sample.radius_min" && k.str() != "sample.radius_max")
-        info.model_key += fmt::format("{}={};", k.str(), node_text(v));
+    // Pairs are matched on the conditions' resolved configs (defaults filled
+    // in), not on the text of their overrides: a condition that sets
+    // contact.model = "dry" has the same law as one that leaves the default.
+    // size_key: the resolved [sample]; model_key: the resolved [contact]
+    // without what is derived from the radii.
+    {
+      toml::table t = trial_table(st, i, c.xi.front(), st.base_seed);
+      t.erase("pictures");
+      ConfigReader r(std::move(t));
+      (void)read_silo_spec(r);
+      const toml::table& res = r.resolved();
+      std::ostringstream size_key, model_key;
+      if (const toml::table* sample = res["sample"].as_table()) size_key << *sample;
+      if (const toml::table* contact = res["contact"].as_table()) {
+        toml::table law = *contact;
+        law.erase("max_bridge_force_derived");
+        model_key << law;
+      }
+      info.size_key = size_key.str();
+      info.model_key = model_key.str();
+    }
     for (const auto& r : table)
       if (r.condition == i) info.rows.push_back(r);
     double sum = 0.0;
@@ -181,11 +241,8 @@ std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::pa
   }
 
   // Plots: the whole study, and per size distribution when it has both.
-  std::vector<std::size_t> all(conds.size()), mono, poly;
-  for (std::size_t i = 0; i < conds.size(); ++i) {
-    all[i] = i;
-    (conds[i].mono ? mono : poly).push_back(i);
-  }
+  std::vector<std::size_t> all(conds.size());
+  for (std::size_t i = 0; i < conds.size(); ++i) all[i] = i;
   const auto plot = [&](const std::string& file, const std::string& title, const std::vector<std::size_t>& which) {
     const auto s = plot_series(conds, which);
     if (s.empty()) return;
@@ -193,9 +250,25 @@ std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::pa
     written.push_back(dir / file);
   };
   plot("jamming.png", st.title, all);
-  if (!mono.empty() && !poly.empty()) {
-    plot("jamming-mono.png", st.title + ": monodisperse", mono);
-    plot("jamming-poly.png", st.title + ": polydisperse", poly);
+  // One plot per wet model (the paper's Fig. 7 is the contact bond, Fig. 8 the
+  // user-defined bridge): that model's conditions with the dry conditions of
+  // the same size distribution (and other settings) as one of them.
+  std::vector<std::string> wet_models;
+  for (const auto& c : conds)
+    if (c.wet && std::find(wet_models.begin(), wet_models.end(), c.model) == wet_models.end())
+      wet_models.push_back(c.model);
+  for (const auto& m : wet_models) {
+    std::vector<std::size_t> which;
+    for (const auto& c : conds) {
+      bool take = c.model == m;
+      if (!c.wet)
+        for (const auto& w : conds) take = take || (w.model == m && w.size_key == c.size_key);
+      if (take) which.push_back(c.index);
+    }
+    const std::string what = m == "bond"            ? "contact-bond model (paper Fig. 7)"
+                             : m == "bridge_linear" ? "user-defined liquid-bridge model (paper Fig. 8)"
+                                                    : m + " model";
+    plot(fmt::format("jamming-{}.png", m), st.title + ": dry vs " + what, which);
   }
 
   // report.md
@@ -219,6 +292,23 @@ std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::pa
                       "wall time per trial)\n",
                       in.ran, in.wall_s, in.workers, 3600.0 * static_cast<double>(in.ran) / in.wall_s,
                       done ? trial_wall / static_cast<double>(done) : 0.0);
+  if (in.history.size() > 1 || (in.history.size() == 1 && in.ran == 0)) {
+    std::size_t ran = 0;
+    double wall = 0.0;
+    for (const auto& h : in.history) {
+      ran += h.ran;
+      wall += h.wall_s;
+    }
+    md << fmt::format("- all {} runs on this folder (runs.csv): {} trials in {:.0f} s wall = {:.0f} trials/hour; ",
+                      in.history.size(), ran, wall, wall > 0 ? 3600.0 * static_cast<double>(ran) / wall : 0.0);
+    std::string list;
+    for (std::size_t i = 0; i < in.history.size(); ++i)
+      if (in.history[i].ran > 0)
+        list += fmt::format("{}run {}: {} trials in {:.0f} s on {} {}", list.empty() ? "" : ", ", i + 1,
+                            in.history[i].ran, in.history[i].wall_s, in.history[i].workers, in.history[i].how);
+    md << list;
+    md << "\n";
+  }
   md << fmt::format("- base seed {}; each trial's seed is derived from (base seed, condition name, xi, trial)\n",
                     st.base_seed);
   if (!st.notes.empty()) md << "\n" << st.notes << "\n";
@@ -240,7 +330,9 @@ std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::pa
                       c.spec.sample.count, xis);
   }
 
-  md << "\n## Jamming probability\n\n![P_J vs xi](jamming.png)\n\n"
+  md << "\n## Jamming probability\n\n![P_J vs xi](jamming.png)\n\n";
+  for (const auto& m : wet_models) md << fmt::format("![P_J vs xi, dry vs {0}](jamming-{0}.png)\n\n", m);
+  md << 
         "| condition | xi | D (mm) | N | N_J | P_J | 95 % Wilson | timeouts | errors |\n"
         "|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& r : table)
@@ -258,34 +350,48 @@ std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::pa
   // (a)
   {
     md << "### (a) The peak bottom-wall pressure occurs during discharge, not during filling\n\n"
-          "| condition | trials | discharge peak > filling peak | fraction [95 % Wilson] | mean filling peak (Pa) | "
-          "mean discharge peak (Pa) |\n|---|---|---|---|---|---|\n";
-    std::size_t k_all = 0, n_all = 0;
+          "Two readings, per trial: the discharge peak against the peak of the whole time before the gate opens "
+          "(filling and settling: the claim as worded; our sample is dropped from a loose random placement, so "
+          "filling includes the impacts of a falling sample, which the paper's in-place PFC generation does not "
+          "have), and against the peak of the settling phase alone (the packing at rest).\n\n"
+          "| condition | trials | discharge > fill+settle peak [95 % Wilson] | discharge > settling peak [95 % Wilson] "
+          "| mean fill+settle peak (Pa) | mean settling peak (Pa) | mean discharge peak (Pa) |\n"
+          "|---|---|---|---|---|---|---|\n";
+    std::size_t k_all = 0, k_settle_all = 0, n_all = 0;
     for (const auto& c : conds) {
-      std::size_t k = 0;
-      std::vector<double> f, d;
+      std::size_t k = 0, ks = 0;
+      std::vector<double> f, se, d;
       for (const auto* t : c.details) {
         if (t->p1_peak_discharge > t->p1_peak_fill) ++k;
+        if (t->p1_peak_discharge > t->p1_peak_settle) ++ks;
         f.push_back(t->p1_peak_fill);
+        se.push_back(t->p1_peak_settle);
         d.push_back(t->p1_peak_discharge);
       }
       const std::size_t n = c.details.size();
       k_all += k;
+      k_settle_all += ks;
       n_all += n;
-      const Interval ci = wilson_interval(k, n);
-      md << fmt::format("| {} | {} | {} | {:.3f} [{:.3f}, {:.3f}] | {:.0f} | {:.0f} |\n", c.name, n, k,
-                        n ? static_cast<double>(k) / static_cast<double>(n) : 0.0, ci.lo, ci.hi, mean_sd(f).mean,
-                        mean_sd(d).mean);
+      const auto frac = [n](std::size_t x) {
+        const Interval ci = wilson_interval(x, n);
+        return fmt::format("{}/{} = {:.2f} [{:.2f}, {:.2f}]", x, n,
+                           n ? static_cast<double>(x) / static_cast<double>(n) : 0.0, ci.lo, ci.hi);
+      };
+      md << fmt::format("| {} | {} | {} | {} | {:.0f} | {:.0f} | {:.0f} |\n", c.name, n, frac(k), frac(ks),
+                        mean_sd(f).mean, mean_sd(se).mean, mean_sd(d).mean);
     }
-    const Interval ci = wilson_interval(k_all, n_all);
-    const double frac = n_all ? static_cast<double>(k_all) / static_cast<double>(n_all) : 0.0;
-    std::string v = n_all == 0         ? "**not tested** (no trial details)"
-                    : ci.lo > 0.5      ? "**supported** at 95 %"
-                    : ci.hi < 0.5      ? "**contradicted** at 95 %"
-                                       : "**not shown** at 95 %";
-    md << fmt::format("\nAll conditions: the discharge peak is the higher in {} of {} trials ({:.3f}, 95 % Wilson "
-                      "[{:.3f}, {:.3f}]): {} (the claim holds for most trials if the interval lies above 1/2).\n\n",
-                      k_all, n_all, frac, ci.lo, ci.hi, v);
+    const auto verdict = [&](std::size_t k) {
+      const Interval ci = wilson_interval(k, n_all);
+      const std::string v = n_all == 0    ? "**not tested** (no trial details)"
+                            : ci.lo > 0.5 ? "**supported** at 95 %"
+                            : ci.hi < 0.5 ? "**contradicted** at 95 %"
+                                          : "**not shown** at 95 %";
+      return fmt::format("{} of {} trials ({:.3f}, 95 % Wilson [{:.3f}, {:.3f}]): {}", k, n_all,
+                         n_all ? static_cast<double>(k) / static_cast<double>(n_all) : 0.0, ci.lo, ci.hi, v);
+    };
+    md << fmt::format("\nAll conditions (the claim holds for most trials if the interval lies above 1/2): the "
+                      "discharge peak is above the filling-and-settling peak in {}; above the settling peak in {}.\n\n",
+                      verdict(k_all), verdict(k_settle_all));
   }
 
   // Pairs: dry vs wet of the same size distribution; mono vs poly of the same model.
@@ -302,7 +408,7 @@ std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::pa
   // (b)
   {
     md << "### (b) The peak bottom-wall pressure is higher for dry than for wet particles\n\n";
-    if (dry_wet.empty()) md << "Not tested: the study has no dry and wet conditions of the same size distribution.\n\n";
+    if (dry_wet.empty()) md << "Not tested: the study has no dry and wet conditions of the same size distribution.\n";
     for (const auto& p : dry_wet) {
       std::vector<double> da, db;
       for (const auto* t : conds[p.a].details) da.push_back(t->p1_peak_discharge);
@@ -332,11 +438,12 @@ std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::pa
   // (c)
   {
     md << "### (c) P_J of the polydisperse sample > P_J of the monodisperse one\n\n";
-    if (mono_poly.empty()) md << "Not tested: the study has no mono/poly pair with the same contact model.\n\n";
+    if (mono_poly.empty()) md << "Not tested: the study has no mono/poly pair with the same contact model.\n";
     for (const auto& p : mono_poly) {
       const auto c = compare_jamming(conds[p.a].rows, conds[p.b].rows);
-      md << fmt::format("- {} vs {}: {}: {}\n", conds[p.b].name, conds[p.a].name,
-                        comparison_numbers(c, conds[p.a].name, conds[p.b].name), verdict_greater(c));
+      md << fmt::format("- {} vs {}: {}: {}{}\n", conds[p.b].name, conds[p.a].name,
+                        comparison_numbers(c, conds[p.a].name, conds[p.b].name), verdict_greater(c),
+                        per_xi_text(c, conds[p.a].name, conds[p.b].name));
     }
     md << "\n";
   }
@@ -344,22 +451,31 @@ std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::pa
   // (d)
   {
     md << "### (d) P_J(wet, F_cmax = 1 N) > P_J(dry); F_cmax = 0.0005 N is close to dry\n\n";
-    if (dry_wet.empty()) md << "Not tested: the study has no dry and wet conditions of the same size distribution.\n\n";
+    if (dry_wet.empty()) md << "Not tested: the study has no dry and wet conditions of the same size distribution.\n";
     for (const auto& p : dry_wet) {
       const auto& w = conds[p.b];
       const auto c = compare_jamming(conds[p.a].rows, w.rows);
       const std::string nums = comparison_numbers(c, conds[p.a].name, w.name);
       if (w.fcmax >= 0.1) {
-        md << fmt::format("- {} ({}, F_cmax = {:.4g} N) jams more than {}: {}: {}\n", w.name, w.model, w.fcmax,
-                          conds[p.a].name, nums, verdict_greater(c));
+        md << fmt::format("- {} ({}, F_cmax = {:.4g} N) jams more than {}: {}: {}{}\n", w.name, w.model, w.fcmax,
+                          conds[p.a].name, nums, verdict_greater(c), per_xi_text(c, conds[p.a].name, w.name));
       } else {
         const bool close = c.strata > 0 && c.p_two_sided >= 0.05;
+        // How close: Newcombe's hybrid score interval (1998, method 10) of
+        // the pooled difference, from the two Wilson intervals.
+        const Interval ia = wilson_interval(c.j_a, c.n_a), ib = wilson_interval(c.j_b, c.n_b);
+        const double d = c.pooled_b - c.pooled_a;
+        const double d_lo = d - std::sqrt((c.pooled_b - ib.lo) * (c.pooled_b - ib.lo) +
+                                          (ia.hi - c.pooled_a) * (ia.hi - c.pooled_a));
+        const double d_hi = d + std::sqrt((ib.hi - c.pooled_b) * (ib.hi - c.pooled_b) +
+                                          (c.pooled_a - ia.lo) * (c.pooled_a - ia.lo));
         md << fmt::format(
             "- {} ({}, F_cmax = {:.4g} N) is close to {}: {}: {} (two-sided CMH p = {}; \"close\" = no difference "
-            "detected at 95 %, which bounds it only as tightly as N allows){}\n",
+            "detected at 95 %, which bounds it only as tightly as N allows: the pooled difference is {:+.3f}, 95 % "
+            "Newcombe interval [{:+.3f}, {:+.3f}]){}{}\n",
             w.name, w.model, w.fcmax, conds[p.a].name, nums,
             c.strata == 0 ? "**not tested**" : close ? "**supported**" : "**not supported**: it differs",
-            fmt_p(c.p_two_sided),
+            fmt_p(c.p_two_sided), d, d_lo, d_hi, per_xi_text(c, conds[p.a].name, w.name),
             w.model == "bond" ? fmt::format("; one-sided test of wet > dry (the paper's Fig. 7 claim for the "
                                             "monodisperse sample): {}",
                                             verdict_greater(c))

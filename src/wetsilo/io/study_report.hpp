@@ -9,8 +9,9 @@
 //    z = sum(a_k - E a_k) / sqrt(sum Var a_k), one-sided p = 1 - Phi(z);
 //    plus how many xi have non-overlapping 95 % Wilson intervals.
 //  - The phase of the bottom-probe peak (a): the fraction of trials whose
-//    discharge peak exceeds their filling/settling peak, with its Wilson
-//    interval; supported if the interval's lower bound is above 1/2.
+//    discharge peak exceeds their filling-and-settling peak (and, second
+//    reading, their settling-only peak), with its Wilson interval; supported
+//    if the interval's lower bound is above 1/2.
 //  - Dry vs wet peak pressure (b): Welch's z on the per-trial discharge peaks
 //    pooled over xi, one-sided.
 #pragma once
@@ -37,6 +38,26 @@ struct StudyReportInput {
   double wall_s = 0.0;               ///< this invocation's wall time
   std::size_t ran = 0;               ///< trials run by this invocation
   std::size_t workers = 1;           ///< threads or MPI ranks that ran trials
+  /// Every invocation of the study on this folder (runs.csv), this one last.
+  struct Invocation {
+    std::size_t ran = 0;
+    double wall_s = 0.0;
+    std::size_t workers = 1;
+    std::string how;  ///< "threads" or "MPI worker ranks"
+  };
+  std::vector<Invocation> history;
+};
+
+/// One-sided Fisher exact p of "b jams more than a" at one xi: P(X >= j_b)
+/// for X hypergeometric (j_a + j_b jams among n_a + n_b trials, n_b drawn).
+double fisher_greater(std::size_t j_b, std::size_t n_b, std::size_t j_a, std::size_t n_a);
+
+/// The two conditions at one shared xi.
+struct XiComparison {
+  double xi = 0.0;
+  std::size_t j_a = 0, n_a = 0, j_b = 0, n_b = 0;
+  double p_greater = 1.0;  ///< one-sided Fisher p of b > a
+  double p_less = 1.0;     ///< one-sided Fisher p of b < a
 };
 
 /// One-sided CMH z for "P_J(b) > P_J(a)" stratified by xi; rows of both conditions.
@@ -49,14 +70,17 @@ struct ProportionComparison {
   double z = 0.0;               ///< > 0: b jams more
   double p_greater = 1.0;       ///< one-sided p of "b > a"
   double p_two_sided = 1.0;
+  std::vector<XiComparison> per_xi;  ///< each shared xi (the CMH pools them; a per-xi test shows opposite signs)
 };
 ProportionComparison compare_jamming(const std::vector<JammingRow>& a, const std::vector<JammingRow>& b);
 
 /// Standard normal CDF.
 double normal_cdf(double z);
 
-/// Writes jamming.csv, jamming.png (+ jamming-mono.png / jamming-poly.png
-/// when the study has both), and report.md into dir. Returns the files written.
+/// Writes jamming.csv, jamming.png (every condition), jamming-MODEL.png for
+/// each wet model (its conditions and the matching dry ones: jamming-bond.png
+/// is the paper's Fig. 7, jamming-bridge_linear.png its Fig. 8), and
+/// report.md into dir. Returns the files written.
 std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::path& dir, const StudyReportInput& in);
 
 }  // namespace wetsilo
