@@ -1,9 +1,12 @@
 // wetsilo run CONFIG [--out DIR] [--set key=value ...]
+#include <signal.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <memory>
 #include <sstream>
 
@@ -11,7 +14,9 @@
 
 #include "cmd_study.hpp"
 #include "commands.hpp"
+#include "wetsilo/core/stop_flag.hpp"
 #include "wetsilo/io/atomic_file.hpp"
+#include "wetsilo/io/checkpoint_file.hpp"
 #include "wetsilo/io/config_reader.hpp"
 #include "wetsilo/io/results.hpp"
 #include "wetsilo/io/run_pictures.hpp"
@@ -22,12 +27,20 @@ namespace wetsilo::app {
 
 CLI::App* add_run_command(CLI::App& app, RunOptions& opt) {
   CLI::App* run = app.add_subcommand("run", "run one silo experiment: fill, settle, open the gate, discharge");
-  run->add_option("config", opt.config, "TOML config file (e.g. examples/paper/dry.toml)")->required();
+  run->add_option("config", opt.config, "TOML config file (e.g. examples/paper/dry.toml; not with --resume)");
   run->add_option("--out,-o", opt.out, "output folder (default: out/<config name>)");
   run->add_option("--set", opt.set, "override a config key: --set silo.outlet_width=0.008 (repeatable)");
   run->add_flag("--quiet,-q", opt.quiet, "no progress output");
   run->add_option("--trial", run_trial_option(),
                   "with a study config: run its trial CONDITION/XI_INDEX/TRIAL alone (give the study's --set too)");
+  run->add_option("--checkpoint-every", opt.checkpoint_every,
+                  "write the complete run state to OUT/checkpoint.bin every T simulated seconds (and on SIGINT/SIGTERM)")
+      ->check(CLI::PositiveNumber);
+  run->add_option("--resume", opt.resume,
+                  "continue the stopped run in folder DIR from DIR/checkpoint.bin (its config.resolved.toml is the config)");
+  run->add_option("--stop-at", opt.stop_at, "for tests: stop at simulated time T as if SIGTERM had come")
+      ->check(CLI::PositiveNumber)
+      ->group("");
   return run;
 }
 
@@ -41,12 +54,42 @@ std::string resolved_toml(const ConfigReader& r) {
 
 }  // namespace
 
-int run_command(const RunOptions& opt) {
+int run_command(const RunOptions& opt_in) {
+  RunOptions opt = opt_in;
+  Checkpoint resume;  // with --resume: the stopped run's input and state
+  if (!opt.resume.empty()) {
+    if (!opt.config.empty() || !opt.set.empty() || (!opt.out.empty() && opt.out != opt.resume)) {
+      fmt::print(stderr, "wetsilo: config error: --resume DIR continues with the config and --set values of the "
+                         "stopped run: give no CONFIG, --set or --out\n");
+      return kExitConfig;
+    }
+    opt.out = opt.resume;
+    try {
+      resume = read_checkpoint_file(std::filesystem::path(opt.resume) / "checkpoint.bin");
+    } catch (const std::exception& e) {
+      fmt::print(stderr, "wetsilo: {}\n", e.what());
+      return kExitFailure;
+    }
+    opt.config = resume.config_name;
+    opt.set = resume.sets;
+  } else if (opt.config.empty()) {
+    fmt::print(stderr, "wetsilo: config error: give a CONFIG file (or --resume DIR)\n");
+    return kExitConfig;
+  }
+  if (!run_trial_option().empty() && (opt.checkpoint_every > 0.0 || !opt.resume.empty())) {
+    fmt::print(stderr, "wetsilo: config error: --trial cannot be combined with --checkpoint-every or --resume\n");
+    return kExitConfig;
+  }
+  // SIGINT/SIGTERM end the run cleanly at the next output row; a file-size
+  // limit makes writes fail with a message instead of killing the program.
+  install_stop_handlers();
+  ::signal(SIGXFSZ, SIG_IGN);
   SiloSpec spec;
   io::PictureOptions pictures;
   std::string resolved;
   try {
-    toml::table cfg = parse_config_file(opt.config);
+    toml::table cfg = opt.resume.empty() ? parse_config_file(opt.config)
+                                         : parse_config_text(resume.config_text, resume.config_name);
     for (const auto& s : opt.set) apply_override(cfg, s);
     if (!run_trial_option().empty()) {
       std::string what;
@@ -64,15 +107,35 @@ int run_command(const RunOptions& opt) {
   }
   const std::filesystem::path out =
       opt.out.empty() ? std::filesystem::path("out") / std::filesystem::path(opt.config).stem() : std::filesystem::path(opt.out);
+  const std::filesystem::path checkpoint = out / "checkpoint.bin";
+  if (!opt.resume.empty() && fnv1a64(resolved) != resume.resolved_hash) {
+    fmt::print(stderr, "wetsilo: checkpoint {} cannot be used: its config now resolves differently "
+                       "(a state file it names has changed?)\n", checkpoint.string());
+    return kExitFailure;
+  }
+  Checkpoint origin;  // what every checkpoint of this run records
   try {
     ensure_writable_dir(out);
-    write_file_atomic(out / "config.resolved.toml", resolved);
+    if (opt.resume.empty()) {
+      write_file_atomic(out / "config.resolved.toml", resolved);
+      std::filesystem::remove(checkpoint);
+      if (opt.checkpoint_every > 0.0) {
+        std::ifstream f(opt.config, std::ios::binary);
+        origin.config_text.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+        if (!f.good() && !f.eof()) throw std::runtime_error(fmt::format("cannot read {}", opt.config));
+      }
+    } else {
+      origin.config_text = resume.config_text;
+    }
+    origin.config_name = opt.config;
+    origin.sets = opt.set;
+    origin.resolved_hash = fnv1a64(resolved);
+    std::filesystem::remove(out / "summary.json");
+    std::filesystem::remove(out / "timeseries.csv");
   } catch (const std::exception& e) {
     fmt::print(stderr, "wetsilo: {}\n", e.what());
     return kExitFailure;
   }
-  std::filesystem::remove(out / "summary.json");
-  std::filesystem::remove(out / "timeseries.csv");
 
   const bool tty = ::isatty(STDERR_FILENO) != 0;
   auto last_line = std::chrono::steady_clock::now() - std::chrono::hours(1);
@@ -100,14 +163,40 @@ int run_command(const RunOptions& opt) {
   }
   run_pictures->attach(cb);
 
+  cb.stop = [&](double t) { return stop_requested() || (opt.stop_at > 0.0 && t >= opt.stop_at); };
+  if (opt.checkpoint_every > 0.0 || !opt.resume.empty()) {
+    // A resumed run checkpoints every T only if --checkpoint-every is given
+    // again, but always leaves a checkpoint when it is stopped.
+    cb.checkpoint_every = opt.checkpoint_every;
+    cb.on_checkpoint = [&](const std::string& state, double) {
+      origin.state = state;
+      write_checkpoint_file(checkpoint, origin);
+      origin.state.clear();
+    };
+  }
+
   SiloResult res;
   try {
-    res = run_silo(spec, cb);
+    res = opt.resume.empty() ? run_silo(spec, cb) : resume_silo(spec, resume.state, cb);
+  } catch (const RunStopped& e) {
+    if (tty && !opt.quiet) fmt::print(stderr, "\n");
+    const int code = stop_signal() != 0 ? 128 + stop_signal() : 128 + SIGTERM;
+    if (e.checkpointed())
+      fmt::print(stderr, "wetsilo: {} by {}; the run state is in {}; continue with: wetsilo run --resume {}\n",
+                 e.what(), stop_requested() ? stop_signal_name() : "--stop-at", checkpoint.string(), out.string());
+    else
+      fmt::print(stderr, "wetsilo: {} by {}; no results written (use --checkpoint-every T to be able to resume)\n",
+                 e.what(), stop_requested() ? stop_signal_name() : "--stop-at");
+    return code;
   } catch (const SimulationError& e) {
     if (tty && !opt.quiet) fmt::print(stderr, "\n");
     fmt::print(stderr, "wetsilo: error: {}\n", e.what());
     nlohmann::json j = {{"outcome", "error"}, {"error", e.what()}, {"seed", spec.seed}};
-    write_file_atomic(out / "summary.json", j.dump(2) + "\n");
+    try {
+      write_file_atomic(out / "summary.json", j.dump(2) + "\n");
+    } catch (const std::exception& w) {
+      fmt::print(stderr, "wetsilo: {}\n", w.what());
+    }
     return kExitSimulation;
   } catch (const std::runtime_error& e) {
     if (tty && !opt.quiet) fmt::print(stderr, "\n");
@@ -115,9 +204,18 @@ int run_command(const RunOptions& opt) {
     return kExitFailure;
   }
   if (tty && !opt.quiet) fmt::print(stderr, "\n");
-  write_file_atomic(out / "timeseries.csv", timeseries_csv(res));
-  const nlohmann::json summary = summary_json(res, spec);
-  write_file_atomic(out / "summary.json", summary.dump(2) + "\n");
+  // Both result files or neither: summary.json (written last) marks a finished run.
+  try {
+    write_file_atomic(out / "timeseries.csv", timeseries_csv(res));
+    const nlohmann::json summary = summary_json(res, spec);
+    write_file_atomic(out / "summary.json", summary.dump(2) + "\n");
+  } catch (const std::exception& e) {
+    std::error_code ec;
+    std::filesystem::remove(out / "timeseries.csv", ec);
+    fmt::print(stderr, "wetsilo: error: {}; no results written\n", e.what());
+    return kExitFailure;
+  }
+  std::filesystem::remove(checkpoint);
 
   fmt::print("outcome: {}  ({} of {} particles discharged in {:.3f} s)\n", res.outcome, res.discharged, res.particles,
              res.discharge_time);

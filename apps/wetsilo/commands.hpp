@@ -18,6 +18,9 @@ struct RunOptions {
   std::string out;
   std::vector<std::string> set;
   bool quiet = false;
+  double checkpoint_every = 0.0;  ///< simulated seconds between checkpoints (0: none)
+  std::string resume;             ///< output folder of a stopped run to continue
+  double stop_at = 0.0;           ///< tests: stop as if SIGTERM came at this simulated time
 };
 
 CLI::App* add_run_command(CLI::App& app, RunOptions& opt);

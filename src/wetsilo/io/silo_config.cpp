@@ -195,8 +195,26 @@ SiloSpec read_silo_spec(ConfigReader& r) {
 
   // Time step: default dt_fraction of the contact period of the lightest pair.
   const double m_min = particle_mass(sa, g.thickness, sa.radius_min);
+  const double m_max = particle_mass(sa, g.thickness, sa.radius_max);
+  // Extreme radii or densities can under- or overflow the mass (found by the
+  // config fuzzer: radius 1e-200 m gave mass 0 and a zero time step).
+  if (!(std::isfinite(m_min) && m_min > 0.0))
+    ConfigReader::fail("sample.radius_min", num(sa.radius_min),
+                       fmt::format("a radius whose particle mass is > 0 (with sample.density = {} kg/m^3 and "
+                                   "silo.thickness = {} m it is {:.3g} kg)",
+                                   num(sa.density), num(g.thickness), m_min));
+  if (!(std::isfinite(m_max) && m_max > 0.0))
+    ConfigReader::fail("sample.radius_max", num(sa.radius_max),
+                       fmt::format("a radius whose particle mass is finite (with sample.density = {} kg/m^3 and "
+                                   "silo.thickness = {} m it is {:.3g} kg)",
+                                   num(sa.density), num(g.thickness), m_max));
   const double tc = contact_period(0.5 * m_min, c.particle.normal_stiffness);
   const double dt_max = stable_time_step(m_min, inertia_factor(sa), c.particle, c.wall);
+  if (!(std::isfinite(tc) && tc > 0.0 && std::isfinite(dt_max) && dt_max > 0.0))
+    ConfigReader::fail("contact.normal_stiffness", num(c.particle.normal_stiffness),
+                       fmt::format("stiffnesses and masses that give a finite, positive time step (contact period "
+                                   "{:.4g} s, stability limit {:.4g} s)",
+                                   tc, dt_max));
   if (r.has("time.dt")) {
     s.dt = r.get_double("time.dt", std::nullopt, Range::positive(), "s");
     if (s.dt > dt_max)
@@ -207,6 +225,9 @@ SiloSpec read_silo_spec(ConfigReader& r) {
   } else {
     const double f = r.get_double("time.dt_fraction", 0.02, {0.0, 1.0, true, false}, "of the contact period");
     s.dt = f * tc;
+    if (!(s.dt > 0.0))
+      ConfigReader::fail("time.dt_fraction", num(f),
+                         fmt::format("a fraction that gives a time step > 0 s (contact period {:.4g} s)", tc));
     if (s.dt > dt_max)
       ConfigReader::fail("time.dt_fraction", num(f),
                          fmt::format("a fraction <= {:.4g} (the stability limit {:.4g} s over the contact period "

@@ -57,6 +57,11 @@ class NeighborSearch {
              ContactList& pairs, ContactList& wall_list);
   /// Cell-order permutation of the particles (for spatial sorting).
   [[nodiscard]] std::vector<std::size_t> spatial_order(const Particles& p, double cell) const;
+  /// The archived histories (checkpoints; defined in sim/checkpoint.cpp).
+  [[nodiscard]] HistoryArchive& archive_pairs() { return archive_pairs_; }
+  [[nodiscard]] HistoryArchive& archive_walls() { return archive_walls_; }
+  [[nodiscard]] const HistoryArchive& archive_pairs() const { return archive_pairs_; }
+  [[nodiscard]] const HistoryArchive& archive_walls() const { return archive_walls_; }
 
  private:
   std::vector<std::uint32_t> cell_start_, cell_items_;

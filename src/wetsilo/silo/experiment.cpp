@@ -8,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include "wetsilo/core/binary_io.hpp"
 #include "wetsilo/core/constants.hpp"
 #include "wetsilo/core/rng.hpp"
 #include "wetsilo/silo/geometry.hpp"
@@ -128,35 +129,49 @@ std::optional<double> steady_flow_rate(const std::vector<std::pair<double, doubl
   return (k * stm - st * sm) / den;
 }
 
-}  // namespace
 
-SiloResult run_silo(const SiloSpec& spec, const SiloCallbacks& cb) {
+constexpr std::uint32_t kRunMagic = 0x4E555257;  // "WRUN"
+constexpr std::uint32_t kRunVersion = 1;
+
+void put_row(BinaryWriter& w, const TimeseriesRow& r) {
+  w.put(r.time);
+  w.put(r.phase);
+  w.put<std::uint64_t>(r.particles_in_silo);
+  w.put(r.discharged_mass);
+  w.put(r.kinetic_energy);
+  w.put_vector(r.pressure);
+  w.put<std::uint64_t>(r.bridges);
+  w.put<std::uint64_t>(r.bonds);
+  w.put(r.bridges_formed);
+  w.put(r.bridges_ruptured);
+  w.put(r.bonds_broken);
+}
+
+TimeseriesRow get_row(BinaryReader& rd) {
+  TimeseriesRow r;
+  rd.get(r.time);
+  rd.get(r.phase);
+  r.particles_in_silo = static_cast<std::size_t>(rd.get<std::uint64_t>());
+  rd.get(r.discharged_mass);
+  rd.get(r.kinetic_energy);
+  rd.get_vector(r.pressure);
+  r.bridges = static_cast<std::size_t>(rd.get<std::uint64_t>());
+  r.bonds = static_cast<std::size_t>(rd.get<std::uint64_t>());
+  rd.get(r.bridges_formed);
+  rd.get(r.bridges_ruptured);
+  rd.get(r.bonds_broken);
+  return r;
+}
+
+/// The whole experiment; `resume` empty: from the start, else from a checkpoint.
+SiloResult run_silo_impl(const SiloSpec& spec, const SiloCallbacks& cb, std::string_view resume) {
   using clock = std::chrono::steady_clock;
   const auto wall_start = clock::now();
   const SiloGeometry geo(spec.geometry);
   Simulation sim = make_silo_simulation(spec);
   Rng rng(spec.seed);
-  std::vector<InitialDisk> disks = spec.sample.initial;
-  if (spec.sample.source != "file")
-    for (const Disk& d : generate_sample(geo, spec.sample, rng)) disks.push_back({d.position, d.radius, {}, 0.0});
-  double radius_sum = 0.0, disk_area = 0.0;
-  for (const InitialDisk& d : disks) {
-    sim.add_particle(d.position, d.radius, particle_mass(spec.sample, spec.geometry.thickness, d.radius),
-                     inertia_factor(spec.sample));
-    sim.particles().velocity.back() = d.velocity;
-    sim.particles().angular_velocity.back() = d.spin;
-    radius_sum += d.radius;
-    disk_area += kPi * d.radius * d.radius;
-  }
   SiloResult res;
-  res.particles = disks.size();
-  res.mean_radius = radius_sum / static_cast<double>(disks.size());
-  res.xi = spec.geometry.outlet_width / (2.0 * res.mean_radius);
-  res.dt = spec.dt;
-
-  sim.initialize();
-  if (spec.wetting_start == "generation") sim.start_wetting();
-
+  double disk_area = 0.0;
   const double bin = spec.probes.bin_width > 0.0 ? spec.probes.bin_width : 0.5 * spec.sample.radius_min;
   ProbeRecorder probes(geo, bin, spec.geometry.thickness);
   const auto steps_per_row = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(spec.output_interval / spec.dt)));
@@ -167,6 +182,100 @@ SiloResult run_silo(const SiloSpec& spec, const SiloCallbacks& cb) {
   double particle_steps = 0.0;
   double discharged_mass = 0.0;
   double last_exit = 0.0;
+  double next_checkpoint = cb.checkpoint_every;
+
+  // Everything the loop below reads or accumulates, bit exact.
+  const auto save_state = [&] {
+    BinaryWriter w;
+    w.put(kRunMagic);
+    w.put(kRunVersion);
+    w.put(rng);
+    w.put(phase);
+    w.put(ke_peak);
+    w.put(particle_steps);
+    w.put(discharged_mass);
+    w.put(last_exit);
+    w.put(disk_area);
+    w.put<std::uint64_t>(res.particles);
+    w.put(res.mean_radius);
+    w.put(res.xi);
+    w.put(res.fill_end_time);
+    w.put(res.gate_open_time);
+    w.put<std::uint8_t>(res.settled ? 1 : 0);
+    w.put(res.settled_ke_per_particle);
+    w.put(res.fill_height);
+    w.put(res.settled_porosity);
+    w.put<std::uint8_t>(res.empty_time ? 1 : 0);
+    w.put(res.empty_time.value_or(0.0));
+    w.put<std::uint64_t>(res.rows.size());
+    for (const TimeseriesRow& r : res.rows) put_row(w, r);
+    w.put<std::uint64_t>(res.exits.size());
+    for (const auto& [t, m] : res.exits) {
+      w.put(t);
+      w.put(m);
+    }
+    probes.save_state(w);
+    sim.save_state(w);
+    return w.take();
+  };
+
+  if (resume.empty()) {
+    std::vector<InitialDisk> disks = spec.sample.initial;
+    if (spec.sample.source != "file")
+      for (const Disk& d : generate_sample(geo, spec.sample, rng)) disks.push_back({d.position, d.radius, {}, 0.0});
+    double radius_sum = 0.0;
+    for (const InitialDisk& d : disks) {
+      sim.add_particle(d.position, d.radius, particle_mass(spec.sample, spec.geometry.thickness, d.radius),
+                       inertia_factor(spec.sample));
+      sim.particles().velocity.back() = d.velocity;
+      sim.particles().angular_velocity.back() = d.spin;
+      radius_sum += d.radius;
+      disk_area += kPi * d.radius * d.radius;
+    }
+    res.particles = disks.size();
+    res.mean_radius = radius_sum / static_cast<double>(disks.size());
+    res.xi = spec.geometry.outlet_width / (2.0 * res.mean_radius);
+    sim.initialize();
+    if (spec.wetting_start == "generation") sim.start_wetting();
+  } else {
+    BinaryReader r(resume);
+    if (r.get<std::uint32_t>() != kRunMagic) throw std::runtime_error("checkpoint: not a silo run state");
+    if (r.get<std::uint32_t>() != kRunVersion) throw std::runtime_error("checkpoint: unsupported run state version");
+    r.get(rng);
+    r.get(phase);
+    if (phase != Phase::filling && phase != Phase::settling && phase != Phase::discharge)
+      throw std::runtime_error("checkpoint: corrupt phase");
+    r.get(ke_peak);
+    r.get(particle_steps);
+    r.get(discharged_mass);
+    r.get(last_exit);
+    r.get(disk_area);
+    res.particles = static_cast<std::size_t>(r.get<std::uint64_t>());
+    r.get(res.mean_radius);
+    r.get(res.xi);
+    r.get(res.fill_end_time);
+    r.get(res.gate_open_time);
+    res.settled = r.get<std::uint8_t>() != 0;
+    r.get(res.settled_ke_per_particle);
+    r.get(res.fill_height);
+    r.get(res.settled_porosity);
+    const bool has_empty = r.get<std::uint8_t>() != 0;
+    const double empty = r.get<double>();
+    if (has_empty) res.empty_time = empty;
+    const auto nrows = r.get<std::uint64_t>();
+    for (std::uint64_t k = 0; k < nrows; ++k) res.rows.push_back(get_row(r));
+    const auto nexits = r.get<std::uint64_t>();
+    for (std::uint64_t k = 0; k < nexits; ++k) {
+      const double t = r.get<double>();
+      res.exits.emplace_back(t, r.get<double>());
+    }
+    probes.load_state(r);
+    sim.load_state(r);
+    if (!r.at_end()) throw std::runtime_error("checkpoint: trailing bytes");
+    if (cb.checkpoint_every > 0.0)
+      next_checkpoint = cb.checkpoint_every * (std::floor(sim.time() / cb.checkpoint_every) + 1.0);
+  }
+  res.dt = spec.dt;
   auto last_progress = clock::now();
   std::vector<std::pair<ParticleId, double>> removed;
   const double removal_y = -spec.discharge.removal_depth;
@@ -219,14 +328,24 @@ SiloResult run_silo(const SiloSpec& spec, const SiloCallbacks& cb) {
     phase = Phase::discharge;
   };
 
-  if (spec.sample.source == "file" && spec.sample.file_settled) {
+  if (resume.empty() && spec.sample.source == "file" && spec.sample.file_settled) {
     // A settled packing from a file: no filling or settling here.
     res.settled = true;
-    res.settled_ke_per_particle = sim.kinetic_energy() / static_cast<double>(std::max<std::size_t>(disks.size(), 1));
+    res.settled_ke_per_particle = sim.kinetic_energy() / static_cast<double>(std::max<std::size_t>(res.particles, 1));
     open_gate();
   }
 
   for (;;) {
+    // Row boundary: the state here is complete (a resumed run starts here).
+    if (cb.on_checkpoint && cb.checkpoint_every > 0.0 && sim.time() >= next_checkpoint) {
+      cb.on_checkpoint(save_state(), sim.time());
+      next_checkpoint = cb.checkpoint_every * (std::floor(sim.time() / cb.checkpoint_every) + 1.0);
+    }
+    if (cb.stop && cb.stop(sim.time())) {
+      if (cb.on_checkpoint) cb.on_checkpoint(save_state(), sim.time());
+      throw RunStopped(fmt::format("stopped at t = {:.6g} s ({} phase)", sim.time(), phase_name(phase)), sim.time(),
+                       static_cast<bool>(cb.on_checkpoint));
+    }
     for (std::uint64_t s = 0; s < steps_per_row; ++s) {
       sim.step();
       particle_steps += static_cast<double>(sim.particles().size());
@@ -324,6 +443,15 @@ SiloResult run_silo(const SiloSpec& spec, const SiloCallbacks& cb) {
   }
   if (cb.on_finish) cb.on_finish(sim, res);
   return res;
+}
+
+}  // namespace
+
+SiloResult run_silo(const SiloSpec& spec, const SiloCallbacks& cb) { return run_silo_impl(spec, cb, {}); }
+
+SiloResult resume_silo(const SiloSpec& spec, std::string_view state, const SiloCallbacks& cb) {
+  if (state.empty()) throw std::runtime_error("checkpoint: empty run state");
+  return run_silo_impl(spec, cb, state);
 }
 
 }  // namespace wetsilo

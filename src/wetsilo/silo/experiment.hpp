@@ -7,7 +7,9 @@
 #include <cstdint>
 #include <functional>
 #include <optional>
+#include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "wetsilo/silo/spec.hpp"
@@ -89,6 +91,27 @@ struct SiloCallbacks {
   std::function<void(const Simulation&, const std::vector<Vec>& probe_points)> on_gate_open;
   /// Called at the end with the final state and the complete result.
   std::function<void(const Simulation&, const SiloResult&)> on_finish;
+  /// Polled after every output row; once it returns true the run hands a
+  /// checkpoint to on_checkpoint (if set) and throws RunStopped.
+  std::function<bool(double time)> stop;
+  /// Simulated seconds between checkpoints (0: none). At the first output
+  /// row at or after each multiple, the complete run state (resume_silo's
+  /// input) is handed to on_checkpoint.
+  double checkpoint_every = 0.0;
+  std::function<void(const std::string& state, double time)> on_checkpoint;
+};
+
+/// Thrown by run_silo when cb.stop asked it to stop.
+class RunStopped : public std::runtime_error {
+ public:
+  RunStopped(const std::string& what, double time, bool checkpointed)
+      : std::runtime_error(what), time_(time), checkpointed_(checkpointed) {}
+  [[nodiscard]] double time() const { return time_; }
+  [[nodiscard]] bool checkpointed() const { return checkpointed_; }
+
+ private:
+  double time_;
+  bool checkpointed_;
 };
 
 /// The mass and inertia factor (I = factor m R^2) of a disk of radius r.
@@ -100,6 +123,11 @@ Simulation make_silo_simulation(const SiloSpec& spec);
 
 /// Runs the whole experiment. Throws SimulationError if the run blows up.
 SiloResult run_silo(const SiloSpec& spec, const SiloCallbacks& cb = {});
+/// Continues a run from a state handed to cb.on_checkpoint by a run of the
+/// same spec; the result equals the uninterrupted run's bit for bit (except
+/// the wall-clock fields). Throws std::runtime_error for a state that does
+/// not fit the spec.
+SiloResult resume_silo(const SiloSpec& spec, std::string_view state, const SiloCallbacks& cb = {});
 
 /// The shortest chain of touching particles from the left to the right
 /// hopper wall across the outlet (empty if none).

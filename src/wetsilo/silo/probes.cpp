@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 namespace wetsilo {
 
@@ -70,6 +71,34 @@ std::vector<std::vector<double>> ProbeRecorder::define(double s0, double s1, std
 
 Vec ProbeRecorder::probe_point(std::size_t k) const {
   return g_.right_wall_point(0.5 * (probe_start(k) + probe_end(k)));
+}
+
+void ProbeRecorder::save_state(BinaryWriter& w) const {
+  w.put_vector(sum_);
+  w.put<std::uint64_t>(steps_);
+  w.put<std::uint64_t>(kept_.size());
+  for (const auto& k : kept_) w.put_vector(k);
+  w.put_vector(kept_steps_);
+  w.put_vector(edges_);
+}
+
+void ProbeRecorder::load_state(BinaryReader& r) {
+  const std::size_t bins = sum_.size();
+  r.get_vector(sum_);
+  steps_ = static_cast<std::size_t>(r.get<std::uint64_t>());
+  kept_.clear();
+  const auto nk = r.get<std::uint64_t>();
+  for (std::uint64_t i = 0; i < nk; ++i) {
+    kept_.emplace_back();
+    r.get_vector(kept_.back());
+    if (kept_.back().size() != bins) throw std::runtime_error("checkpoint: probe bins differ from the config's");
+  }
+  r.get_vector(kept_steps_);
+  r.get_vector(edges_);
+  if (sum_.size() != bins || kept_steps_.size() != kept_.size())
+    throw std::runtime_error("checkpoint: probe bins differ from the config's");
+  for (std::size_t e : edges_)
+    if (e > bins) throw std::runtime_error("checkpoint: probe edges out of range");
 }
 
 }  // namespace wetsilo

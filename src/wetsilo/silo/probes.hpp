@@ -13,6 +13,7 @@
 #include <cstddef>
 #include <vector>
 
+#include "wetsilo/core/binary_io.hpp"
 #include "wetsilo/silo/geometry.hpp"
 #include "wetsilo/sim/simulation.hpp"
 
@@ -36,6 +37,10 @@ class ProbeRecorder {
   [[nodiscard]] Vec probe_point(std::size_t k) const;
   [[nodiscard]] double probe_start(std::size_t k) const { return static_cast<double>(edges_[k]) * bin_; }
   [[nodiscard]] double probe_end(std::size_t k) const { return static_cast<double>(edges_[k + 1]) * bin_; }
+
+  /// The recording state, bit exact (checkpoints).
+  void save_state(BinaryWriter& w) const;
+  void load_state(BinaryReader& r);
 
  private:
   std::vector<double> pressures(const std::vector<double>& sums, std::size_t steps) const;

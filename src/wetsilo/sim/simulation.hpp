@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "wetsilo/contact/models.hpp"
+#include "wetsilo/core/binary_io.hpp"
 #include "wetsilo/core/particles.hpp"
 #include "wetsilo/neighbor/contact_list.hpp"
 #include "wetsilo/walls/segment.hpp"
@@ -82,6 +83,14 @@ class Simulation {
   [[nodiscard]] std::size_t count_pairs_with(std::uint32_t flag) const;
   /// Largest overlap / smaller radius seen in the last force evaluation.
   [[nodiscard]] double max_overlap_fraction() const { return max_overlap_; }
+
+  /// The complete dynamic state, bit exact (checkpoint.cpp): particles with
+  /// forces, contact lists with histories, neighbour-list build state, walls'
+  /// active flags, wetting, counters. load_state() expects a Simulation made
+  /// from the same spec (same walls and model) and continues exactly as the
+  /// saved one would have.
+  void save_state(BinaryWriter& w) const;
+  void load_state(BinaryReader& r);
 
  private:
   void rebuild();

@@ -1,0 +1,142 @@
+// Simulation::save_state / load_state: the whole dynamic state of a run,
+// byte for byte, so that a resumed run repeats the uninterrupted one bit for
+// bit. Everything the next step reads is kept: the force and torque of the
+// last evaluation (the first half kick uses them), the contact lists in slot
+// order with their histories (summation order), the positions at the last
+// list build and the build counter (when the next rebuild and spatial sort
+// happen), a pending removal's history archive, the walls' active flags, and
+// whether wetting has started.
+#include <cstdint>
+#include <stdexcept>
+
+#include "wetsilo/sim/simulation.hpp"
+
+namespace wetsilo {
+namespace {
+
+constexpr std::uint32_t kSimMagic = 0x4D495357;  // "WSIM"
+constexpr std::uint32_t kSimVersion = 1;
+
+void save_list(BinaryWriter& w, const ContactList& l) {
+  w.put_vector(l.first);
+  w.put_vector(l.partner);
+  w.put_vector(l.history);
+  w.put_vector(l.normal_force);
+  w.put_vector(l.point);
+  w.put_vector(l.force);
+}
+
+void load_list(BinaryReader& r, ContactList& l) {
+  r.get_vector(l.first);
+  r.get_vector(l.partner);
+  r.get_vector(l.history);
+  r.get_vector(l.normal_force);
+  r.get_vector(l.point);
+  r.get_vector(l.force);
+}
+
+void save_archive(BinaryWriter& w, const HistoryArchive& a) {
+  w.put_vector(a.first_by_id);
+  w.put_vector(a.key);
+  w.put_vector(a.history);
+}
+
+void load_archive(BinaryReader& r, HistoryArchive& a) {
+  r.get_vector(a.first_by_id);
+  r.get_vector(a.key);
+  r.get_vector(a.history);
+}
+
+}  // namespace
+
+void Simulation::save_state(BinaryWriter& w) const {
+  w.put(kSimMagic);
+  w.put(kSimVersion);
+  w.put<std::uint64_t>(models_.index());
+  w.put<std::uint64_t>(walls_.size());
+  for (const Segment& s : walls_) w.put<std::uint8_t>(s.active ? 1 : 0);
+  w.put_vector(p_.id);
+  w.put_vector(p_.position);
+  w.put_vector(p_.velocity);
+  w.put_vector(p_.force);
+  w.put_vector(p_.angular_velocity);
+  w.put_vector(p_.torque);
+  w.put_vector(p_.radius);
+  w.put_vector(p_.mass);
+  w.put_vector(p_.inv_mass);
+  w.put_vector(p_.inv_inertia);
+  w.put_vector(p_.sqrt_mass);
+  save_list(w, pairs_);
+  save_list(w, wall_list_);
+  save_archive(w, search_.archive_pairs());
+  save_archive(w, search_.archive_walls());
+  w.put_vector(built_at_);
+  w.put<std::uint8_t>(dirty_ ? 1 : 0);
+  w.put<std::uint8_t>(archived_ ? 1 : 0);
+  w.put<std::uint8_t>(wet_ ? 1 : 0);
+  w.put(next_id_);
+  w.put(time_);
+  w.put(steps_);
+  w.put(builds_);
+  w.put(max_overlap_);
+  w.put(events_);
+}
+
+void Simulation::load_state(BinaryReader& r) {
+  if (r.get<std::uint32_t>() != kSimMagic) throw std::runtime_error("checkpoint: not a simulation state");
+  if (r.get<std::uint32_t>() != kSimVersion) throw std::runtime_error("checkpoint: unsupported simulation state version");
+  if (r.get<std::uint64_t>() != models_.index())
+    throw std::runtime_error("checkpoint: the contact model differs from the config's");
+  if (r.get<std::uint64_t>() != walls_.size()) throw std::runtime_error("checkpoint: the walls differ from the config's");
+  for (Segment& s : walls_) s.active = r.get<std::uint8_t>() != 0;
+  r.get_vector(p_.id);
+  r.get_vector(p_.position);
+  r.get_vector(p_.velocity);
+  r.get_vector(p_.force);
+  r.get_vector(p_.angular_velocity);
+  r.get_vector(p_.torque);
+  r.get_vector(p_.radius);
+  r.get_vector(p_.mass);
+  r.get_vector(p_.inv_mass);
+  r.get_vector(p_.inv_inertia);
+  r.get_vector(p_.sqrt_mass);
+  const std::size_t n = p_.id.size();
+  if (p_.position.size() != n || p_.velocity.size() != n || p_.force.size() != n ||
+      p_.angular_velocity.size() != n || p_.torque.size() != n || p_.radius.size() != n || p_.mass.size() != n ||
+      p_.inv_mass.size() != n || p_.inv_inertia.size() != n || p_.sqrt_mass.size() != n)
+    throw std::runtime_error("checkpoint: inconsistent particle arrays");
+  load_list(r, pairs_);
+  load_list(r, wall_list_);
+  load_archive(r, search_.archive_pairs());
+  load_archive(r, search_.archive_walls());
+  r.get_vector(built_at_);
+  dirty_ = r.get<std::uint8_t>() != 0;
+  archived_ = r.get<std::uint8_t>() != 0;
+  wet_ = r.get<std::uint8_t>() != 0;
+  r.get(next_id_);
+  r.get(time_);
+  r.get(steps_);
+  r.get(builds_);
+  r.get(max_overlap_);
+  r.get(events_);
+  if (built_at_.size() != n) throw std::runtime_error("checkpoint: inconsistent neighbour-list state");
+  const auto check_list = [&](const ContactList& l, std::size_t partners) {
+    if (l.first.empty() && l.partner.empty()) return;  // cleared by a removal, rebuilt next step
+    if (l.first.size() != n + 1 || l.history.size() != l.partner.size() || l.normal_force.size() != l.partner.size() ||
+        l.first.back() != l.partner.size())
+      throw std::runtime_error("checkpoint: inconsistent contact list");
+    for (std::uint32_t k : l.partner)
+      if (k >= partners) throw std::runtime_error("checkpoint: contact partner out of range");
+  };
+  check_list(pairs_, n);
+  check_list(wall_list_, walls_.size());
+  // The models are rebuilt from the config; only their on/off switch is state.
+  std::visit(
+      [&](auto& m) {
+        m.particle.cohesion.active = wet_;
+        m.wall.cohesion.active = wet_ && m.wet_walls;
+      },
+      models_);
+}
+
+}  // namespace wetsilo
