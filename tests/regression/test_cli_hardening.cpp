@@ -198,9 +198,12 @@ void expect_resume_equals_uninterrupted(const std::string& name, const std::stri
   const double gate = whole_summary["gate_open_time_s"].get<double>();
   const double t1 = 0.5 * gate, t2 = gate + 0.4 * whole_summary["discharge_time_s"].get<double>();
   ASSERT_GT(t2, gate + 0.01);
-  if (extra == kBridge) EXPECT_GT(whole_summary["bridges"]["formed"].get<int>(), 0);
-  if (extra == kBond)
+  if (extra == kBridge) {
+    EXPECT_GT(whole_summary["bridges"]["formed"].get<int>(), 0);
+  }
+  if (extra == kBond) {
     EXPECT_GT(whole_summary["bonds"]["intact_at_end"].get<int>() + whole_summary["bonds"]["broken"].get<int>(), 0);
+  }
 
   r = run_cli("run " + args + " --out " + pieces.string() + " --checkpoint-every 0.05 --stop-at " + std::to_string(t1));
   ASSERT_EQ(r.exit_code, 128 + SIGTERM) << r.output;
