@@ -31,7 +31,7 @@ rc=$?
 set -e
 
 execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$work/log" | tail -n1)
-grep -E '^#[0-9]+ +(INITED|DONE)' "$work/log" | tail -n2 || true
+grep -E '^#[0-9]+[[:space:]]+(INITED|DONE)' "$work/log" | tail -n2 || true
 echo "fuzz_config: ${execs:-?} executions in ${seconds} s, exit code $rc"
 if [[ $rc -ne 0 ]]; then
   echo "fuzz_config: FINDING (last 60 lines of the log follow)" >&2
