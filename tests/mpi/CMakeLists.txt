@@ -10,3 +10,9 @@ if(MPI_C_FOUND)
             $<TARGET_FILE:wetsilo_mpi_check> ${CMAKE_CURRENT_BINARY_DIR}/mpi_check_out)
   set_tests_properties(study_mpi_matches_threads PROPERTIES TIMEOUT 120)
 endif()
+if(MPI_C_FOUND AND WETSILO_SANITIZE)
+  # Open MPI's runtime (libmpi and its dlopen'ed plugins, unloaded before
+  # exit, so unnamed in reports) leaks at exit; ASan and UBSan still check
+  # everything else in this test, and LeakSanitizer every other test.
+  set_tests_properties(study_mpi_matches_threads PROPERTIES ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+endif()
