@@ -61,6 +61,11 @@ class NeighborSearch {
   [[nodiscard]] std::vector<std::size_t> spatial_order(const Particles& p, double cell) const;
   /// Bytes held by the cell grid, the candidates and the archives (capacity).
   [[nodiscard]] std::size_t memory_bytes() const;
+  /// The archived histories (checkpoints; defined in sim/checkpoint.cpp).
+  [[nodiscard]] HistoryArchive& archive_pairs() { return archive_pairs_; }
+  [[nodiscard]] HistoryArchive& archive_walls() { return archive_walls_; }
+  [[nodiscard]] const HistoryArchive& archive_pairs() const { return archive_pairs_; }
+  [[nodiscard]] const HistoryArchive& archive_walls() const { return archive_walls_; }
 
  private:
   std::vector<std::uint32_t> cell_start_, cell_items_;
