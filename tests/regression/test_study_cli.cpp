@@ -137,7 +137,11 @@ TEST(StudyCli, SameTrialsWithOneOrTwoThreadsAndOverMpi) {
 
 #ifdef WETSILO_MPIEXEC
   // 2 ranks: rank 0 dispatches and writes trials.csv, rank 1 runs the trials.
-  const std::string mpi_cmd = std::string(WETSILO_MPIEXEC) + " --allow-run-as-root --oversubscribe -np 2 " +
+  // Open MPI's own plugins leak at exit: under ASan, leak checking is off for
+  // the ranks (ASan and UBSan still check everything else), as for the
+  // study_mpi_matches_threads ctest.
+  const std::string mpi_cmd = "ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0 " +
+                              std::string(WETSILO_MPIEXEC) + " --allow-run-as-root --oversubscribe -np 2 " +
                               WETSILO_BINARY + " " + study(cfg, dir / "mpi", "") + " 2>&1";
   const int status = std::system(mpi_cmd.c_str());
   ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << mpi_cmd;
