@@ -9,18 +9,6 @@
 namespace wetsilo {
 namespace {
 
-std::vector<std::string> split_key(std::string_view key) {
-  std::vector<std::string> parts;
-  std::size_t start = 0;
-  for (;;) {
-    const std::size_t dot = key.find('.', start);
-    parts.emplace_back(key.substr(start, dot == std::string_view::npos ? std::string_view::npos : dot - start));
-    if (dot == std::string_view::npos) break;
-    start = dot + 1;
-  }
-  return parts;
-}
-
 std::string type_name(const toml::node& n) {
   switch (n.type()) {
     case toml::node_type::string: return "a string";
@@ -58,6 +46,43 @@ std::size_t edit_distance(std::string_view a, std::string_view b) {
 std::string format_number(double v) { return fmt::format("{}", v); }
 
 }  // namespace
+
+std::vector<std::string> split_key(std::string_view key) {
+  std::vector<std::string> parts;
+  std::size_t start = 0;
+  for (;;) {
+    const std::size_t dot = key.find('.', start);
+    parts.emplace_back(key.substr(start, dot == std::string_view::npos ? std::string_view::npos : dot - start));
+    if (dot == std::string_view::npos) break;
+    start = dot + 1;
+  }
+  return parts;
+}
+
+const toml::node* find_path(const toml::table& root, std::string_view key) {
+  const toml::node* n = &root;
+  for (const auto& part : split_key(key)) {
+    const toml::table* t = n->as_table();
+    if (!t) return nullptr;
+    n = t->get(part);
+    if (!n) return nullptr;
+  }
+  return n;
+}
+
+toml::table* parent_table(toml::table& root, const std::vector<std::string>& parts, std::string* blocked) {
+  toml::table* t = &root;
+  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
+    toml::node* n = t->get(parts[i]);
+    if (!n) n = t->insert(parts[i], toml::table{}).first->second.as_table();
+    if (!n->is_table()) {
+      if (blocked) *blocked = parts[i];
+      return nullptr;
+    }
+    t = n->as_table();
+  }
+  return t;
+}
 
 bool Range::contains(double v) const {
   if (!std::isfinite(v)) return false;
@@ -125,29 +150,15 @@ void apply_override(toml::table& root, std::string_view assignment) {
     parsed = toml::table{{"v", value}};  // a bare word: a string
   }
   const auto parts = split_key(key);
-  toml::table* t = &root;
-  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
-    toml::node* n = t->get(parts[i]);
-    if (!n) n = t->insert(parts[i], toml::table{}).first->second.as_table();
-    if (!n->is_table())
-      throw ConfigError(fmt::format("--set {}: '{}' is a value, not a table", key, parts[i]));
-    t = n->as_table();
-  }
+  std::string blocked;
+  toml::table* t = parent_table(root, parts, &blocked);
+  if (!t) throw ConfigError(fmt::format("--set {}: '{}' is a value, not a table", key, blocked));
   t->insert_or_assign(parts.back(), std::move(*parsed.get("v")));
 }
 
 ConfigReader::ConfigReader(toml::table root) : root_(std::move(root)) {}
 
-const toml::node* ConfigReader::find(std::string_view key) const {
-  const toml::node* n = &root_;
-  for (const auto& part : split_key(key)) {
-    const toml::table* t = n->as_table();
-    if (!t) return nullptr;
-    n = t->get(part);
-    if (!n) return nullptr;
-  }
-  return n;
-}
+const toml::node* ConfigReader::find(std::string_view key) const { return find_path(root_, key); }
 
 bool ConfigReader::has(std::string_view key) const { return find(key) != nullptr; }
 
@@ -160,12 +171,7 @@ void ConfigReader::mark(std::string_view key) { used_.emplace_back(key); }
 
 void ConfigReader::put(std::string_view key, toml::node&& value) {
   const auto parts = split_key(key);
-  toml::table* t = &resolved_;
-  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
-    toml::node* n = t->get(parts[i]);
-    if (!n) n = t->insert(parts[i], toml::table{}).first->second.as_table();
-    t = n->as_table();
-  }
+  toml::table* t = parent_table(resolved_, parts, nullptr);
   value.visit([&](auto&& v) { t->insert_or_assign(parts.back(), std::move(v)); });
 }
 

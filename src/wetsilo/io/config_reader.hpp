@@ -45,6 +45,14 @@ toml::table parse_config_text(std::string_view text, std::string_view source);
 /// is taken as a string).
 void apply_override(toml::table& root, std::string_view assignment);
 
+/// "a.b.c" -> {"a", "b", "c"}.
+std::vector<std::string> split_key(std::string_view key);
+/// The node at dotted `key` under `root`, or nullptr.
+const toml::node* find_path(const toml::table& root, std::string_view key);
+/// The table that holds the last part of `parts`, creating tables on the way;
+/// nullptr when a value stands where a table is needed (its name in *blocked).
+toml::table* parent_table(toml::table& root, const std::vector<std::string>& parts, std::string* blocked);
+
 class ConfigReader {
  public:
   explicit ConfigReader(toml::table root);

@@ -16,42 +16,15 @@
 namespace wetsilo {
 namespace {
 
-std::vector<std::string> split_dots(std::string_view key) {
-  std::vector<std::string> parts;
-  std::size_t start = 0;
-  for (;;) {
-    const std::size_t dot = key.find('.', start);
-    parts.emplace_back(key.substr(start, dot == std::string_view::npos ? std::string_view::npos : dot - start));
-    if (dot == std::string_view::npos) break;
-    start = dot + 1;
-  }
-  return parts;
-}
-
 /// root[a][b][c] = value for key "a.b.c", creating tables on the way.
 void set_path(toml::table& root, std::string_view key, const toml::node& value, std::string_view where) {
-  const auto parts = split_dots(key);
-  toml::table* t = &root;
-  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
-    toml::node* n = t->get(parts[i]);
-    if (!n) n = t->insert(parts[i], toml::table{}).first->second.as_table();
-    if (!n->is_table())
-      throw ConfigError(fmt::format("config error: {}: cannot set '{}': '{}' is a value, not a table", where, key,
-                                    parts[i]));
-    t = n->as_table();
-  }
+  const auto parts = split_key(key);
+  std::string blocked;
+  toml::table* t = parent_table(root, parts, &blocked);
+  if (!t)
+    throw ConfigError(fmt::format("config error: {}: cannot set '{}': '{}' is a value, not a table", where, key,
+                                  blocked));
   value.visit([&](const auto& v) { t->insert_or_assign(parts.back(), v); });
-}
-
-const toml::node* get_path(const toml::table& root, std::string_view key) {
-  const toml::node* n = &root;
-  for (const auto& part : split_dots(key)) {
-    const toml::table* t = n->as_table();
-    if (!t) return nullptr;
-    n = t->get(part);
-    if (!n) return nullptr;
-  }
-  return n;
 }
 
 /// `set` tables may nest or use quoted dotted keys; both flatten to "a.b.c".
@@ -154,7 +127,7 @@ std::vector<double> read_xi_list(const toml::array& a, const std::string& key) {
 }
 
 double radius_of(const toml::table& t, std::string_view key, double def) {
-  const toml::node* n = get_path(t, key);
+  const toml::node* n = find_path(t, key);
   if (!n) return def;
   if (auto v = n->value<double>()) return *v;
   return def;  // read_silo_spec reports the wrong type
