@@ -22,6 +22,8 @@ file(GLOB_RECURSE WETSILO_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/wets
 add_library(wetsilo_lib STATIC ${WETSILO_SOURCES})
 target_include_directories(wetsilo_lib PUBLIC ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(wetsilo_lib PUBLIC wetsilo_deps)
+# sqrt without the errno branch: same results, a shorter inner loop.
+target_compile_options(wetsilo_lib PRIVATE -fno-math-errno)
 wetsilo_set_warnings(wetsilo_lib)
 
 file(GLOB WETSILO_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/apps/wetsilo/*.cpp)

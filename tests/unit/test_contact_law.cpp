@@ -36,8 +36,8 @@ TEST(ContactLaw, TangentialLoadUnloadFollowsCoulombEnvelope) {
     u += v * g.dt;
     EXPECT_NEAR(f.normal, 1.0, 1e-12);
     const double elastic = -ks * u;
-    EXPECT_NEAR(f.tangential.x, std::max(elastic, -limit), 1e-12) << "step " << s;
-    EXPECT_LE(std::abs(f.tangential.x), limit + 1e-12);
+    EXPECT_NEAR(tangent_vector(f.tangential, g.normal).x, std::max(elastic, -limit), 1e-12) << "step " << s;
+    EXPECT_LE(std::abs(tangent_vector(f.tangential, g.normal).x), limit + 1e-12);
   }
   // Unloading from the sliding state: the force comes back with slope k_s,
   // passes zero after limit/k_s, and reaches the opposite limit.
@@ -46,7 +46,7 @@ TEST(ContactLaw, TangentialLoadUnloadFollowsCoulombEnvelope) {
     g.velocity = {-v, 0.0};
     const ContactForce f = m.force(g, h, ev);
     moved += v * g.dt;
-    EXPECT_NEAR(f.tangential.x, std::min(-limit + ks * moved, limit), 1e-12) << "step " << s;
+    EXPECT_NEAR(tangent_vector(f.tangential, g.normal).x, std::min(-limit + ks * moved, limit), 1e-12) << "step " << s;
   }
 }
 

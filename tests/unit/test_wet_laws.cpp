@@ -75,7 +75,7 @@ TEST(WetLaws, LinearBridgeShearLimitIsEq7) {
   const double u = 1e-6;
   ContactForce f;
   for (int s = 0; s < 2000; ++s) f = m.force(at_gap(-u, {0.0, 0.1}), h, ev);
-  EXPECT_NEAR(norm(f.tangential), 0.5 * (1e6 * u) + 0.5 * 0.5, 1e-12);
+  EXPECT_NEAR(magnitude(f.tangential), 0.5 * (1e6 * u) + 0.5 * 0.5, 1e-12);
 }
 
 TEST(WetLaws, InactiveBridgeIsDry) {
@@ -175,14 +175,14 @@ TEST(WetLaws, BondBreaksExactlyAtItsShearStrengthAndDoesNotSlideBefore) {
     f = m.force(at_gap(-u, {0.0, 1e-3}), h, ev);
     ++steps;
     if (h.has(ContactHistory::kBonded)) {
-      EXPECT_NEAR(norm(f.tangential), steps * dfs, 1e-12);
+      EXPECT_NEAR(magnitude(f.tangential), steps * dfs, 1e-12);
     }
   }
   // |F_s| = k * dfs exceeds S = 10.5 dfs first at step 11.
   EXPECT_EQ(steps, 11);
   EXPECT_EQ(ev.bonds_broken, 1u);
   // Broken: the contact slides at mu F_n.
-  EXPECT_NEAR(norm(f.tangential), 0.1 * 1e6 * u, 1e-12);
+  EXPECT_NEAR(magnitude(f.tangential), 0.1 * 1e6 * u, 1e-12);
 }
 
 TEST(WetLaws, RegistryKnowsEveryModel) {

@@ -23,15 +23,17 @@ struct ContactGeometry {
   [[nodiscard]] double overlap() const { return -gap; }
   /// Approach speed along the normal (positive when closing).
   [[nodiscard]] double normal_speed() const { return dot(velocity, normal); }
-  [[nodiscard]] Vec tangential_velocity() const { return velocity - normal_speed() * normal; }
+  /// Slip velocity of i relative to j in the tangent plane.
+  [[nodiscard]] Tangent tangential_velocity() const { return tangential_part(velocity, normal); }
 };
 
 /// Force on body i (the partner gets the opposite). `normal` is the scalar
 /// along the contact normal, positive = repulsive (pushes i away from j);
-/// `tangential` is the vector force on i in the tangent plane.
+/// `tangential` is the force on i in the tangent plane (core/vec.hpp: in 2D
+/// its component along perp(normal)).
 struct ContactForce {
   double normal = 0.0;
-  Vec tangential{};
+  Tangent tangential{};
 };
 
 }  // namespace wetsilo

@@ -14,7 +14,7 @@
 namespace wetsilo {
 
 struct ContactHistory {
-  Vec shear{};                 ///< tangential spring force (N), kept in the tangent plane
+  Tangent shear{};             ///< tangential spring force (N), in the tangent plane (core/vec.hpp)
   double liquid_volume = 0.0;  ///< bridge volume (m^3) for volume-carrying laws (and liquid migration)
   std::uint32_t flags = 0;
 

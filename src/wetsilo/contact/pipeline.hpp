@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 #include "wetsilo/contact/geometry.hpp"
 #include "wetsilo/contact/history.hpp"
@@ -28,6 +29,9 @@ constexpr bool migrates_liquid_v = requires { requires Law::migrates_liquid; };
 template <class CohesionLaw>
 struct ContactModel {
   static constexpr bool migrates_liquid = migrates_liquid_v<CohesionLaw>;
+  /// False when no law state survives a separation: the engine may then skip
+  /// an entry out of reach without looking at its flags.
+  static constexpr bool keeps_flags = !std::is_same_v<CohesionLaw, NoCohesion>;
   LinearSpringDashpot dry;
   CohesionLaw cohesion;
 
@@ -42,9 +46,9 @@ struct ContactModel {
     }
     double fn = dry.normal_force(g);
     if (!c.bonded) fn = std::max(fn, 0.0);
-    Vec ft = dry.tangential_trial(g, h);
+    Tangent ft = dry.tangential_trial(g, h);
     if (c.bonded) {
-      if (!cohesion.breaks(fn, norm(h.shear), h, ev)) return {fn, ft};
+      if (!cohesion.breaks(fn, magnitude(h.shear), h, ev)) return {fn, ft};
       fn = std::max(fn, 0.0);
       if (g.gap > 0.0) {  // broke while apart: nothing is left of the contact
         h.shear = {};

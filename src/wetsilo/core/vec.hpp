@@ -42,18 +42,19 @@ constexpr Vec2 cross(double w, Vec2 r) { return {-w * r.y, w * r.x}; }
 constexpr Vec2 rotate(Vec2 a, double c, double s) { return {c * a.x - s * a.y, s * a.x + c * a.y}; }
 /// Perpendicular (rotated +90 degrees).
 constexpr Vec2 perp(Vec2 a) { return {-a.y, a.x}; }
-/// Turns a vector that lay in the tangent plane of an earlier normal into the
-/// tangent plane of the unit normal n, keeping its length: the projection
-/// s - (s.n) n rescaled to |s|. In 2D the tangent plane is the line of
-/// t = perp(n), so this is sign(s.t) |s| t: one square root, no division.
-/// (A vector along n has no tangential part: zero.)
-inline Vec2 rotate_to_tangent(Vec2 s, Vec2 n) {
-  const Vec2 t = perp(n);
-  const double st = dot(s, t);
-  if (st == 0.0) return {};
-  const double len = std::sqrt(dot(s, s));
-  return (st > 0.0 ? len : -len) * t;
-}
+/// Tangential quantities of a contact (spring, force, slip velocity). In 2D
+/// the tangent plane of a contact with unit normal n is the line of
+/// t = perp(n), so a tangential quantity is its signed component along t (in
+/// 3D it would be a Vec3 in the plane, as Spin is a Vec3 there). A spring kept
+/// as this component turns with the contact by itself, its length kept: the
+/// rotation into the new tangent plane costs nothing (no square root).
+using Tangent = double;
+/// The component of v along the tangent t = perp(n).
+constexpr double tangential_part(Vec2 v, Vec2 n) { return dot(v, perp(n)); }
+/// The vector of a tangential quantity s of the contact with normal n.
+constexpr Vec2 tangent_vector(double s, Vec2 n) { return s * perp(n); }
+/// Length of a tangential quantity.
+inline double magnitude(double s) { return std::abs(s); }
 
 using Vec = Vec2;
 using Spin = double;

@@ -15,7 +15,7 @@ namespace wetsilo {
 namespace {
 
 constexpr std::uint32_t kSimMagic = 0x4D495357;  // "WSIM"
-constexpr std::uint32_t kSimVersion = 2;  // 2: liquid films and budget
+constexpr std::uint32_t kSimVersion = 3;  // 2: liquid films and budget; 3: 2D shear spring as its tangential component
 
 void save_list(BinaryWriter& w, const ContactList& l) {
   w.put_vector(l.first);

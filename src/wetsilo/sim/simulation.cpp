@@ -235,7 +235,7 @@ template <class M>
   const double d2 = norm2(dx);
   const double sum_r = ri + p.radius[j];
   const double cut = sum_r + pair_reach;
-  if (d2 >= cut * cut && h.flags == 0) {
+  if (d2 >= cut * cut && (!M::keeps_flags || h.flags == 0)) {
     h.shear = {};
     pairs.normal_force[k] = 0.0;
     return {{}, 0.0, false};
@@ -261,7 +261,8 @@ template <class M>
   // max_ov = max(overlap / smaller radius), dividing only for a new maximum.
   const double rmin = std::min(ri, p.radius[j]);
   if (-geo.gap > max_ov * rmin) max_ov = -geo.gap / rmin;
-  return {cf.tangential - cf.normal * geo.normal, cross(geo.normal, cf.tangential), true};
+  // Torque factor: n x (F_t t) = F_t (t = perp(n), |n| = 1).
+  return {tangent_vector(cf.tangential, geo.normal) - cf.normal * geo.normal, cf.tangential, true};
 }
 
 /// The force of one wall entry on particle i and its torque; on = false when
@@ -283,7 +284,7 @@ template <class M>
   ContactHistory& h = wl.history[k];
   const SegmentClosest2 c = closest_on_segment2(w, xi);
   const double cut = ri + wall_reach;
-  if ((c.distance2 >= cut * cut && h.flags == 0) || !std::isfinite(c.distance2) || c.distance2 <= 0.0) {
+  if ((c.distance2 >= cut * cut && (!M::keeps_flags || h.flags == 0)) || !std::isfinite(c.distance2) || c.distance2 <= 0.0) {
     h.shear = {};
     wl.normal_force[k] = 0.0;
     wl.force[k] = {};
@@ -301,12 +302,12 @@ template <class M>
   geo.dt = dt;
   if constexpr (M::migrates_liquid) geo.liquid_i = p.liquid[i];
   const ContactForce cf = wm.force(geo, h, ev);
-  const Vec f = cf.tangential - cf.normal * geo.normal;
+  const Vec f = tangent_vector(cf.tangential, geo.normal) - cf.normal * geo.normal;
   wl.force[k] = f;
   wl.normal_force[k] = cf.normal;
   wl.point[k] = c.point;
   if (-geo.gap > max_ov * ri) max_ov = -geo.gap / ri;
-  return {f, ri * cross(geo.normal, cf.tangential), true};
+  return {f, ri * cf.tangential, true};
 }
 
 }  // namespace
@@ -331,22 +332,29 @@ void Simulation::compute_forces_with(const ModelSet<M>& models) {
 
   // The order of the sums below is the reference order: the threaded path
   // reproduces it exactly (see compute_forces_threaded).
+  // Particle i's own sums stay in registers through its row (no partner is i
+  // itself, so this is the same sequence of additions).
   for (std::size_t i = 0; i < n; ++i) {
+    Vec fi = p_.force[i];
+    double ti = p_.torque[i];
+    const double ri = p_.radius[i];
     for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k) {
       const PairResult r = pair_entry(p_, pairs_, i, k, pm, pair_reach, dt, ev, max_ov);
       if (!r.on) continue;
       const std::uint32_t j = pairs_.partner[k];
-      p_.force[i] += r.f;
+      fi += r.f;
       p_.force[j] -= r.f;
-      p_.torque[i] += p_.radius[i] * r.t;
+      ti += ri * r.t;
       p_.torque[j] += p_.radius[j] * r.t;
     }
     for (std::uint32_t k = wall_list_.first[i]; k < wall_list_.first[i + 1]; ++k) {
       const WallResult r = wall_entry(p_, walls_prepared_, wall_list_, i, k, wm, wall_reach, dt, ev, max_ov);
       if (!r.on) continue;
-      p_.force[i] += r.f;
-      p_.torque[i] += r.torque;
+      fi += r.f;
+      ti += r.torque;
     }
+    p_.force[i] = fi;
+    p_.torque[i] = ti;
   }
   max_overlap_ = max_ov;
   events_ += ev;

@@ -5,7 +5,7 @@
 //               (u_n overlap, v_n approach speed; no total tension when dry)
 //   tangential: dF_s = -k_s du_s, du_s = v_t dt, the spring kept in the
 //               contact history and turned into the current tangent plane
-//               each step (magnitude kept);
+//               each step (magnitude kept; free in 2D, core/vec.hpp);
 //               F_t = F_s - c_t v_t, c_t = 2 beta_s sqrt(m_eff k_s), while
 //               |F_t| <= limit; sliding: F_t = limit F_t/|F_t|, dashpot off.
 #pragma once
@@ -30,25 +30,24 @@ struct LinearSpringDashpot {
     return normal_stiffness * g.overlap() + c_n * g.normal_speed();
   }
 
-  /// Turns the stored spring into the tangent plane and adds this step's
-  /// increment; returns the trial force (spring + dashpot). Stores the spring.
-  [[nodiscard]] Vec tangential_trial(const ContactGeometry& g, ContactHistory& h) const {
-    Vec s = h.shear;
-    if (s.x != 0.0 || s.y != 0.0) s = rotate_to_tangent(s, g.normal);
-    const Vec vt = g.tangential_velocity();
-    s -= (tangential_stiffness * g.dt) * vt;
+  /// Adds this step's increment to the stored spring (which turns with the
+  /// contact, length kept: Tangent in core/vec.hpp) and returns the trial
+  /// force (spring + dashpot). Stores the spring.
+  [[nodiscard]] Tangent tangential_trial(const ContactGeometry& g, ContactHistory& h) const {
+    const Tangent vt = g.tangential_velocity();
+    const Tangent s = h.shear - (tangential_stiffness * g.dt) * vt;
     h.shear = s;
     const double c_t = 2.0 * tangential_damping * std::sqrt(tangential_stiffness) * g.mass_eff_root;
     return s - c_t * vt;
   }
 
   /// Coulomb limit: if the trial force exceeds `limit`, the contact slides and
-  /// the spring is set to the limit force along the trial direction.
-  static Vec coulomb(Vec trial, double limit, ContactHistory& h) {
-    const double f2 = norm2(trial);
-    if (f2 <= limit * limit) return trial;
-    const Vec f = f2 > 0.0 ? trial * (limit / std::sqrt(f2)) : Vec{};
-    h.shear = f;
+  /// the spring is set to the limit force along the trial direction. (In 2D:
+  /// a clamp, no square root and no branch.)
+  static Tangent coulomb(Tangent trial, double limit, ContactHistory& h) {
+    const bool slide = magnitude(trial) > limit;
+    const Tangent f = slide ? std::copysign(limit, trial) : trial;
+    h.shear = slide ? f : h.shear;
     return f;
   }
 };
