@@ -18,6 +18,7 @@ struct FinalState {
   ContactEvents events;
   std::uint64_t builds = 0;
   std::uint64_t force_hash = 0;  ///< of the force and torque bits after every step
+  std::size_t cross = 0;         ///< cross-block entries at the end
 };
 
 // FNV-1a over raw bytes: any difference in any bit of any step shows.
@@ -47,8 +48,12 @@ ContactSpec migrating_bridges() {
 
 // Polydisperse (unequal masses), wet with liquid bridges that form, stretch
 // and rupture, fast enough to rebuild and re-sort the lists several times.
-FinalState run_with_threads(int threads, const ContactSpec& contact = linear_bridges(), int steps = 3000) {
+// Force blocks of 128 particles: 6 blocks, so that threads share them out and
+// the entries between blocks take the deferred path.
+FinalState run_with_threads(int threads, const ContactSpec& contact = linear_bridges(), int steps = 3000,
+                            int force_block = 128) {
   DenseBoxSpec b;
+  b.force_block = force_block;
   b.count = 700;
   b.speed = 2.0;
   b.seed = 5;
@@ -66,7 +71,8 @@ FinalState run_with_threads(int threads, const ContactSpec& contact = linear_bri
     hash_bytes(h, p.torque.data(), p.torque.size() * sizeof(double));
     hash_bytes(h, p.liquid.data(), p.liquid.size() * sizeof(double));
   }
-  return {p.id, p.position, p.velocity, p.force, p.angular_velocity, sim.events(), sim.list_builds(), h};
+  return {p.id,         p.position,         p.velocity, p.force, p.angular_velocity, sim.events(),
+          sim.list_builds(), h, sim.cross_block_entries()};
 }
 
 template <class T>
@@ -88,6 +94,7 @@ void expect_identical(const FinalState& a, const FinalState& b) {
 TEST(Threads, TwoAndThreeThreadsGiveTheSerialBits) {
   const FinalState one = run_with_threads(1);
   ASSERT_GE(one.builds, 3u);                   // lists rebuilt (and sorted) on the way
+  ASSERT_GT(one.cross, 50u);                   // many entries between blocks
   ASSERT_GT(one.events.bridges_ruptured, 0u);  // bridges formed and broke
   expect_identical(one, run_with_threads(2));
   expect_identical(one, run_with_threads(3));
@@ -112,6 +119,24 @@ TEST(Threads, LiquidMigrationGivesTheSerialBits) {
   ASSERT_GT(one.events.bridges_ruptured, 0u);
   expect_identical(one, run_with_threads(2, migrating_bridges(), 2000));
   expect_identical(one, run_with_threads(3, migrating_bridges(), 2000));
+}
+
+// One block holding everything is the plain serial loop; other block sizes
+// change only the order of the sums, i.e. the last bits, not the physics.
+TEST(Threads, ForceBlockSizeChangesOnlyRoundOff) {
+  const FinalState blocks = run_with_threads(2, linear_bridges(), 1500);
+  const FinalState whole = run_with_threads(1, linear_bridges(), 1500, 100000);
+  ASSERT_GT(blocks.cross, 50u);
+  EXPECT_EQ(whole.cross, 0u);
+  ASSERT_EQ(blocks.id, whole.id);
+  EXPECT_NE(blocks.force_hash, whole.force_hash);  // the sums do run in another order
+  double dx = 0.0, dv = 0.0;
+  for (std::size_t i = 0; i < whole.position.size(); ++i) {
+    dx = std::max(dx, norm(blocks.position[i] - whole.position[i]));
+    dv = std::max(dv, norm(blocks.velocity[i] - whole.velocity[i]));
+  }
+  EXPECT_LT(dx, 1e-12);  // m, after 1500 steps; the disks are 1 mm
+  EXPECT_LT(dv, 1e-9);   // m/s; they move at about 2 m/s
 }
 
 }  // namespace

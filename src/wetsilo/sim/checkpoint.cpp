@@ -141,6 +141,7 @@ void Simulation::load_state(BinaryReader& r) {
   // Derived from the walls, normally refreshed at each list build.
   walls_prepared_.resize(walls_.size());
   for (std::size_t w = 0; w < walls_.size(); ++w) walls_prepared_[w] = prepare(walls_[w]);
+  if (pairs_.first.size() == p_.size() + 1) build_cross_index();
   // The models are rebuilt from the config; only their on/off switch is state.
   std::visit(
       [&](auto& m) {

@@ -21,6 +21,7 @@ Simulation make_dense_box(const DenseBoxSpec& spec) {
   p.dt = contact_period(0.5 * mmin, spec.contact.particle.normal_stiffness) / 50.0;
   p.skin = 0.5 * r;
   p.threads = spec.threads;
+  p.force_block = spec.force_block;
   Simulation sim(p, make_model_set(spec.contact));
   Rng rng(spec.seed);
   for (std::size_t k = 0; k < spec.count; ++k) {

@@ -20,6 +20,7 @@ struct DenseBoxSpec {
   double speed = 0.2;    ///< initial velocities uniform in a disk of this radius (m/s)
   std::uint64_t seed = 1;
   int threads = 1;
+  int force_block = 4096;  ///< SimulationParams::force_block
   /// Floor made of this many segments (the wall kernel's load); >= 1.
   std::size_t floor_segments = 1;
   /// Disks per lattice row; 0: a square block. count = columns gives one

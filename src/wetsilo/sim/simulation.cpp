@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <stdexcept>
 #include <type_traits>
 
 #include "wetsilo/core/constants.hpp"
@@ -29,6 +30,7 @@ double stable_time_step(double min_mass, double inertia_factor, const LinearSpri
 }
 
 Simulation::Simulation(SimulationParams params, AnyModelSet models) : params_(params), models_(std::move(models)) {
+  if (params_.force_block < 1) throw std::invalid_argument("Simulation: force_block must be at least 1");
   std::visit(
       [&](const auto& m) {
         using M = std::decay_t<decltype(m.particle)>;
@@ -122,7 +124,7 @@ void Simulation::rebuild() {
   built_at_ = p_.position;
   ++builds_;
   dirty_ = false;
-  if (params_.threads > 1) build_gather_index();
+  build_cross_index();
 }
 
 void Simulation::initialize() {
@@ -199,10 +201,7 @@ void Simulation::step() {
 void Simulation::compute_forces() {
   std::visit(
       [&](const auto& m) {
-        if (params_.threads > 1)
-          compute_forces_threaded(m);
-        else
-          compute_forces_with(m);
+        compute_forces_with(m);
       },
       models_);
 }
@@ -312,39 +311,49 @@ template <class M>
 
 }  // namespace
 
+// The force evaluation, in blocks of params_.force_block consecutive slots
+// (spatially sorted, so a block is a compact region). The reference order of
+// the sums, the same for any number of threads:
+//   1. per block, rows in ascending slot order: gravity, then each row's pair
+//      entries by ascending k (the owner's sum kept in registers through its
+//      row, the partner's added at once when it is in the same block), then
+//      the row's wall entries;
+//   2. per particle, the entries of other blocks' rows whose partner it is
+//      (stored by their owner's thread), by ascending k.
+// A block is processed by one thread and writes only its own particles and
+// its own cross-block slots, so the blocks can run in any order or in
+// parallel: the results are bit-identical for every thread count. With one
+// block (n <= force_block) step 2 is empty and this is the plain serial loop.
 template <class M>
-void Simulation::compute_forces_with(const ModelSet<M>& models) {
-  const std::size_t n = p_.size();
+void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEvents& ev, double& max_ov) {
+  const std::size_t block = static_cast<std::size_t>(params_.force_block);
+  const std::size_t i0 = b * block, i1 = std::min(p_.size(), i0 + block);
   const Vec g = params_.gravity;
-  for (std::size_t i = 0; i < n; ++i) {
+  const double dt = params_.dt;
+  const double pair_reach = pm.reach();
+  const double wall_reach = wm.reach();
+  for (std::size_t i = i0; i < i1; ++i) {
     p_.force[i] = p_.mass[i] * g;
     p_.torque[i] = 0.0;
   }
-  const double dt = params_.dt;
-  // Local copies: the compiler then knows the stores below leave them alone
-  // and hoists their derived constants out of the loop.
-  const M pm = models.particle;
-  const M wm = models.wall;
-  const double pair_reach = pm.reach();
-  const double wall_reach = wm.reach();
-  double max_ov = 0.0;
-  ContactEvents ev;
-
-  // The order of the sums below is the reference order: the threaded path
-  // reproduces it exactly (see compute_forces_threaded).
-  // Particle i's own sums stay in registers through its row (no partner is i
-  // itself, so this is the same sequence of additions).
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = i0; i < i1; ++i) {
     Vec fi = p_.force[i];
     double ti = p_.torque[i];
     const double ri = p_.radius[i];
+    std::uint32_t c = cross_row_first_.empty() ? 0 : cross_row_first_[i];
     for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k) {
       const PairResult r = pair_entry(p_, pairs_, i, k, pm, pair_reach, dt, ev, max_ov);
-      if (!r.on) continue;
       const std::uint32_t j = pairs_.partner[k];
+      if (j < i0 || j >= i1) {  // the partner's block adds it in step 2
+        cross_f_[c] = r.on ? r.f : Vec{};
+        cross_t_[c] = r.on ? r.t : 0.0;
+        ++c;
+      }
+      if (!r.on) continue;
       fi += r.f;
-      p_.force[j] -= r.f;
       ti += ri * r.t;
+      if (j < i0 || j >= i1) continue;
+      p_.force[j] -= r.f;
       p_.torque[j] += p_.radius[j] * r.t;
     }
     for (std::uint32_t k = wall_list_.first[i]; k < wall_list_.first[i + 1]; ++k) {
@@ -356,113 +365,99 @@ void Simulation::compute_forces_with(const ModelSet<M>& models) {
     p_.force[i] = fi;
     p_.torque[i] = ti;
   }
-  max_overlap_ = max_ov;
-  events_ += ev;
-  if constexpr (M::migrates_liquid)
-    if (ev.bridges_formed + ev.bridges_ruptured > 0) move_liquid(models);
 }
 
-void Simulation::build_gather_index() {
-  const std::size_t n = p_.size();
-  gather_first_.assign(n + 1, 0);
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k) {
-      ++gather_first_[i + 1];
-      ++gather_first_[pairs_.partner[k] + 1];
-    }
-  for (std::size_t i = 0; i < n; ++i) gather_first_[i + 1] += gather_first_[i];
-  gather_k_.resize(gather_first_[n]);
-  std::vector<std::uint32_t> fill(gather_first_.begin(), gather_first_.end() - 1);
-  // Visiting k in ascending order leaves every particle's entries ascending.
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k) {
-      gather_k_[fill[i]++] = k << 1;
-      gather_k_[fill[pairs_.partner[k]]++] = k << 1 | 1u;
-    }
-  pair_f_.resize(pairs_.size());
-  pair_t_.resize(pairs_.size());
-  pair_on_.resize(pairs_.size());
-  wall_t_.resize(wall_list_.size());
-  wall_on_.resize(wall_list_.size());
-}
-
-// Two passes: (1) every entry's force, rows in parallel, each entry written
-// by one thread only; (2) per particle, the sum of its entries in exactly the
-// order the serial loop adds them: gravity, then its pair entries by
-// ascending k, with its own wall entries inserted where the serial loop
-// meets them (after the last pair entry of its own row). The results are
-// therefore bit-identical to the serial loop for any thread count.
 template <class M>
-void Simulation::compute_forces_threaded(const ModelSet<M>& models) {
+void Simulation::compute_forces_with(const ModelSet<M>& models) {
   const std::size_t n = p_.size();
-  if (gather_first_.size() != n + 1 || gather_k_.size() != 2 * pairs_.size() || wall_on_.size() != wall_list_.size())
-    build_gather_index();
-  const Vec g = params_.gravity;
-  const double dt = params_.dt;
-  const double pair_reach = models.particle.reach();
-  const double wall_reach = models.wall.reach();
+  const auto block = static_cast<std::size_t>(params_.force_block);
+  const std::size_t blocks = (n + block - 1) / block;
+  if (blocks > 1 && cross_row_first_.size() != n + 1) build_cross_index();
   double max_ov = 0.0;
   ContactEvents ev;
-  const auto ni = static_cast<std::ptrdiff_t>(n);
-#pragma omp parallel num_threads(params_.threads) reduction(max : max_ov)
-  {
-    // One copy of the model per thread: a law may keep a mutable cache (the
-    // capillary laws' law-per-radii), which threads must not share.
+  if (params_.threads <= 1 || blocks <= 1) {
+    // Local copies: the compiler then knows the stores leave them alone and
+    // hoists their derived constants out of the loop.
     const M pm = models.particle;
     const M wm = models.wall;
-    ContactEvents local;
-#pragma omp for schedule(static)
-    for (std::ptrdiff_t si = 0; si < ni; ++si) {
-      const auto i = static_cast<std::size_t>(si);
-      for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k) {
-        const PairResult r = pair_entry(p_, pairs_, i, k, pm, pair_reach, dt, local, max_ov);
-        pair_f_[k] = r.f;
-        pair_t_[k] = r.t;
-        pair_on_[k] = r.on;
-      }
-      for (std::uint32_t k = wall_list_.first[i]; k < wall_list_.first[i + 1]; ++k) {
-        const WallResult r = wall_entry(p_, walls_prepared_, wall_list_, i, k, wm, wall_reach, dt, local, max_ov);
-        wall_t_[k] = r.torque;
-        wall_on_[k] = r.on;
-      }
-    }
+    for (std::size_t b = 0; b < blocks; ++b) force_block(pm, wm, b, ev, max_ov);
+    for (std::size_t i = 0; blocks > 1 && i < n; ++i) add_cross(i);
+  } else {
+    const auto nb = static_cast<std::ptrdiff_t>(blocks);
+    const auto sn = static_cast<std::ptrdiff_t>(n);
+#pragma omp parallel num_threads(params_.threads) reduction(max : max_ov)
+    {
+      // One copy of the model per thread: a law may keep a mutable cache (the
+      // capillary laws' law-per-radii), which threads must not share.
+      const M pm = models.particle;
+      const M wm = models.wall;
+      ContactEvents local;
+#pragma omp for schedule(dynamic, 1)
+      for (std::ptrdiff_t b = 0; b < nb; ++b) force_block(pm, wm, static_cast<std::size_t>(b), local, max_ov);
 #pragma omp critical(wetsilo_events)
-    ev += local;  // integer counts: the order does not matter
+      ev += local;  // integer counts: the order does not matter
 #pragma omp for schedule(static)
-    for (std::ptrdiff_t si = 0; si < ni; ++si) {
-      const auto i = static_cast<std::size_t>(si);
-      Vec f = p_.mass[i] * g;
-      double tq = 0.0;
-      const double ri = p_.radius[i];
-      const std::uint32_t row_end = pairs_.first[i + 1];
-      bool walls_done = false;
-      const auto add_walls = [&] {
-        for (std::uint32_t k = wall_list_.first[i]; k < wall_list_.first[i + 1]; ++k)
-          if (wall_on_[k]) {
-            f += wall_list_.force[k];
-            tq += wall_t_[k];
-          }
-        walls_done = true;
-      };
-      for (std::uint32_t e = gather_first_[i]; e < gather_first_[i + 1]; ++e) {
-        const std::uint32_t k = gather_k_[e] >> 1;
-        if (!walls_done && k >= row_end) add_walls();
-        if (!pair_on_[k]) continue;
-        if (gather_k_[e] & 1u)
-          f -= pair_f_[k];
-        else
-          f += pair_f_[k];
-        tq += ri * pair_t_[k];
-      }
-      if (!walls_done) add_walls();
-      p_.force[i] = f;
-      p_.torque[i] = tq;
+      for (std::ptrdiff_t i = 0; i < sn; ++i) add_cross(static_cast<std::size_t>(i));
     }
   }
   max_overlap_ = max_ov;
   events_ += ev;
   if constexpr (M::migrates_liquid)
     if (ev.bridges_formed + ev.bridges_ruptured > 0) move_liquid(models);
+}
+
+// Step 2 of the force evaluation for particle j: the cross-block entries
+// whose partner it is, by ascending k (= ascending slot c).
+void Simulation::add_cross(std::size_t j) {
+  const std::uint32_t e0 = cross_in_first_[j], e1 = cross_in_first_[j + 1];
+  if (e0 == e1) return;
+  Vec f = p_.force[j];
+  double t = p_.torque[j];
+  const double rj = p_.radius[j];
+  for (std::uint32_t e = e0; e < e1; ++e) {
+    const std::uint32_t c = cross_in_[e];
+    f -= cross_f_[c];
+    t += rj * cross_t_[c];
+  }
+  p_.force[j] = f;
+  p_.torque[j] = t;
+}
+
+// The cross-block entries of the current lists: slots numbered by ascending
+// k (row by row), and per partner the slots it receives, ascending.
+void Simulation::build_cross_index() {
+  const std::size_t n = p_.size();
+  const auto block = static_cast<std::size_t>(params_.force_block);
+  cross_row_first_.assign(n + 1, 0);
+  cross_in_first_.assign(n + 1, 0);
+  if (n <= block) {
+    cross_in_.clear();
+    cross_f_.clear();
+    cross_t_.clear();
+    return;
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint32_t count = 0;
+    for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k) {
+      const std::uint32_t j = pairs_.partner[k];
+      if (j / block == i / block) continue;
+      ++count;
+      ++cross_in_first_[j + 1];
+    }
+    cross_row_first_[i + 1] = cross_row_first_[i] + count;
+  }
+  for (std::size_t i = 0; i < n; ++i) cross_in_first_[i + 1] += cross_in_first_[i];
+  const std::uint32_t total = cross_row_first_[n];
+  cross_in_.resize(total);
+  cross_f_.resize(total);
+  cross_t_.resize(total);
+  std::vector<std::uint32_t> fill(cross_in_first_.begin(), cross_in_first_.end() - 1);
+  std::uint32_t c = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k) {
+      const std::uint32_t j = pairs_.partner[k];
+      if (j / block != i / block) cross_in_[fill[j]++] = c++;
+    }
 }
 
 // Liquid migration, after the force pass and outside the per-entry kernels
@@ -619,8 +614,8 @@ double Simulation::kinetic_energy() const {
 std::size_t Simulation::memory_bytes() const {
   const auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
   return p_.memory_bytes() + pairs_.memory_bytes() + wall_list_.memory_bytes() + search_.memory_bytes() +
-         bytes(built_at_) + bytes(keep_) + bytes(walls_prepared_) + bytes(gather_first_) + bytes(gather_k_) +
-         bytes(pair_f_) + bytes(pair_t_) + bytes(wall_t_) + bytes(pair_on_) + bytes(wall_on_);
+         bytes(built_at_) + bytes(keep_) + bytes(walls_prepared_) + bytes(cross_row_first_) +
+         bytes(cross_in_first_) + bytes(cross_in_) + bytes(cross_f_) + bytes(cross_t_);
 }
 
 std::size_t Simulation::count_pairs_with(std::uint32_t flag) const {

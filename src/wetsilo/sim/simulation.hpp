@@ -33,9 +33,12 @@ struct SimulationParams {
   double max_overlap_fraction = 0.25;  ///< stop when an overlap exceeds this fraction of the smaller radius
   int sort_every = 25;                 ///< spatially sort particles every this many list builds (0: never)
   /// Threads for the force and integration loops (1: serial). The results are
-  /// bit-identical for every value: the threaded path stores each contact's
-  /// force and sums them per particle in the serial loop's order.
+  /// bit-identical for every value: the threads share out whole force blocks.
   int threads = 1;
+  /// Particles (consecutive slots) per force block, the unit of work of the
+  /// threads. Not physics, but it sets the order of the force sums (the last
+  /// bits of the results); the thread count does not.
+  int force_block = 4096;
 };
 
 /// Where the liquid is (m^3), for models with liquid migration
@@ -107,6 +110,8 @@ class Simulation {
   /// The liquid budget (all zero unless the model migrates liquid).
   [[nodiscard]] LiquidTotals liquid_totals() const;
   [[nodiscard]] bool migrates_liquid() const { return migrating_; }
+  /// Pair entries whose partner is in another force block than their owner.
+  [[nodiscard]] std::size_t cross_block_entries() const { return cross_in_.size(); }
   /// Largest overlap / smaller radius seen in the last force evaluation.
   [[nodiscard]] double max_overlap_fraction() const { return max_overlap_; }
 
@@ -124,11 +129,12 @@ class Simulation {
   template <class M>
   void compute_forces_with(const ModelSet<M>& m);
   template <class M>
-  void compute_forces_threaded(const ModelSet<M>& m);
+  void force_block(const M& pm, const M& wm, std::size_t b, ContactEvents& ev, double& max_ov);
+  void add_cross(std::size_t j);
   template <class M>
   void move_liquid(const ModelSet<M>& m);
   void release_liquid_of_removed();
-  void build_gather_index();
+  void build_cross_index();
   void check_health() const;
 
   SimulationParams params_;
@@ -154,12 +160,12 @@ class Simulation {
   std::uint64_t builds_ = 0;
   double max_overlap_ = 0.0;
   ContactEvents events_;
-  // Threaded path only: per-entry results and, per particle, the pair
-  // entries that touch it (k << 1 | 1 when it is the partner), ascending k.
-  std::vector<std::uint32_t> gather_first_, gather_k_;
-  std::vector<Vec> pair_f_;
-  std::vector<double> pair_t_, wall_t_;
-  std::vector<char> pair_on_, wall_on_;
+  // Pair entries whose partner lies in another force block (compute_forces_with):
+  // per owner row its first slot, per partner the slots it receives, and the
+  // slots' force on the owner and torque factor.
+  std::vector<std::uint32_t> cross_row_first_, cross_in_first_, cross_in_;
+  std::vector<Vec> cross_f_;
+  std::vector<double> cross_t_;
 };
 
 template <class Pred>
