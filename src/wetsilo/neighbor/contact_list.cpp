@@ -60,16 +60,15 @@ void bin_particles(const Particles& p, const Grid& g, std::vector<std::uint32_t>
   for (std::size_t i = 0; i < p.size(); ++i) items[fill[cell_of[i]]++] = static_cast<std::uint32_t>(i);
 }
 
-/// Compressed rows from (owner << 32 | partner) candidates sorted by owner.
-void to_rows(std::vector<std::uint64_t>& cand, std::size_t n_owner, ContactList& list) {
-  std::sort(cand.begin(), cand.end());
+/// Compressed rows from (owner << 32 | partner) candidates: a counting sort
+/// by owner (linear time), stable, so a row keeps the candidates' order.
+void to_rows(const std::vector<std::uint64_t>& cand, std::size_t n_owner, ContactList& list) {
   list.first.assign(n_owner + 1, 0);
-  list.partner.resize(cand.size());
-  for (std::size_t k = 0; k < cand.size(); ++k) {
-    ++list.first[(cand[k] >> 32) + 1];
-    list.partner[k] = static_cast<std::uint32_t>(cand[k] & 0xffffffffu);
-  }
+  for (const std::uint64_t c : cand) ++list.first[(c >> 32) + 1];
   for (std::size_t i = 0; i < n_owner; ++i) list.first[i + 1] += list.first[i];
+  list.partner.resize(cand.size());
+  std::vector<std::uint32_t> fill(list.first.begin(), list.first.end() - 1);
+  for (const std::uint64_t c : cand) list.partner[fill[c >> 32]++] = static_cast<std::uint32_t>(c & 0xffffffffu);
 }
 
 }  // namespace
@@ -169,12 +168,20 @@ void NeighborSearch::build(const Particles& p, const std::vector<Segment>& walls
 
   candidates_.clear();
   const double wall_extra = np.wall_reach + np.skin;
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::size_t w = 0; w < walls.size(); ++w) {
-      if (!walls[w].active) continue;
-      const SegmentClosest c = closest_on_segment(walls[w], p.position[i]);
-      if (c.distance < p.radius[i] + wall_extra) candidates_.push_back(std::uint64_t{i} << 32 | w);
+  std::vector<PreparedSegment> prepared;
+  std::vector<std::uint32_t> active;
+  for (std::size_t w = 0; w < walls.size(); ++w)
+    if (walls[w].active) {
+      prepared.push_back(prepare(walls[w]));
+      active.push_back(static_cast<std::uint32_t>(w));
     }
+  // i-major, walls ascending: the rows come out ordered by wall index.
+  for (std::size_t i = 0; i < n; ++i) {
+    const double cut = p.radius[i] + wall_extra;
+    for (std::size_t a = 0; a < prepared.size(); ++a)
+      if (closest_on_segment2(prepared[a], p.position[i]).distance2 < cut * cut)
+        candidates_.push_back(std::uint64_t{i} << 32 | active[a]);
+  }
   to_rows(candidates_, n, wall_list);
   wall_list.history.assign(wall_list.size(), ContactHistory{});
   wall_list.normal_force.assign(wall_list.size(), 0.0);

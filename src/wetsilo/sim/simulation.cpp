@@ -8,6 +8,10 @@
 
 #include "wetsilo/core/constants.hpp"
 
+#ifdef WETSILO_HAVE_OPENMP
+#include <omp.h>
+#endif
+
 namespace wetsilo {
 namespace {
 constexpr double kInvSqrt2 = 0.70710678118654752440;
@@ -145,48 +149,82 @@ void Simulation::check_health() const {
   }
 }
 
+namespace {
+
+// The half kick and drift of particles [a, b); returns 1 when one of them has
+// moved more than half the skin since the last build (or went NaN). Plain
+// arrays that do not alias: the compiler vectorises these loops.
+int kick_drift(std::size_t a, std::size_t b, double half, double dt, double skin_half2, Vec* __restrict v,
+               double* __restrict w, Vec* __restrict x, const Vec* __restrict f, const double* __restrict t,
+               const double* __restrict inv_m, const double* __restrict inv_i, const Vec* __restrict x0) {
+  int need = 0;
+  for (std::size_t i = a; i < b; ++i) {
+    v[i] += (half * inv_m[i]) * f[i];
+    w[i] += half * inv_i[i] * t[i];
+    x[i] += dt * v[i];
+    need |= !(norm2(x[i] - x0[i]) <= skin_half2) ? 1 : 0;
+  }
+  return need;
+}
+
+void kick(std::size_t a, std::size_t b, double half, Vec* __restrict v, double* __restrict w,
+          const Vec* __restrict f, const double* __restrict t, const double* __restrict inv_m,
+          const double* __restrict inv_i) {
+  for (std::size_t i = a; i < b; ++i) {
+    v[i] += (half * inv_m[i]) * f[i];
+    w[i] += half * inv_i[i] * t[i];
+  }
+}
+
+}  // namespace
+
+// fn(a, b) over [0, n) in one contiguous range per thread; the results are
+// or-ed into `flag`.
+template <class Fn>
+void Simulation::for_ranges(std::size_t n, Fn&& fn, int& flag) const {
+  if (params_.threads <= 1) {
+    flag |= fn(std::size_t{0}, n);
+    return;
+  }
+  int any = 0;
+#pragma omp parallel num_threads(params_.threads) reduction(| : any)
+  {
+#ifdef WETSILO_HAVE_OPENMP
+    const auto t = static_cast<std::size_t>(omp_get_thread_num());
+    const auto nt = static_cast<std::size_t>(omp_get_num_threads());
+#else
+    const std::size_t t = 0, nt = 1;
+#endif
+    any |= fn(n * t / nt, n * (t + 1) / nt);
+  }
+  flag |= any;
+}
+
 void Simulation::step() {
   const double dt = params_.dt;
   const double half = 0.5 * dt;
   const double skin_half2 = 0.25 * params_.skin * params_.skin;
   // Per-particle updates: independent, so threads change nothing in the
-  // result. (The serial loops stay outside OpenMP: an inactive parallel
-  // region still costs a library call per step.)
-  const auto kick_drift = [&](std::size_t i) {
-    p_.velocity[i] += (half * p_.inv_mass[i]) * p_.force[i];
-    p_.angular_velocity[i] += half * p_.inv_inertia[i] * p_.torque[i];
-    p_.position[i] += dt * p_.velocity[i];
-    // Written so that a NaN displacement also triggers a rebuild (and the check).
-    return !(norm2(p_.position[i] - built_at_[i]) <= skin_half2);
-  };
-  const auto kick = [&](std::size_t i) {
-    p_.velocity[i] += (half * p_.inv_mass[i]) * p_.force[i];
-    p_.angular_velocity[i] += half * p_.inv_inertia[i] * p_.torque[i];
-  };
-  int need = dirty_ ? 1 : 0;
+  // result. Each thread takes one contiguous range (the serial loop stays
+  // outside OpenMP: an inactive parallel region still costs a library call).
   const std::size_t n = p_.size();
-  if (params_.threads > 1) {
-    const auto sn = static_cast<std::ptrdiff_t>(n);
-#pragma omp parallel for schedule(static) num_threads(params_.threads) reduction(| : need)
-    for (std::ptrdiff_t si = 0; si < sn; ++si)
-      if (kick_drift(static_cast<std::size_t>(si))) need = 1;
-  } else {
-    for (std::size_t i = 0; i < n; ++i)
-      if (kick_drift(i)) need = 1;
-  }
+  int need = dirty_ ? 1 : 0;
+  for_ranges(n, [&](std::size_t a, std::size_t b) {
+    return kick_drift(a, b, half, dt, skin_half2, p_.velocity.data(), p_.angular_velocity.data(),
+                      p_.position.data(), p_.force.data(), p_.torque.data(), p_.inv_mass.data(),
+                      p_.inv_inertia.data(), built_at_.data());
+  }, need);
   if (need) {
     check_health();
     rebuild();
   }
   compute_forces();
-  const std::size_t m = p_.size();
-  if (params_.threads > 1) {
-    const auto sm = static_cast<std::ptrdiff_t>(m);
-#pragma omp parallel for schedule(static) num_threads(params_.threads)
-    for (std::ptrdiff_t si = 0; si < sm; ++si) kick(static_cast<std::size_t>(si));
-  } else {
-    for (std::size_t i = 0; i < m; ++i) kick(i);
-  }
+  int unused = 0;
+  for_ranges(p_.size(), [&](std::size_t a, std::size_t b) {
+    kick(a, b, half, p_.velocity.data(), p_.angular_velocity.data(), p_.force.data(), p_.torque.data(),
+         p_.inv_mass.data(), p_.inv_inertia.data());
+    return 0;
+  }, unused);
   time_ += dt;
   ++steps_;
   if (max_overlap_ > params_.max_overlap_fraction) {

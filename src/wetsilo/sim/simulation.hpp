@@ -131,6 +131,8 @@ class Simulation {
   template <class M>
   void force_block(const M& pm, const M& wm, std::size_t b, ContactEvents& ev, double& max_ov);
   void add_cross(std::size_t j);
+  template <class Fn>
+  void for_ranges(std::size_t n, Fn&& fn, int& flag) const;
   template <class M>
   void move_liquid(const ModelSet<M>& m);
   void release_liquid_of_removed();
