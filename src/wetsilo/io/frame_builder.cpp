@@ -49,10 +49,11 @@ Frame make_frame(const Simulation& sim, const std::vector<Vec>& probe_points, st
 
   const ContactList& pl = sim.pair_contacts();
   if (pl.first.size() == n + 1) {
+    const std::vector<double> normal = sim.pair_normal_forces();
     for (std::size_t i = 0; i < n; ++i)
       for (std::uint32_t k = pl.first[i]; k < pl.first[i + 1]; ++k) {
         const std::uint32_t j = pl.partner[k];
-        const double fn = pl.normal_force[k];
+        const double fn = normal[k];
         const ContactHistory& h = pl.history[k];
         const auto si = static_cast<std::uint32_t>(i);
         if (fn > 0.0) {

@@ -161,7 +161,7 @@ void NeighborSearch::build(const Particles& p, const std::vector<Segment>& walls
     std::sort(pairs.partner.begin() + pairs.first[i], pairs.partner.begin() + pairs.first[i + 1],
               [&](std::uint32_t a, std::uint32_t b) { return p.id[a] < p.id[b]; });
   pairs.history.assign(pairs.size(), ContactHistory{});
-  pairs.normal_force.assign(pairs.size(), 0.0);
+  pairs.normal_force.clear();
   for (std::size_t i = 0; i < n; ++i)
     for (std::uint32_t k = pairs.first[i]; k < pairs.first[i + 1]; ++k)
       if (const ContactHistory* h = archive_pairs_.find(p.id[i], p.id[pairs.partner[k]])) pairs.history[k] = *h;

@@ -59,7 +59,7 @@ ArchInfo find_arch(const Simulation& sim, double outlet_width) {
   for (std::size_t i = 0; i < n; ++i)
     near[i] = std::abs(p.position[i].x) < band_x && p.position[i].y < band_y && p.position[i].y > -rmax;
   const ContactList& wl = sim.wall_contacts();
-  for (std::size_t i = 0; i < n; ++i)
+  for (std::size_t i = 0; i + 1 < wl.first.size(); ++i)
     for (std::uint32_t k = wl.first[i]; k < wl.first[i + 1]; ++k) {
       if (wl.normal_force[k] == 0.0 || !near[i]) continue;
       if (wl.partner[k] == SiloGeometry::kLeftHopper) left[i] = 1;
@@ -67,10 +67,11 @@ ArchInfo find_arch(const Simulation& sim, double outlet_width) {
     }
   std::vector<std::vector<std::uint32_t>> adj(n);
   const ContactList& pl = sim.pair_contacts();
-  for (std::size_t i = 0; i < n; ++i)
+  const std::vector<double> fn = sim.pair_normal_forces();
+  for (std::size_t i = 0; i + 1 < pl.first.size(); ++i)
     for (std::uint32_t k = pl.first[i]; k < pl.first[i + 1]; ++k) {
       const std::uint32_t j = pl.partner[k];
-      if (pl.normal_force[k] == 0.0 || !near[i] || !near[j]) continue;
+      if (fn[k] == 0.0 || !near[i] || !near[j]) continue;
       adj[i].push_back(j);
       adj[j].push_back(static_cast<std::uint32_t>(i));
     }

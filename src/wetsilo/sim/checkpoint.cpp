@@ -15,7 +15,9 @@ namespace wetsilo {
 namespace {
 
 constexpr std::uint32_t kSimMagic = 0x4D495357;  // "WSIM"
-constexpr std::uint32_t kSimVersion = 3;  // 2: liquid films and budget; 3: 2D shear spring as its tangential component
+// 2: liquid films and budget; 3: 2D shear spring as its tangential component;
+// 4: no pair normal forces (computed on demand)
+constexpr std::uint32_t kSimVersion = 4;
 
 void save_list(BinaryWriter& w, const ContactList& l) {
   w.put_vector(l.first);
@@ -128,16 +130,16 @@ void Simulation::load_state(BinaryReader& r) {
   r.get(liquid_removed_);
   r.get(archived_bridge_liquid_);
   if (built_at_.size() != n) throw std::runtime_error("checkpoint: inconsistent neighbour-list state");
-  const auto check_list = [&](const ContactList& l, std::size_t partners) {
+  const auto check_list = [&](const ContactList& l, std::size_t partners, bool walls) {
     if (l.first.empty() && l.partner.empty()) return;  // cleared by a removal, rebuilt next step
-    if (l.first.size() != n + 1 || l.history.size() != l.partner.size() || l.normal_force.size() != l.partner.size() ||
-        l.first.back() != l.partner.size())
+    if (l.first.size() != n + 1 || l.history.size() != l.partner.size() ||
+        l.normal_force.size() != (walls ? l.partner.size() : 0) || l.first.back() != l.partner.size())
       throw std::runtime_error("checkpoint: inconsistent contact list");
     for (std::uint32_t k : l.partner)
       if (k >= partners) throw std::runtime_error("checkpoint: contact partner out of range");
   };
-  check_list(pairs_, n);
-  check_list(wall_list_, walls_.size());
+  check_list(pairs_, n, false);
+  check_list(wall_list_, walls_.size(), true);
   // Derived from the walls, normally refreshed at each list build.
   walls_prepared_.resize(walls_.size());
   for (std::size_t w = 0; w < walls_.size(); ++w) walls_prepared_[w] = prepare(walls_[w]);

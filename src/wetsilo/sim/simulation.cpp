@@ -133,7 +133,7 @@ void Simulation::rebuild() {
 
 void Simulation::initialize() {
   rebuild();
-  compute_forces();
+  compute_forces(0.0);
 }
 
 void Simulation::check_health() const {
@@ -218,13 +218,16 @@ void Simulation::step() {
     check_health();
     rebuild();
   }
-  compute_forces();
-  int unused = 0;
-  for_ranges(p_.size(), [&](std::size_t a, std::size_t b) {
-    kick(a, b, half, p_.velocity.data(), p_.angular_velocity.data(), p_.force.data(), p_.torque.data(),
-         p_.inv_mass.data(), p_.inv_inertia.data());
-    return 0;
-  }, unused);
+  // With several force blocks the last pass of the forces also gives the
+  // closing half kick (one sweep over the particles less).
+  if (!compute_forces(half)) {
+    int unused = 0;
+    for_ranges(p_.size(), [&](std::size_t a, std::size_t b) {
+      kick(a, b, half, p_.velocity.data(), p_.angular_velocity.data(), p_.force.data(), p_.torque.data(),
+           p_.inv_mass.data(), p_.inv_inertia.data());
+      return 0;
+    }, unused);
+  }
   time_ += dt;
   ++steps_;
   if (max_overlap_ > params_.max_overlap_fraction) {
@@ -236,17 +239,19 @@ void Simulation::step() {
   }
 }
 
-void Simulation::compute_forces() {
+bool Simulation::compute_forces(double kick_half) {
+  bool kicked = false;
   std::visit(
       [&](const auto& m) {
-        compute_forces_with(m);
+        kicked = compute_forces_with(m, kick_half);
       },
       models_);
+  return kicked;
 }
 
 void Simulation::evaluate_forces() {
   if (dirty_) rebuild();
-  compute_forces();
+  compute_forces(0.0);
 }
 
 namespace {
@@ -257,6 +262,7 @@ namespace {
 struct PairResult {
   Vec f;
   double t;
+  double fn;  ///< normal force (N, + repulsive)
   bool on;
 };
 
@@ -274,8 +280,7 @@ template <class M>
   const double cut = sum_r + pair_reach;
   if (d2 >= cut * cut && (!M::keeps_flags || h.flags == 0)) {
     h.shear = {};
-    pairs.normal_force[k] = 0.0;
-    return {{}, 0.0, false};
+    return {{}, 0.0, 0.0, false};
   }
   const double d = std::sqrt(d2);
   ContactGeometry geo;
@@ -294,12 +299,11 @@ template <class M>
     geo.liquid_j = p.liquid[j];
   }
   const ContactForce cf = pm.force(geo, h, ev);
-  pairs.normal_force[k] = cf.normal;
   // max_ov = max(overlap / smaller radius), dividing only for a new maximum.
   const double rmin = std::min(ri, p.radius[j]);
   if (-geo.gap > max_ov * rmin) max_ov = -geo.gap / rmin;
   // Torque factor: n x (F_t t) = F_t (t = perp(n), |n| = 1).
-  return {tangent_vector(cf.tangential, geo.normal) - cf.normal * geo.normal, cf.tangential, true};
+  return {tangent_vector(cf.tangential, geo.normal) - cf.normal * geo.normal, cf.tangential, cf.normal, true};
 }
 
 /// The force of one wall entry on particle i and its torque; on = false when
@@ -406,7 +410,7 @@ void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEve
 }
 
 template <class M>
-void Simulation::compute_forces_with(const ModelSet<M>& models) {
+bool Simulation::compute_forces_with(const ModelSet<M>& models, double kick_half) {
   const std::size_t n = p_.size();
   const auto block = static_cast<std::size_t>(params_.force_block);
   const std::size_t blocks = (n + block - 1) / block;
@@ -419,7 +423,7 @@ void Simulation::compute_forces_with(const ModelSet<M>& models) {
     const M pm = models.particle;
     const M wm = models.wall;
     for (std::size_t b = 0; b < blocks; ++b) force_block(pm, wm, b, ev, max_ov);
-    for (std::size_t i = 0; blocks > 1 && i < n; ++i) add_cross(i);
+    for (std::size_t i = 0; blocks > 1 && i < n; ++i) add_cross(i, kick_half);
   } else {
     const auto nb = static_cast<std::ptrdiff_t>(blocks);
     const auto sn = static_cast<std::ptrdiff_t>(n);
@@ -435,19 +439,26 @@ void Simulation::compute_forces_with(const ModelSet<M>& models) {
 #pragma omp critical(wetsilo_events)
       ev += local;  // integer counts: the order does not matter
 #pragma omp for schedule(static)
-      for (std::ptrdiff_t i = 0; i < sn; ++i) add_cross(static_cast<std::size_t>(i));
+      for (std::ptrdiff_t i = 0; i < sn; ++i) add_cross(static_cast<std::size_t>(i), kick_half);
     }
   }
   max_overlap_ = max_ov;
   events_ += ev;
   if constexpr (M::migrates_liquid)
     if (ev.bridges_formed + ev.bridges_ruptured > 0) move_liquid(models);
+  return blocks > 1 && kick_half != 0.0;
 }
 
 // Step 2 of the force evaluation for particle j: the cross-block entries
-// whose partner it is, by ascending k (= ascending slot c).
-void Simulation::add_cross(std::size_t j) {
+// whose partner it is, by ascending k (= ascending slot c). Its force is then
+// complete: with kick_half != 0 the closing half kick follows here.
+void Simulation::add_cross(std::size_t j, double kick_half) {
   const std::uint32_t e0 = cross_in_first_[j], e1 = cross_in_first_[j + 1];
+  if (kick_half != 0.0 && e0 == e1) {
+    kick(j, j + 1, kick_half, p_.velocity.data(), p_.angular_velocity.data(), p_.force.data(), p_.torque.data(),
+         p_.inv_mass.data(), p_.inv_inertia.data());
+    return;
+  }
   if (e0 == e1) return;
   Vec f = p_.force[j];
   double t = p_.torque[j];
@@ -459,6 +470,9 @@ void Simulation::add_cross(std::size_t j) {
   }
   p_.force[j] = f;
   p_.torque[j] = t;
+  if (kick_half != 0.0)
+    kick(j, j + 1, kick_half, p_.velocity.data(), p_.angular_velocity.data(), p_.force.data(), p_.torque.data(),
+         p_.inv_mass.data(), p_.inv_inertia.data());
 }
 
 // The cross-block entries of the current lists: slots numbered by ascending
@@ -654,6 +668,24 @@ std::size_t Simulation::memory_bytes() const {
   return p_.memory_bytes() + pairs_.memory_bytes() + wall_list_.memory_bytes() + search_.memory_bytes() +
          bytes(built_at_) + bytes(keep_) + bytes(walls_prepared_) + bytes(cross_row_first_) +
          bytes(cross_in_first_) + bytes(cross_in_) + bytes(cross_f_) + bytes(cross_t_);
+}
+
+std::vector<double> Simulation::pair_normal_forces() const {
+  std::vector<double> fn(pairs_.size(), 0.0);
+  if (pairs_.first.size() != p_.size() + 1) return fn;
+  ContactList scratch = pairs_;  // the laws update their history: work on a copy
+  std::visit(
+      [&](const auto& m) {
+        const auto pm = m.particle;
+        const double reach = pm.reach();
+        ContactEvents ev;
+        double max_ov = 0.0;
+        for (std::size_t i = 0; i < p_.size(); ++i)
+          for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k)
+            fn[k] = pair_entry(p_, scratch, i, k, pm, reach, params_.dt, ev, max_ov).fn;
+      },
+      models_);
+  return fn;
 }
 
 std::size_t Simulation::count_pairs_with(std::uint32_t flag) const {

@@ -103,6 +103,11 @@ class Simulation {
   [[nodiscard]] const ContactEvents& events() const { return events_; }
   /// Translational + rotational kinetic energy (J).
   [[nodiscard]] double kinetic_energy() const;
+  /// Per pair entry (pair_contacts() order), the normal force (N, + repulsive)
+  /// its law gives in the current state (positions, velocities and histories
+  /// as they are now; nothing is changed); 0 out of reach. The force loop
+  /// does not store it: outputs ask for it.
+  [[nodiscard]] std::vector<double> pair_normal_forces() const;
   /// Number of pair entries with the given history flag set.
   [[nodiscard]] std::size_t count_pairs_with(std::uint32_t flag) const;
   /// Bytes held by the particles, lists, search structures and buffers.
@@ -125,12 +130,14 @@ class Simulation {
 
  private:
   void rebuild();
-  void compute_forces();
+  /// The forces of the current state; with kick_half != 0 it may also give
+  /// the closing half kick of that length (returns true when it did).
+  bool compute_forces(double kick_half);
   template <class M>
-  void compute_forces_with(const ModelSet<M>& m);
+  bool compute_forces_with(const ModelSet<M>& m, double kick_half);
   template <class M>
   void force_block(const M& pm, const M& wm, std::size_t b, ContactEvents& ev, double& max_ov);
-  void add_cross(std::size_t j);
+  void add_cross(std::size_t j, double kick_half);
   template <class Fn>
   void for_ranges(std::size_t n, Fn&& fn, int& flag) const;
   template <class M>
