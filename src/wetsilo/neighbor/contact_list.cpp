@@ -128,8 +128,9 @@ void NeighborSearch::build(const Particles& p, const std::vector<Segment>& walls
   const double cell = std::max(2.0 * rmax + pair_cut_extra, 1e-12);
 
   candidates_.clear();
+  Grid g;
   if (n > 0) {
-    const Grid g = make_grid(p, cell);
+    g = make_grid(p, cell);
     bin_particles(p, g, cell_start_, cell_items_);
     static constexpr long kStencil[5][2] = {{0, 0}, {1, 0}, {-1, 1}, {0, 1}, {1, 1}};
     for (long cy = 0; cy < g.ny; ++cy)
@@ -175,12 +176,39 @@ void NeighborSearch::build(const Particles& p, const std::vector<Segment>& walls
       prepared.push_back(prepare(walls[w]));
       active.push_back(static_cast<std::uint32_t>(w));
     }
-  // i-major, walls ascending: the rows come out ordered by wall index.
-  for (std::size_t i = 0; i < n; ++i) {
-    const double cut = p.radius[i] + wall_extra;
+  // Each wall is entered in the cells of its bounding box grown by the
+  // largest reach, so a particle tests only the walls of its own cell (a
+  // floor of 10^5 segments costs what a few walls do). Cell lists hold the
+  // walls ascending, so the rows come out ordered by wall index.
+  if (n > 0 && !prepared.empty()) {
+    const double grow = rmax + wall_extra;
+    const auto ncell = static_cast<std::size_t>(g.nx * g.ny);
+    wall_cell_start_.assign(ncell + 1, 0);
+    const auto each_cell = [&](std::size_t a, auto&& fn) {
+      const Vec lo{std::min(prepared[a].a.x, prepared[a].a.x + prepared[a].ab.x) - grow,
+                   std::min(prepared[a].a.y, prepared[a].a.y + prepared[a].ab.y) - grow};
+      const Vec hi{std::max(prepared[a].a.x, prepared[a].a.x + prepared[a].ab.x) + grow,
+                   std::max(prepared[a].a.y, prepared[a].a.y + prepared[a].ab.y) + grow};
+      const double gx1 = g.x0 + static_cast<double>(g.nx) * g.cell, gy1 = g.y0 + static_cast<double>(g.ny) * g.cell;
+      if (!(hi.x >= g.x0 && lo.x <= gx1 && hi.y >= g.y0 && lo.y <= gy1)) return;  // away from every particle
+      for (long cy = g.cy(lo.y); cy <= g.cy(hi.y); ++cy)
+        for (long cx = g.cx(lo.x); cx <= g.cx(hi.x); ++cx) fn(static_cast<std::size_t>(cy * g.nx + cx));
+    };
+    for (std::size_t a = 0; a < prepared.size(); ++a) each_cell(a, [&](std::size_t c) { ++wall_cell_start_[c + 1]; });
+    for (std::size_t c = 0; c < ncell; ++c) wall_cell_start_[c + 1] += wall_cell_start_[c];
+    wall_cell_items_.resize(wall_cell_start_[ncell]);
+    std::vector<std::uint32_t> fill(wall_cell_start_.begin(), wall_cell_start_.end() - 1);
     for (std::size_t a = 0; a < prepared.size(); ++a)
-      if (closest_on_segment2(prepared[a], p.position[i]).distance2 < cut * cut)
-        candidates_.push_back(std::uint64_t{i} << 32 | active[a]);
+      each_cell(a, [&](std::size_t c) { wall_cell_items_[fill[c]++] = static_cast<std::uint32_t>(a); });
+    for (std::size_t i = 0; i < n; ++i) {
+      const double cut = p.radius[i] + wall_extra;
+      const auto c = static_cast<std::size_t>(g.cy(p.position[i].y) * g.nx + g.cx(p.position[i].x));
+      for (std::uint32_t e = wall_cell_start_[c]; e < wall_cell_start_[c + 1]; ++e) {
+        const std::uint32_t a = wall_cell_items_[e];
+        if (closest_on_segment2(prepared[a], p.position[i]).distance2 < cut * cut)
+          candidates_.push_back(std::uint64_t{i} << 32 | active[a]);
+      }
+    }
   }
   to_rows(candidates_, n, wall_list);
   wall_list.history.assign(wall_list.size(), ContactHistory{});
@@ -205,7 +233,8 @@ std::size_t ContactList::memory_bytes() const {
 }
 
 std::size_t NeighborSearch::memory_bytes() const {
-  std::size_t b = bytes_of(cell_start_) + bytes_of(cell_items_) + bytes_of(candidates_);
+  std::size_t b = bytes_of(cell_start_) + bytes_of(cell_items_) + bytes_of(candidates_) +
+                  bytes_of(wall_cell_start_) + bytes_of(wall_cell_items_);
   for (const HistoryArchive* a : {&archive_pairs_, &archive_walls_})
     b += bytes_of(a->first_by_id) + bytes_of(a->key) + bytes_of(a->history);
   return b;

@@ -69,6 +69,7 @@ class NeighborSearch {
 
  private:
   std::vector<std::uint32_t> cell_start_, cell_items_;
+  std::vector<std::uint32_t> wall_cell_start_, wall_cell_items_;  // walls by cell (compressed rows)
   std::vector<std::uint64_t> candidates_;
   HistoryArchive archive_pairs_, archive_walls_;
 };
