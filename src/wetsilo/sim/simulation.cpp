@@ -182,7 +182,9 @@ void kick(std::size_t a, std::size_t b, double half, Vec* __restrict v, double* 
 // or-ed into `flag`.
 template <class Fn>
 void Simulation::for_ranges(std::size_t n, Fn&& fn, int& flag) const {
-  if (params_.threads <= 1) {
+  // Up to one force block the forces run serially, and threads for the
+  // per-particle loops alone cost more than they give.
+  if (params_.threads <= 1 || n <= static_cast<std::size_t>(params_.force_block)) {
     flag |= fn(std::size_t{0}, n);
     return;
   }

@@ -34,6 +34,7 @@ struct SimulationParams {
   int sort_every = 25;                 ///< spatially sort particles every this many list builds (0: never)
   /// Threads for the force and integration loops (1: serial). The results are
   /// bit-identical for every value: the threads share out whole force blocks.
+  /// Up to one block (force_block particles) everything runs serially.
   int threads = 1;
   /// Particles (consecutive slots) per force block, the unit of work of the
   /// threads. Not physics, but it sets the order of the force sums (the last
