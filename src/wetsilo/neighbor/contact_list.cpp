@@ -1,5 +1,7 @@
 #include "wetsilo/neighbor/contact_list.hpp"
 
+#include "wetsilo/neighbor/compressed_rows.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -46,29 +48,20 @@ Grid make_grid(const Particles& p, double cell) {
 
 void bin_particles(const Particles& p, const Grid& g, std::vector<std::uint32_t>& start,
                    std::vector<std::uint32_t>& items) {
-  const std::size_t ncell = static_cast<std::size_t>(g.nx * g.ny);
-  start.assign(ncell + 1, 0);
   std::vector<std::uint32_t> cell_of(p.size());
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const auto c = static_cast<std::uint32_t>(g.cy(p.position[i].y) * g.nx + g.cx(p.position[i].x));
-    cell_of[i] = c;
-    ++start[c + 1];
-  }
-  for (std::size_t c = 0; c < ncell; ++c) start[c + 1] += start[c];
-  items.resize(p.size());
-  std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
-  for (std::size_t i = 0; i < p.size(); ++i) items[fill[cell_of[i]]++] = static_cast<std::uint32_t>(i);
+  for (std::size_t i = 0; i < p.size(); ++i)
+    cell_of[i] = static_cast<std::uint32_t>(g.cy(p.position[i].y) * g.nx + g.cx(p.position[i].x));
+  fill_rows(static_cast<std::size_t>(g.nx * g.ny), start, items, [&](auto&& put) {
+    for (std::size_t i = 0; i < p.size(); ++i) put(cell_of[i], static_cast<std::uint32_t>(i));
+  });
 }
 
 /// Compressed rows from (owner << 32 | partner) candidates: a counting sort
 /// by owner (linear time), stable, so a row keeps the candidates' order.
 void to_rows(const std::vector<std::uint64_t>& cand, std::size_t n_owner, ContactList& list) {
-  list.first.assign(n_owner + 1, 0);
-  for (const std::uint64_t c : cand) ++list.first[(c >> 32) + 1];
-  for (std::size_t i = 0; i < n_owner; ++i) list.first[i + 1] += list.first[i];
-  list.partner.resize(cand.size());
-  std::vector<std::uint32_t> fill(list.first.begin(), list.first.end() - 1);
-  for (const std::uint64_t c : cand) list.partner[fill[c >> 32]++] = static_cast<std::uint32_t>(c & 0xffffffffu);
+  fill_rows(n_owner, list.first, list.partner, [&](auto&& put) {
+    for (const std::uint64_t c : cand) put(c >> 32, static_cast<std::uint32_t>(c & 0xffffffffu));
+  });
 }
 
 }  // namespace
@@ -182,24 +175,20 @@ void NeighborSearch::build(const Particles& p, const std::vector<Segment>& walls
   // walls ascending, so the rows come out ordered by wall index.
   if (n > 0 && !prepared.empty()) {
     const double grow = rmax + wall_extra;
-    const auto ncell = static_cast<std::size_t>(g.nx * g.ny);
-    wall_cell_start_.assign(ncell + 1, 0);
+    const double gx1 = g.x0 + static_cast<double>(g.nx) * g.cell, gy1 = g.y0 + static_cast<double>(g.ny) * g.cell;
     const auto each_cell = [&](std::size_t a, auto&& fn) {
       const Vec lo{std::min(prepared[a].a.x, prepared[a].a.x + prepared[a].ab.x) - grow,
                    std::min(prepared[a].a.y, prepared[a].a.y + prepared[a].ab.y) - grow};
       const Vec hi{std::max(prepared[a].a.x, prepared[a].a.x + prepared[a].ab.x) + grow,
                    std::max(prepared[a].a.y, prepared[a].a.y + prepared[a].ab.y) + grow};
-      const double gx1 = g.x0 + static_cast<double>(g.nx) * g.cell, gy1 = g.y0 + static_cast<double>(g.ny) * g.cell;
       if (!(hi.x >= g.x0 && lo.x <= gx1 && hi.y >= g.y0 && lo.y <= gy1)) return;  // away from every particle
       for (long cy = g.cy(lo.y); cy <= g.cy(hi.y); ++cy)
         for (long cx = g.cx(lo.x); cx <= g.cx(hi.x); ++cx) fn(static_cast<std::size_t>(cy * g.nx + cx));
     };
-    for (std::size_t a = 0; a < prepared.size(); ++a) each_cell(a, [&](std::size_t c) { ++wall_cell_start_[c + 1]; });
-    for (std::size_t c = 0; c < ncell; ++c) wall_cell_start_[c + 1] += wall_cell_start_[c];
-    wall_cell_items_.resize(wall_cell_start_[ncell]);
-    std::vector<std::uint32_t> fill(wall_cell_start_.begin(), wall_cell_start_.end() - 1);
-    for (std::size_t a = 0; a < prepared.size(); ++a)
-      each_cell(a, [&](std::size_t c) { wall_cell_items_[fill[c]++] = static_cast<std::uint32_t>(a); });
+    fill_rows(static_cast<std::size_t>(g.nx * g.ny), wall_cell_start_, wall_cell_items_, [&](auto&& put) {
+      for (std::size_t a = 0; a < prepared.size(); ++a)
+        each_cell(a, [&](std::size_t c) { put(c, static_cast<std::uint32_t>(a)); });
+    });
     for (std::size_t i = 0; i < n; ++i) {
       const double cut = p.radius[i] + wall_extra;
       const auto c = static_cast<std::size_t>(g.cy(p.position[i].y) * g.nx + g.cx(p.position[i].x));

@@ -19,34 +19,36 @@ constexpr std::uint32_t kSimMagic = 0x4D495357;  // "WSIM"
 // 4: no pair normal forces (computed on demand)
 constexpr std::uint32_t kSimVersion = 4;
 
+// The arrays of a list and of an archive, in file order: one place, so that
+// save and load cannot disagree.
+template <class List, class F>
+void list_arrays(List& l, F&& f) {
+  f(l.first);
+  f(l.partner);
+  f(l.history);
+  f(l.normal_force);
+  f(l.point);
+  f(l.force);
+}
+
+template <class Archive, class F>
+void archive_arrays(Archive& a, F&& f) {
+  f(a.first_by_id);
+  f(a.key);
+  f(a.history);
+}
+
 void save_list(BinaryWriter& w, const ContactList& l) {
-  w.put_vector(l.first);
-  w.put_vector(l.partner);
-  w.put_vector(l.history);
-  w.put_vector(l.normal_force);
-  w.put_vector(l.point);
-  w.put_vector(l.force);
+  list_arrays(l, [&](const auto& v) { w.put_vector(v); });
 }
-
 void load_list(BinaryReader& r, ContactList& l) {
-  r.get_vector(l.first);
-  r.get_vector(l.partner);
-  r.get_vector(l.history);
-  r.get_vector(l.normal_force);
-  r.get_vector(l.point);
-  r.get_vector(l.force);
+  list_arrays(l, [&](auto& v) { r.get_vector(v); });
 }
-
 void save_archive(BinaryWriter& w, const HistoryArchive& a) {
-  w.put_vector(a.first_by_id);
-  w.put_vector(a.key);
-  w.put_vector(a.history);
+  archive_arrays(a, [&](const auto& v) { w.put_vector(v); });
 }
-
 void load_archive(BinaryReader& r, HistoryArchive& a) {
-  r.get_vector(a.first_by_id);
-  r.get_vector(a.key);
-  r.get_vector(a.history);
+  archive_arrays(a, [&](auto& v) { r.get_vector(v); });
 }
 
 }  // namespace

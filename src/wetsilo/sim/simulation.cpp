@@ -7,6 +7,7 @@
 #include <type_traits>
 
 #include "wetsilo/core/constants.hpp"
+#include "wetsilo/neighbor/compressed_rows.hpp"
 
 #ifdef WETSILO_HAVE_OPENMP
 #include <omp.h>
@@ -384,11 +385,12 @@ void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEve
     Vec fi = p_.force[i];
     double ti = p_.torque[i];
     const double ri = p_.radius[i];
-    std::uint32_t c = cross_row_first_.empty() ? 0 : cross_row_first_[i];
+    std::uint32_t c = cross_row_first_[i];
     for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k) {
       const PairResult r = pair_entry(p_, pairs_, i, k, pm, pair_reach, dt, ev, max_ov);
       const std::uint32_t j = pairs_.partner[k];
-      if (j < i0 || j >= i1) {  // the partner's block adds it in step 2
+      const bool other_block = j < i0 || j >= i1;
+      if (other_block) {  // the partner's block adds it in step 2
         cross_f_[c] = r.on ? r.f : Vec{};
         cross_t_[c] = r.on ? r.t : 0.0;
         ++c;
@@ -396,7 +398,7 @@ void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEve
       if (!r.on) continue;
       fi += r.f;
       ti += ri * r.t;
-      if (j < i0 || j >= i1) continue;
+      if (other_block) continue;
       p_.force[j] -= r.f;
       p_.torque[j] += p_.radius[j] * r.t;
     }
@@ -415,8 +417,7 @@ template <class M>
 bool Simulation::compute_forces_with(const ModelSet<M>& models, double kick_half) {
   const std::size_t n = p_.size();
   const auto block = static_cast<std::size_t>(params_.force_block);
-  const std::size_t blocks = (n + block - 1) / block;
-  if (blocks > 1 && cross_row_first_.size() != n + 1) build_cross_index();
+  const std::size_t blocks = (n + block - 1) / block;  // the cross index comes with every list build
   double max_ov = 0.0;
   ContactEvents ev;
   if (params_.threads <= 1 || blocks <= 1) {
@@ -456,22 +457,18 @@ bool Simulation::compute_forces_with(const ModelSet<M>& models, double kick_half
 // complete: with kick_half != 0 the closing half kick follows here.
 void Simulation::add_cross(std::size_t j, double kick_half) {
   const std::uint32_t e0 = cross_in_first_[j], e1 = cross_in_first_[j + 1];
-  if (kick_half != 0.0 && e0 == e1) {
-    kick(j, j + 1, kick_half, p_.velocity.data(), p_.angular_velocity.data(), p_.force.data(), p_.torque.data(),
-         p_.inv_mass.data(), p_.inv_inertia.data());
-    return;
+  if (e0 != e1) {
+    Vec f = p_.force[j];
+    double t = p_.torque[j];
+    const double rj = p_.radius[j];
+    for (std::uint32_t e = e0; e < e1; ++e) {
+      const std::uint32_t c = cross_in_[e];
+      f -= cross_f_[c];
+      t += rj * cross_t_[c];
+    }
+    p_.force[j] = f;
+    p_.torque[j] = t;
   }
-  if (e0 == e1) return;
-  Vec f = p_.force[j];
-  double t = p_.torque[j];
-  const double rj = p_.radius[j];
-  for (std::uint32_t e = e0; e < e1; ++e) {
-    const std::uint32_t c = cross_in_[e];
-    f -= cross_f_[c];
-    t += rj * cross_t_[c];
-  }
-  p_.force[j] = f;
-  p_.torque[j] = t;
   if (kick_half != 0.0)
     kick(j, j + 1, kick_half, p_.velocity.data(), p_.angular_velocity.data(), p_.force.data(), p_.torque.data(),
          p_.inv_mass.data(), p_.inv_inertia.data());
@@ -482,36 +479,21 @@ void Simulation::add_cross(std::size_t j, double kick_half) {
 void Simulation::build_cross_index() {
   const std::size_t n = p_.size();
   const auto block = static_cast<std::size_t>(params_.force_block);
+  const auto cross = [&](std::size_t i, std::uint32_t j) { return j / block != i / block; };
   cross_row_first_.assign(n + 1, 0);
-  cross_in_first_.assign(n + 1, 0);
-  if (n <= block) {
-    cross_in_.clear();
-    cross_f_.clear();
-    cross_t_.clear();
-    return;
-  }
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = 0; i < n && n > block; ++i) {
     std::uint32_t count = 0;
-    for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k) {
-      const std::uint32_t j = pairs_.partner[k];
-      if (j / block == i / block) continue;
-      ++count;
-      ++cross_in_first_[j + 1];
-    }
+    for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k) count += cross(i, pairs_.partner[k]) ? 1 : 0;
     cross_row_first_[i + 1] = cross_row_first_[i] + count;
   }
-  for (std::size_t i = 0; i < n; ++i) cross_in_first_[i + 1] += cross_in_first_[i];
-  const std::uint32_t total = cross_row_first_[n];
-  cross_in_.resize(total);
-  cross_f_.resize(total);
-  cross_t_.resize(total);
-  std::vector<std::uint32_t> fill(cross_in_first_.begin(), cross_in_first_.end() - 1);
-  std::uint32_t c = 0;
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k) {
-      const std::uint32_t j = pairs_.partner[k];
-      if (j / block != i / block) cross_in_[fill[j]++] = c++;
-    }
+  fill_rows(n, cross_in_first_, cross_in_, [&](auto&& put) {
+    std::uint32_t c = 0;
+    for (std::size_t i = 0; i < n && n > block; ++i)
+      for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k)
+        if (cross(i, pairs_.partner[k])) put(pairs_.partner[k], c++);
+  });
+  cross_f_.resize(cross_in_.size());
+  cross_t_.resize(cross_in_.size());
 }
 
 // Liquid migration, after the force pass and outside the per-entry kernels
