@@ -39,14 +39,20 @@ struct ContactModel {
   [[nodiscard]] double reach() const { return cohesion.reach(dry.normal_stiffness); }
 
   ContactForce force(const ContactGeometry& g, ContactHistory& h, ContactEvents& ev) const {
+    return force(g, h, ev, dry.dashpots());
+  }
+  /// The same with the dashpot factors given (dry.dashpots(): the engine's
+  /// loop computes them once per pass).
+  ContactForce force(const ContactGeometry& g, ContactHistory& h, ContactEvents& ev,
+                     const LinearSpringDashpot::Dashpots& dp) const {
     Cohesion c = cohesion.update(g, h, ev);
     if (g.gap > 0.0 && !c.bonded) {
       h.shear = {};
       return {-c.adhesion, {}};
     }
-    double fn = dry.normal_force(g);
+    double fn = dry.normal_force(g, dp);
     if (!c.bonded) fn = std::max(fn, 0.0);
-    Tangent ft = dry.tangential_trial(g, h);
+    Tangent ft = dry.tangential_trial(g, h, dp);
     if (c.bonded) {
       if (!cohesion.breaks(fn, magnitude(h.shear), h, ev)) return {fn, ft};
       fn = std::max(fn, 0.0);

@@ -271,8 +271,9 @@ struct PairResult {
 
 template <class M>
 [[gnu::always_inline]] inline PairResult pair_entry(const Particles& p, ContactList& pairs, std::size_t i,
-                                                    std::uint32_t k, const M& pm, double pair_reach, double dt,
-                                                    ContactEvents& ev, double& max_ov) {
+                                                    std::uint32_t k, const M& pm,
+                                                    const LinearSpringDashpot::Dashpots& dp, double pair_reach,
+                                                    double dt, ContactEvents& ev, double& max_ov) {
   const Vec xi = p.position[i];
   const double ri = p.radius[i];
   const std::uint32_t j = pairs.partner[k];
@@ -301,7 +302,7 @@ template <class M>
     geo.liquid_i = p.liquid[i];
     geo.liquid_j = p.liquid[j];
   }
-  const ContactForce cf = pm.force(geo, h, ev);
+  const ContactForce cf = pm.force(geo, h, ev, dp);
   // max_ov = max(overlap / smaller radius), dividing only for a new maximum.
   const double rmin = std::min(ri, p.radius[j]);
   if (-geo.gap > max_ov * rmin) max_ov = -geo.gap / rmin;
@@ -320,7 +321,7 @@ struct WallResult {
 template <class M>
 [[gnu::always_inline]] inline WallResult wall_entry(const Particles& p, const std::vector<PreparedSegment>& walls,
                                                     ContactList& wl, std::size_t i, std::uint32_t k, const M& wm,
-                                                    double wall_reach, double dt, ContactEvents& ev,
+                                                    const LinearSpringDashpot::Dashpots& dp, double wall_reach, double dt, ContactEvents& ev,
                                                     double& max_ov) {
   const Vec xi = p.position[i];
   const double ri = p.radius[i];
@@ -345,7 +346,7 @@ template <class M>
   geo.velocity = p.velocity[i] + cross(p.angular_velocity[i], ri * geo.normal);
   geo.dt = dt;
   if constexpr (M::migrates_liquid) geo.liquid_i = p.liquid[i];
-  const ContactForce cf = wm.force(geo, h, ev);
+  const ContactForce cf = wm.force(geo, h, ev, dp);
   const Vec f = tangent_vector(cf.tangential, geo.normal) - cf.normal * geo.normal;
   wl.force[k] = f;
   wl.normal_force[k] = cf.normal;
@@ -377,6 +378,7 @@ void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEve
   const double dt = params_.dt;
   const double pair_reach = pm.reach();
   const double wall_reach = wm.reach();
+  const LinearSpringDashpot::Dashpots pdp = pm.dry.dashpots(), wdp = wm.dry.dashpots();
   for (std::size_t i = i0; i < i1; ++i) {
     p_.force[i] = p_.mass[i] * g;
     p_.torque[i] = 0.0;
@@ -387,7 +389,7 @@ void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEve
     const double ri = p_.radius[i];
     std::uint32_t c = cross_row_first_[i];
     for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k) {
-      const PairResult r = pair_entry(p_, pairs_, i, k, pm, pair_reach, dt, ev, max_ov);
+      const PairResult r = pair_entry(p_, pairs_, i, k, pm, pdp, pair_reach, dt, ev, max_ov);
       const std::uint32_t j = pairs_.partner[k];
       const bool other_block = j < i0 || j >= i1;
       if (other_block) {  // the partner's block adds it in step 2
@@ -403,7 +405,7 @@ void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEve
       p_.torque[j] += p_.radius[j] * r.t;
     }
     for (std::uint32_t k = wall_list_.first[i]; k < wall_list_.first[i + 1]; ++k) {
-      const WallResult r = wall_entry(p_, walls_prepared_, wall_list_, i, k, wm, wall_reach, dt, ev, max_ov);
+      const WallResult r = wall_entry(p_, walls_prepared_, wall_list_, i, k, wm, wdp, wall_reach, dt, ev, max_ov);
       if (!r.on) continue;
       fi += r.f;
       ti += r.torque;
@@ -662,11 +664,12 @@ std::vector<double> Simulation::pair_normal_forces() const {
       [&](const auto& m) {
         const auto pm = m.particle;
         const double reach = pm.reach();
+        const auto dp = pm.dry.dashpots();
         ContactEvents ev;
         double max_ov = 0.0;
         for (std::size_t i = 0; i < p_.size(); ++i)
           for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k)
-            fn[k] = pair_entry(p_, scratch, i, k, pm, reach, params_.dt, ev, max_ov).fn;
+            fn[k] = pair_entry(p_, scratch, i, k, pm, dp, reach, params_.dt, ev, max_ov).fn;
       },
       models_);
   return fn;

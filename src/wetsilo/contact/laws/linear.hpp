@@ -24,21 +24,36 @@ struct LinearSpringDashpot {
   double tangential_damping = 0.02;     ///< beta_s, fraction of critical
   double friction = 0.5;                ///< mu
 
+  /// 2 beta sqrt(k) of each dashpot (times sqrt(m_eff): the coefficient c).
+  /// The engine computes them once per force pass, not per contact.
+  struct Dashpots {
+    double normal;
+    double tangential;
+  };
+  [[nodiscard]] Dashpots dashpots() const {
+    return {2.0 * normal_damping * std::sqrt(normal_stiffness),
+            2.0 * tangential_damping * std::sqrt(tangential_stiffness)};
+  }
+
   /// k_n u_n + c_n v_n: elastic plus viscous normal force (may be negative).
-  [[nodiscard]] double normal_force(const ContactGeometry& g) const {
-    const double c_n = 2.0 * normal_damping * std::sqrt(normal_stiffness) * g.mass_eff_root;
+  [[nodiscard]] double normal_force(const ContactGeometry& g, const Dashpots& d) const {
+    const double c_n = d.normal * g.mass_eff_root;
     return normal_stiffness * g.overlap() + c_n * g.normal_speed();
   }
+  [[nodiscard]] double normal_force(const ContactGeometry& g) const { return normal_force(g, dashpots()); }
 
   /// Adds this step's increment to the stored spring (which turns with the
   /// contact, length kept: Tangent in core/vec.hpp) and returns the trial
   /// force (spring + dashpot). Stores the spring.
-  [[nodiscard]] Tangent tangential_trial(const ContactGeometry& g, ContactHistory& h) const {
+  [[nodiscard]] Tangent tangential_trial(const ContactGeometry& g, ContactHistory& h, const Dashpots& d) const {
     const Tangent vt = g.tangential_velocity();
     const Tangent s = h.shear - (tangential_stiffness * g.dt) * vt;
     h.shear = s;
-    const double c_t = 2.0 * tangential_damping * std::sqrt(tangential_stiffness) * g.mass_eff_root;
+    const double c_t = d.tangential * g.mass_eff_root;
     return s - c_t * vt;
+  }
+  [[nodiscard]] Tangent tangential_trial(const ContactGeometry& g, ContactHistory& h) const {
+    return tangential_trial(g, h, dashpots());
   }
 
   /// Coulomb limit: if the trial force exceeds `limit`, the contact slides and
