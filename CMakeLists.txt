@@ -14,6 +14,7 @@ set(WETSILO_SANITIZE "" CACHE STRING "Sanitizers, e.g. address,undefined")
 
 include(cmake/warnings.cmake)
 include(cmake/dependencies.cmake)
+include(cmake/arch.cmake)
 
 # One library holds every layer (core .. io); the include rules between layers
 # are kept by review and by scripts/check_layers.sh, not by separate targets,
@@ -24,6 +25,7 @@ target_include_directories(wetsilo_lib PUBLIC ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(wetsilo_lib PUBLIC wetsilo_deps)
 # sqrt without the errno branch: same results, a shorter inner loop.
 target_compile_options(wetsilo_lib PRIVATE -fno-math-errno)
+target_compile_options(wetsilo_lib PUBLIC ${WETSILO_ARCH_FLAGS})
 wetsilo_set_warnings(wetsilo_lib)
 
 file(GLOB WETSILO_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/apps/wetsilo/*.cpp)

@@ -65,13 +65,11 @@ BENCHMARK(BM_SiloForces)->Unit(benchmark::kMicrosecond);
 void BM_SiloStep(benchmark::State& state) {
   wetsilo::Simulation sim = discharging_silo();
   double particle_steps = 0.0;
+  // As the experiment runs it: runs of 20 steps (Simulation::advance), then the removal.
   for (auto _ : state) {
-    sim.step();
-    particle_steps += static_cast<double>(sim.particles().size());
-    if (sim.step_count() % 20 == 0) {
-      const wetsilo::Particles& p = sim.particles();
-      sim.remove_if([&](std::size_t i) { return p.position[i].y < removal_y; });
-    }
+    sim.advance(20, [&] { particle_steps += static_cast<double>(sim.particles().size()); });
+    const wetsilo::Particles& p = sim.particles();
+    sim.remove_if([&](std::size_t i) { return p.position[i].y < removal_y; });
   }
   counters(state, sim);
   state.counters["particle_steps_per_s"] = benchmark::Counter(particle_steps, benchmark::Counter::kIsRate);

@@ -3,6 +3,7 @@
 // loop's order (src/wetsilo/sim/simulation.cpp).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
 #include <vector>
 
@@ -50,8 +51,10 @@ ContactSpec migrating_bridges() {
 // and rupture, fast enough to rebuild and re-sort the lists several times.
 // Force blocks of 128 particles: 6 blocks, so that threads share them out and
 // the entries between blocks take the deferred path.
+// advance > 0: the steps are taken by Simulation::advance in runs of that
+// many (the fused kicks), the hashes taken in its hook.
 FinalState run_with_threads(int threads, const ContactSpec& contact = linear_bridges(), int steps = 3000,
-                            int force_block = 128) {
+                            int force_block = 128, int advance = 0) {
   DenseBoxSpec b;
   b.force_block = force_block;
   b.count = 700;
@@ -65,12 +68,28 @@ FinalState run_with_threads(int threads, const ContactSpec& contact = linear_bri
   sim.start_wetting();
   const Particles& p = sim.particles();
   std::uint64_t h = 14695981039346656037ull;
-  for (int s = 0; s < steps; ++s) {
-    sim.step();
+  const auto hash_step = [&] {
     hash_bytes(h, p.force.data(), p.force.size() * sizeof(Vec));
     hash_bytes(h, p.torque.data(), p.torque.size() * sizeof(double));
     hash_bytes(h, p.liquid.data(), p.liquid.size() * sizeof(double));
+  };
+  int hooks = 0;
+  for (int s = 0; s < steps;) {
+    if (advance > 0) {
+      const int run = std::min(advance, steps - s);
+      sim.advance(static_cast<std::uint64_t>(run), [&] {
+        hash_step();
+        ++hooks;
+      });
+      s += run;
+    } else {
+      sim.step();
+      hash_step();
+      ++hooks;
+      ++s;
+    }
   }
+  EXPECT_EQ(hooks, steps);
   return {p.id,         p.position,         p.velocity, p.force, p.angular_velocity, sim.events(),
           sim.list_builds(), h, sim.cross_block_entries()};
 }
@@ -137,6 +156,26 @@ TEST(Threads, ForceBlockSizeChangesOnlyRoundOff) {
   }
   EXPECT_LT(dx, 1e-12);  // m, after 1500 steps; the disks are 1 mm
   EXPECT_LT(dv, 1e-9);   // m/s; they move at about 2 m/s
+}
+
+}  // namespace
+}  // namespace wetsilo
+
+namespace wetsilo {
+namespace {
+
+// Simulation::advance gives the closing half kick of a step together with
+// the opening one of the next: the same bits as single steps, with one force
+// block (the fused sweep) and with several (the kick in the force pass),
+// whatever the run length.
+TEST(Advance, GivesTheBitsOfSingleSteps) {
+  for (const int block : {100000, 128}) {
+    const FinalState single = run_with_threads(1, linear_bridges(), 3000, block);
+    ASSERT_GE(single.builds, 3u);
+    expect_identical(single, run_with_threads(1, linear_bridges(), 3000, block, 1));
+    expect_identical(single, run_with_threads(1, linear_bridges(), 3000, block, 7));
+    expect_identical(single, run_with_threads(2, linear_bridges(), 3000, block, 250));
+  }
 }
 
 }  // namespace

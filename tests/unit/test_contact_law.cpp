@@ -31,7 +31,7 @@ TEST(ContactLaw, TangentialLoadUnloadFollowsCoulombEnvelope) {
   double u = 0.0;  // tangential displacement of i relative to j
   // Loading: elastic slope k_s until the limit, then sliding at the limit.
   for (int s = 0; s < 400; ++s) {
-    g.velocity = {v, 0.0};
+    g.set_relative_velocity({v, 0.0});
     const ContactForce f = m.force(g, h, ev);
     u += v * g.dt;
     EXPECT_NEAR(f.normal, 1.0, 1e-12);
@@ -43,7 +43,7 @@ TEST(ContactLaw, TangentialLoadUnloadFollowsCoulombEnvelope) {
   // passes zero after limit/k_s, and reaches the opposite limit.
   double moved = 0.0;
   for (int s = 0; s < 600; ++s) {
-    g.velocity = {-v, 0.0};
+    g.set_relative_velocity({-v, 0.0});
     const ContactForce f = m.force(g, h, ev);
     moved += v * g.dt;
     EXPECT_NEAR(tangent_vector(f.tangential, g.normal).x, std::min(-limit + ks * moved, limit), 1e-12) << "step " << s;
@@ -58,7 +58,7 @@ TEST(ContactLaw, NoTensionWhenDry) {
   g.mass_eff = 1e-3;
   g.mass_eff_root = std::sqrt(g.mass_eff);
   g.dt = 1e-6;
-  g.velocity = {-10.0, 0.0};  // separating fast: the dashpot would pull
+  g.set_relative_velocity({-10.0, 0.0});  // separating fast: the dashpot would pull
   ContactHistory h;
   ContactEvents ev;
   EXPECT_EQ(m.force(g, h, ev).normal, 0.0);

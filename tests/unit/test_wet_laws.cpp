@@ -19,7 +19,7 @@ ContactGeometry at_gap(double gap, Vec velocity = {}) {
   g.radius_j = kR;
   g.mass_eff = 3.14e-3;
   g.mass_eff_root = std::sqrt(g.mass_eff);
-  g.velocity = velocity;
+  g.set_relative_velocity(velocity);
   g.dt = 1e-6;
   return g;
 }

@@ -357,10 +357,17 @@ SiloResult run_silo_impl(const SiloSpec& spec, const SiloCallbacks& cb, std::str
       throw RunStopped(fmt::format("stopped at t = {:.6g} s ({} phase)", sim.time(), phase_name(phase)), sim.time(),
                        static_cast<bool>(cb.on_checkpoint));
     }
-    for (std::uint64_t s = 0; s < steps_per_row; ++s) {
-      sim.step();
+    // The row's steps in runs up to the next removal; the probes see each
+    // step's wall forces (Simulation::advance: not its velocities).
+    const auto accumulate = [&] {
       particle_steps += static_cast<double>(sim.particles().size());
       probes.accumulate(sim);
+    };
+    for (std::uint64_t s = 0; s < steps_per_row;) {
+      std::uint64_t run = steps_per_row - s;
+      if (phase == Phase::discharge) run = std::min(run, kRemoveEvery - sim.step_count() % kRemoveEvery);
+      sim.advance(run, accumulate);
+      s += run;
       if (phase == Phase::discharge && sim.step_count() % kRemoveEvery == 0) {
         removed.clear();
         const Particles& p = sim.particles();

@@ -168,6 +168,25 @@ int kick_drift(std::size_t a, std::size_t b, double half, double dt, double skin
   return need;
 }
 
+// The closing half kick of the last step, then kick_drift of the next, in
+// one sweep (the two kicks stay two additions: the same bits as apart).
+int close_kick_drift(std::size_t a, std::size_t b, double half, double dt, double skin_half2, Vec* __restrict v,
+                     double* __restrict w, Vec* __restrict x, const Vec* __restrict f, const double* __restrict t,
+                     const double* __restrict inv_m, const double* __restrict inv_i, const Vec* __restrict x0) {
+  int need = 0;
+  for (std::size_t i = a; i < b; ++i) {
+    const Vec dv = (half * inv_m[i]) * f[i];
+    const double dw = half * inv_i[i] * t[i];
+    v[i] += dv;
+    w[i] += dw;
+    v[i] += dv;
+    w[i] += dw;
+    x[i] += dt * v[i];
+    need |= !(norm2(x[i] - x0[i]) <= skin_half2) ? 1 : 0;
+  }
+  return need;
+}
+
 void kick(std::size_t a, std::size_t b, double half, Vec* __restrict v, double* __restrict w,
           const Vec* __restrict f, const double* __restrict t, const double* __restrict inv_m,
           const double* __restrict inv_i) {
@@ -203,43 +222,62 @@ void Simulation::for_ranges(std::size_t n, Fn&& fn, int& flag) const {
   flag |= any;
 }
 
-void Simulation::step() {
+void Simulation::step() { advance(1, {}); }
+
+void Simulation::advance(std::uint64_t count, const std::function<void()>& after_step) {
   const double dt = params_.dt;
   const double half = 0.5 * dt;
   const double skin_half2 = 0.25 * params_.skin * params_.skin;
-  // Per-particle updates: independent, so threads change nothing in the
-  // result. Each thread takes one contiguous range (the serial loop stays
-  // outside OpenMP: an inactive parallel region still costs a library call).
-  const std::size_t n = p_.size();
-  int need = dirty_ ? 1 : 0;
-  for_ranges(n, [&](std::size_t a, std::size_t b) {
-    return kick_drift(a, b, half, dt, skin_half2, p_.velocity.data(), p_.angular_velocity.data(),
-                      p_.position.data(), p_.force.data(), p_.torque.data(), p_.inv_mass.data(),
-                      p_.inv_inertia.data(), built_at_.data());
-  }, need);
-  if (need) {
-    check_health();
-    rebuild();
-  }
-  // With several force blocks the last pass of the forces also gives the
-  // closing half kick (one sweep over the particles less).
-  if (!compute_forces(half)) {
+  const auto closing_kick = [&] {
     int unused = 0;
     for_ranges(p_.size(), [&](std::size_t a, std::size_t b) {
       kick(a, b, half, p_.velocity.data(), p_.angular_velocity.data(), p_.force.data(), p_.torque.data(),
            p_.inv_mass.data(), p_.inv_inertia.data());
       return 0;
     }, unused);
+  };
+  // True while the closing half kick of the last step is still to be given
+  // (with one force block it is not part of the force pass).
+  bool pending = false;
+  for (std::uint64_t s = 0; s < count; ++s) {
+    // Per-particle updates: independent, so threads change nothing in the
+    // result. Each thread takes one contiguous range (the serial loop stays
+    // outside OpenMP: an inactive parallel region still costs a library call).
+    const std::size_t n = p_.size();
+    int need = dirty_ ? 1 : 0;
+    for_ranges(n, [&](std::size_t a, std::size_t b) {
+      return (pending ? close_kick_drift : kick_drift)(
+          a, b, half, dt, skin_half2, p_.velocity.data(), p_.angular_velocity.data(), p_.position.data(),
+          p_.force.data(), p_.torque.data(), p_.inv_mass.data(), p_.inv_inertia.data(), built_at_.data());
+    }, need);
+    if (need) {
+      check_health();
+      rebuild();
+    }
+    // With several force blocks the last pass of the forces also gives the
+    // closing half kick (one sweep over the particles less).
+    pending = !compute_forces(half);
+    time_ += dt;
+    ++steps_;
+    if (max_overlap_ > params_.max_overlap_fraction) {
+      if (pending) closing_kick();
+      std::ostringstream os;
+      os << "simulation stopped at t = " << time_ << " s (step " << steps_ << "): an overlap reached "
+         << max_overlap_ << " of a particle radius (limit safety.max_overlap_fraction = "
+         << params_.max_overlap_fraction << "); the contact is too soft for the load or the time step too large";
+      throw SimulationError(os.str());
+    }
+    if (after_step && s + 1 < count) {
+      try {
+        after_step();
+      } catch (...) {
+        if (pending) closing_kick();  // the state stays complete
+        throw;
+      }
+    }
   }
-  time_ += dt;
-  ++steps_;
-  if (max_overlap_ > params_.max_overlap_fraction) {
-    std::ostringstream os;
-    os << "simulation stopped at t = " << time_ << " s (step " << steps_ << "): an overlap reached "
-       << max_overlap_ << " of a particle radius (limit safety.max_overlap_fraction = "
-       << params_.max_overlap_fraction << "); the contact is too soft for the load or the time step too large";
-    throw SimulationError(os.str());
-  }
+  if (pending) closing_kick();
+  if (after_step && count > 0) after_step();
 }
 
 bool Simulation::compute_forces(double kick_half) {
@@ -295,8 +333,12 @@ template <class M>
   const double mi = p.mass[i], mj = p.mass[j];
   geo.mass_eff = mi * mj / (mi + mj);
   geo.mass_eff_root = mi == mj ? kInvSqrt2 * p.sqrt_mass[i] : std::sqrt(geo.mass_eff);
-  geo.velocity = (p.velocity[i] + cross(p.angular_velocity[i], ri * geo.normal)) -
-                 (p.velocity[j] + cross(p.angular_velocity[j], -p.radius[j] * geo.normal));
+  // Relative velocity at the contact point: (v_i - v_j) + (w_i R_i + w_j R_j) t,
+  // t = perp(n) (core/vec.hpp: cross(w, r) = w perp(r)); the spin term has no
+  // part along n.
+  const Vec dv = p.velocity[i] - p.velocity[j];
+  geo.approach_speed = dot(dv, geo.normal);
+  geo.slip = tangential_part(dv, geo.normal) + (p.angular_velocity[i] * ri + p.angular_velocity[j] * p.radius[j]);
   geo.dt = dt;
   if constexpr (M::migrates_liquid) {
     geo.liquid_i = p.liquid[i];
@@ -343,7 +385,8 @@ template <class M>
   geo.radius_j = 0.0;
   geo.mass_eff = p.mass[i];
   geo.mass_eff_root = p.sqrt_mass[i];
-  geo.velocity = p.velocity[i] + cross(p.angular_velocity[i], ri * geo.normal);
+  geo.approach_speed = dot(p.velocity[i], geo.normal);  // the wall is at rest
+  geo.slip = tangential_part(p.velocity[i], geo.normal) + p.angular_velocity[i] * ri;
   geo.dt = dt;
   if constexpr (M::migrates_liquid) geo.liquid_i = p.liquid[i];
   const ContactForce cf = wm.force(geo, h, ev, dp);

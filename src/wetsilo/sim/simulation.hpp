@@ -77,6 +77,13 @@ class Simulation {
   void initialize();
   /// One time step.
   void step();
+  /// `count` time steps, calling after_step() after each. The closing half
+  /// kick of a step is then given together with the opening half kick of the
+  /// next (one sweep over the particles less, the same bits as step()), so
+  /// inside after_step the velocities and spins lack it: the hook may read
+  /// positions and contact forces (the wall pressure probes), not velocities.
+  /// On return the state is complete, as after step().
+  void advance(std::uint64_t count, const std::function<void()>& after_step);
   /// Recomputes the forces of the current state without moving anything
   /// (rebuilding the lists first if needed); for benchmarks and tests.
   void evaluate_forces();
