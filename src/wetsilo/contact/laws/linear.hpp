@@ -10,6 +10,7 @@
 //               |F_t| <= limit; sliding: F_t = limit F_t/|F_t|, dashpot off.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 
 #include "wetsilo/contact/geometry.hpp"
@@ -58,11 +59,14 @@ struct LinearSpringDashpot {
 
   /// Coulomb limit: if the trial force exceeds `limit`, the contact slides and
   /// the spring is set to the limit force along the trial direction. (In 2D:
-  /// a clamp, no square root and no branch.)
+  /// a clamp, no square root; min/max and a select, no branch to mispredict
+  /// where contacts start and stop sliding. The clamp is copysign(limit,
+  /// trial) when sliding, signed zeros included.)
   static Tangent coulomb(Tangent trial, double limit, ContactHistory& h) {
     const bool slide = magnitude(trial) > limit;
-    const Tangent f = slide ? std::copysign(limit, trial) : trial;
-    h.shear = slide ? f : h.shear;
+    const Tangent f = std::min(std::max(trial, -limit), limit);
+    const Tangent spring = h.shear;
+    h.shear = slide ? f : spring;
     return f;
   }
 };
