@@ -1,8 +1,9 @@
 // Kernels of one time step on a dense 2D packing (src/wetsilo/sim/dense_box),
 // for 10^3 .. 10^6 disks:
 //   ContactLoop   the force evaluation (pairs + walls), positions fixed
-//   Step          a whole velocity-Verlet step (kicks, drift, forces, list
-//                 rebuilds when the skin is used up), 1 and 2 threads
+//   Step          whole velocity-Verlet steps (kicks, drift, forces, list
+//                 rebuilds when the skin is used up), in runs of 10 as
+//                 Simulation::advance takes them, 1 and 2 threads
 //   NeighborBuild the Verlet-list build with history transfer
 //   WallContacts  one row of disks resting on a floor of N/10 segments
 // Counters: particle_steps_per_s (disks x evaluations / s) and
@@ -17,10 +18,10 @@ namespace {
 using wetsilo::DenseBoxSpec;
 using wetsilo::Simulation;
 
-void set_counters(benchmark::State& state, const Simulation& sim) {
+void set_counters(benchmark::State& state, const Simulation& sim, int steps_per_iteration = 1) {
   const auto n = static_cast<double>(sim.particles().size());
-  state.counters["particle_steps_per_s"] =
-      benchmark::Counter(n * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["particle_steps_per_s"] = benchmark::Counter(
+      n * static_cast<double>(state.iterations()) * steps_per_iteration, benchmark::Counter::kIsRate);
   state.counters["bytes_per_particle"] = static_cast<double>(sim.memory_bytes()) / n;
 }
 
@@ -48,8 +49,11 @@ void BM_Step(benchmark::State& state) {
   Simulation sim = wetsilo::make_dense_box(b);
   sim.initialize();
   for (int s = 0; s < 5; ++s) sim.step();
-  for (auto _ : state) sim.step();
-  set_counters(state, sim);
+  // As the experiment steps: runs of kSteps (Simulation::advance, whose
+  // closing half kicks go with the next opening ones).
+  constexpr int kSteps = 10;
+  for (auto _ : state) sim.advance(kSteps, {});
+  set_counters(state, sim, kSteps);
   state.counters["list_builds"] = static_cast<double>(sim.list_builds());
 }
 BENCHMARK(BM_Step)

@@ -166,8 +166,7 @@ namespace {
 
 // Simulation::advance gives the closing half kick of a step together with
 // the opening one of the next: the same bits as single steps, with one force
-// block (the fused sweep) and with several (the kick in the force pass),
-// whatever the run length.
+// block and with several (and threads), whatever the run length.
 TEST(Advance, GivesTheBitsOfSingleSteps) {
   for (const int block : {100000, 128}) {
     const FinalState single = run_with_threads(1, linear_bridges(), 3000, block);

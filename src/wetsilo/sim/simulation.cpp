@@ -134,7 +134,7 @@ void Simulation::rebuild() {
 
 void Simulation::initialize() {
   rebuild();
-  compute_forces(0.0);
+  compute_forces();
 }
 
 void Simulation::check_health() const {
@@ -236,8 +236,8 @@ void Simulation::advance(std::uint64_t count, const std::function<void()>& after
       return 0;
     }, unused);
   };
-  // True while the closing half kick of the last step is still to be given
-  // (with one force block it is not part of the force pass).
+  // True while the closing half kick of the last step is still to be given:
+  // it goes with the next opening kick, or at the end.
   bool pending = false;
   for (std::uint64_t s = 0; s < count; ++s) {
     // Per-particle updates: independent, so threads change nothing in the
@@ -254,9 +254,8 @@ void Simulation::advance(std::uint64_t count, const std::function<void()>& after
       check_health();
       rebuild();
     }
-    // With several force blocks the last pass of the forces also gives the
-    // closing half kick (one sweep over the particles less).
-    pending = !compute_forces(half);
+    compute_forces();
+    pending = true;
     time_ += dt;
     ++steps_;
     if (max_overlap_ > params_.max_overlap_fraction) {
@@ -280,19 +279,13 @@ void Simulation::advance(std::uint64_t count, const std::function<void()>& after
   if (after_step && count > 0) after_step();
 }
 
-bool Simulation::compute_forces(double kick_half) {
-  bool kicked = false;
-  std::visit(
-      [&](const auto& m) {
-        kicked = compute_forces_with(m, kick_half);
-      },
-      models_);
-  return kicked;
+void Simulation::compute_forces() {
+  std::visit([&](const auto& m) { compute_forces_with(m); }, models_);
 }
 
 void Simulation::evaluate_forces() {
   if (dirty_) rebuild();
-  compute_forces(0.0);
+  compute_forces();
 }
 
 namespace {
@@ -459,7 +452,7 @@ void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEve
 }
 
 template <class M>
-bool Simulation::compute_forces_with(const ModelSet<M>& models, double kick_half) {
+void Simulation::compute_forces_with(const ModelSet<M>& models) {
   const std::size_t n = p_.size();
   const auto block = static_cast<std::size_t>(params_.force_block);
   const std::size_t blocks = (n + block - 1) / block;  // the cross index comes with every list build
@@ -471,10 +464,10 @@ bool Simulation::compute_forces_with(const ModelSet<M>& models, double kick_half
     const M pm = models.particle;
     const M wm = models.wall;
     for (std::size_t b = 0; b < blocks; ++b) force_block(pm, wm, b, ev, max_ov);
-    for (std::size_t i = 0; blocks > 1 && i < n; ++i) add_cross(i, kick_half);
+    for (const std::uint32_t j : cross_receivers_) add_cross(j);
   } else {
     const auto nb = static_cast<std::ptrdiff_t>(blocks);
-    const auto sn = static_cast<std::ptrdiff_t>(n);
+    const auto sn = static_cast<std::ptrdiff_t>(cross_receivers_.size());
 #pragma omp parallel num_threads(params_.threads) reduction(max : max_ov)
     {
       // One copy of the model per thread: a law may keep a mutable cache (the
@@ -487,36 +480,28 @@ bool Simulation::compute_forces_with(const ModelSet<M>& models, double kick_half
 #pragma omp critical(wetsilo_events)
       ev += local;  // integer counts: the order does not matter
 #pragma omp for schedule(static)
-      for (std::ptrdiff_t i = 0; i < sn; ++i) add_cross(static_cast<std::size_t>(i), kick_half);
+      for (std::ptrdiff_t e = 0; e < sn; ++e) add_cross(cross_receivers_[static_cast<std::size_t>(e)]);
     }
   }
   max_overlap_ = max_ov;
   events_ += ev;
   if constexpr (M::migrates_liquid)
     if (ev.bridges_formed + ev.bridges_ruptured > 0) move_liquid(models);
-  return blocks > 1 && kick_half != 0.0;
 }
 
 // Step 2 of the force evaluation for particle j: the cross-block entries
-// whose partner it is, by ascending k (= ascending slot c). Its force is then
-// complete: with kick_half != 0 the closing half kick follows here.
-void Simulation::add_cross(std::size_t j, double kick_half) {
-  const std::uint32_t e0 = cross_in_first_[j], e1 = cross_in_first_[j + 1];
-  if (e0 != e1) {
-    Vec f = p_.force[j];
-    double t = p_.torque[j];
-    const double rj = p_.radius[j];
-    for (std::uint32_t e = e0; e < e1; ++e) {
-      const std::uint32_t c = cross_in_[e];
-      f -= cross_f_[c];
-      t += rj * cross_t_[c];
-    }
-    p_.force[j] = f;
-    p_.torque[j] = t;
+// whose partner it is, by ascending k (= ascending slot c).
+void Simulation::add_cross(std::size_t j) {
+  Vec f = p_.force[j];
+  double t = p_.torque[j];
+  const double rj = p_.radius[j];
+  for (std::uint32_t e = cross_in_first_[j]; e < cross_in_first_[j + 1]; ++e) {
+    const std::uint32_t c = cross_in_[e];
+    f -= cross_f_[c];
+    t += rj * cross_t_[c];
   }
-  if (kick_half != 0.0)
-    kick(j, j + 1, kick_half, p_.velocity.data(), p_.angular_velocity.data(), p_.force.data(), p_.torque.data(),
-         p_.inv_mass.data(), p_.inv_inertia.data());
+  p_.force[j] = f;
+  p_.torque[j] = t;
 }
 
 // The cross-block entries of the current lists: slots numbered by ascending
@@ -537,6 +522,9 @@ void Simulation::build_cross_index() {
       for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k)
         if (cross(i, pairs_.partner[k])) put(pairs_.partner[k], c++);
   });
+  cross_receivers_.clear();
+  for (std::size_t j = 0; j < n && n > block; ++j)
+    if (cross_in_first_[j + 1] != cross_in_first_[j]) cross_receivers_.push_back(static_cast<std::uint32_t>(j));
   cross_f_.resize(cross_in_.size());
   cross_t_.resize(cross_in_.size());
 }
@@ -696,7 +684,7 @@ std::size_t Simulation::memory_bytes() const {
   const auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
   return p_.memory_bytes() + pairs_.memory_bytes() + wall_list_.memory_bytes() + search_.memory_bytes() +
          bytes(built_at_) + bytes(keep_) + bytes(walls_prepared_) + bytes(cross_row_first_) +
-         bytes(cross_in_first_) + bytes(cross_in_) + bytes(cross_f_) + bytes(cross_t_);
+         bytes(cross_in_first_) + bytes(cross_in_) + bytes(cross_receivers_) + bytes(cross_f_) + bytes(cross_t_);
 }
 
 std::vector<double> Simulation::pair_normal_forces() const {

@@ -138,14 +138,13 @@ class Simulation {
 
  private:
   void rebuild();
-  /// The forces of the current state; with kick_half != 0 it may also give
-  /// the closing half kick of that length (returns true when it did).
-  bool compute_forces(double kick_half);
+  /// The forces of the current state.
+  void compute_forces();
   template <class M>
-  bool compute_forces_with(const ModelSet<M>& m, double kick_half);
+  void compute_forces_with(const ModelSet<M>& m);
   template <class M>
   void force_block(const M& pm, const M& wm, std::size_t b, ContactEvents& ev, double& max_ov);
-  void add_cross(std::size_t j, double kick_half);
+  void add_cross(std::size_t j);
   template <class Fn>
   void for_ranges(std::size_t n, Fn&& fn, int& flag) const;
   template <class M>
@@ -179,8 +178,9 @@ class Simulation {
   ContactEvents events_;
   // Pair entries whose partner lies in another force block (compute_forces_with):
   // per owner row its first slot, per partner the slots it receives, and the
-  // slots' force on the owner and torque factor.
-  std::vector<std::uint32_t> cross_row_first_, cross_in_first_, cross_in_;
+  // slots' force on the owner and torque factor; the particles that receive
+  // any (step 2 of the force pass visits only these).
+  std::vector<std::uint32_t> cross_row_first_, cross_in_first_, cross_in_, cross_receivers_;
   std::vector<Vec> cross_f_;
   std::vector<double> cross_t_;
 };
