@@ -250,6 +250,7 @@ void Simulation::advance(std::uint64_t count, const std::function<void()>& after
           a, b, half, dt, skin_half2, p_.velocity.data(), p_.angular_velocity.data(), p_.position.data(),
           p_.force.data(), p_.torque.data(), p_.inv_mass.data(), p_.inv_inertia.data(), built_at_.data());
     }, need);
+    pending = false;
     if (need) {
       check_health();
       rebuild();
@@ -259,7 +260,7 @@ void Simulation::advance(std::uint64_t count, const std::function<void()>& after
     time_ += dt;
     ++steps_;
     if (max_overlap_ > params_.max_overlap_fraction) {
-      if (pending) closing_kick();
+      closing_kick();
       std::ostringstream os;
       os << "simulation stopped at t = " << time_ << " s (step " << steps_ << "): an overlap reached "
          << max_overlap_ << " of a particle radius (limit safety.max_overlap_fraction = "
@@ -270,7 +271,7 @@ void Simulation::advance(std::uint64_t count, const std::function<void()>& after
       try {
         after_step();
       } catch (...) {
-        if (pending) closing_kick();  // the state stays complete
+        closing_kick();  // the state stays complete
         throw;
       }
     }
