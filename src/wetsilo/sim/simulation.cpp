@@ -153,32 +153,22 @@ void Simulation::check_health() const {
 namespace {
 
 // The half kick and drift of particles [a, b); returns 1 when one of them has
-// moved more than half the skin since the last build (or went NaN). Plain
-// arrays that do not alias: the compiler vectorises these loops.
+// moved more than half the skin since the last build (or went NaN). With
+// Close, the closing half kick of the last step comes first, in the same
+// sweep (two additions, as apart: the same bits). Plain arrays that do not
+// alias: the compiler vectorises these loops.
+template <bool Close>
 int kick_drift(std::size_t a, std::size_t b, double half, double dt, double skin_half2, Vec* __restrict v,
                double* __restrict w, Vec* __restrict x, const Vec* __restrict f, const double* __restrict t,
                const double* __restrict inv_m, const double* __restrict inv_i, const Vec* __restrict x0) {
   int need = 0;
   for (std::size_t i = a; i < b; ++i) {
-    v[i] += (half * inv_m[i]) * f[i];
-    w[i] += half * inv_i[i] * t[i];
-    x[i] += dt * v[i];
-    need |= !(norm2(x[i] - x0[i]) <= skin_half2) ? 1 : 0;
-  }
-  return need;
-}
-
-// The closing half kick of the last step, then kick_drift of the next, in
-// one sweep (the two kicks stay two additions: the same bits as apart).
-int close_kick_drift(std::size_t a, std::size_t b, double half, double dt, double skin_half2, Vec* __restrict v,
-                     double* __restrict w, Vec* __restrict x, const Vec* __restrict f, const double* __restrict t,
-                     const double* __restrict inv_m, const double* __restrict inv_i, const Vec* __restrict x0) {
-  int need = 0;
-  for (std::size_t i = a; i < b; ++i) {
     const Vec dv = (half * inv_m[i]) * f[i];
     const double dw = half * inv_i[i] * t[i];
-    v[i] += dv;
-    w[i] += dw;
+    if constexpr (Close) {
+      v[i] += dv;
+      w[i] += dw;
+    }
     v[i] += dv;
     w[i] += dw;
     x[i] += dt * v[i];
@@ -246,7 +236,7 @@ void Simulation::advance(std::uint64_t count, const std::function<void()>& after
     const std::size_t n = p_.size();
     int need = dirty_ ? 1 : 0;
     for_ranges(n, [&](std::size_t a, std::size_t b) {
-      return (pending ? close_kick_drift : kick_drift)(
+      return (pending ? kick_drift<true> : kick_drift<false>)(
           a, b, half, dt, skin_half2, p_.velocity.data(), p_.angular_velocity.data(), p_.position.data(),
           p_.force.data(), p_.torque.data(), p_.inv_mass.data(), p_.inv_inertia.data(), built_at_.data());
     }, need);
@@ -357,8 +347,8 @@ struct WallResult {
 template <class M>
 [[gnu::always_inline]] inline WallResult wall_entry(const Particles& p, const std::vector<PreparedSegment>& walls,
                                                     ContactList& wl, std::size_t i, std::uint32_t k, const M& wm,
-                                                    const LinearSpringDashpot::Dashpots& dp, double wall_reach, double dt, ContactEvents& ev,
-                                                    double& max_ov) {
+                                                    const LinearSpringDashpot::Dashpots& dp, double wall_reach,
+                                                    double dt, ContactEvents& ev, double& max_ov) {
   const Vec xi = p.position[i];
   const double ri = p.radius[i];
   const PreparedSegment& w = walls[wl.partner[k]];

@@ -41,7 +41,6 @@ struct LinearSpringDashpot {
     const double c_n = d.normal * g.mass_eff_root;
     return normal_stiffness * g.overlap() + c_n * g.normal_speed();
   }
-  [[nodiscard]] double normal_force(const ContactGeometry& g) const { return normal_force(g, dashpots()); }
 
   /// Adds this step's increment to the stored spring (which turns with the
   /// contact, length kept: Tangent in core/vec.hpp) and returns the trial
@@ -52,9 +51,6 @@ struct LinearSpringDashpot {
     h.shear = s;
     const double c_t = d.tangential * g.mass_eff_root;
     return s - c_t * vt;
-  }
-  [[nodiscard]] Tangent tangential_trial(const ContactGeometry& g, ContactHistory& h) const {
-    return tangential_trial(g, h, dashpots());
   }
 
   /// Coulomb limit: if the trial force exceeds `limit`, the contact slides and
