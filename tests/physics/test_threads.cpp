@@ -53,10 +53,12 @@ ContactSpec migrating_bridges() {
 // the entries between blocks take the deferred path.
 // advance > 0: the steps are taken by Simulation::advance in runs of that
 // many (the fused kicks), the hashes taken in its hook.
+// shuffle: DenseBoxSpec::shuffle_ids (entries point to lower and higher slots).
 FinalState run_with_threads(int threads, const ContactSpec& contact = linear_bridges(), int steps = 3000,
-                            int force_block = 128, int advance = 0) {
+                            int force_block = 128, int advance = 0, bool shuffle = false) {
   DenseBoxSpec b;
   b.force_block = force_block;
+  b.shuffle_ids = shuffle;
   b.count = 700;
   b.speed = 2.0;
   b.seed = 5;
@@ -117,6 +119,16 @@ TEST(Threads, TwoAndThreeThreadsGiveTheSerialBits) {
   ASSERT_GT(one.events.bridges_ruptured, 0u);  // bridges formed and broke
   expect_identical(one, run_with_threads(2));
   expect_identical(one, run_with_threads(3));
+}
+
+// With ids in random order, entries point from a block to the one before it
+// as well as after: the serial loop adds a block's incoming entries only once
+// the blocks on both sides are done, as the threads do after all blocks.
+TEST(Threads, EntriesPointingBothWaysGiveTheSerialBits) {
+  const FinalState one = run_with_threads(1, linear_bridges(), 3000, 128, 0, true);
+  ASSERT_GE(one.builds, 3u);
+  ASSERT_GT(one.cross, 50u);
+  expect_identical(one, run_with_threads(2, linear_bridges(), 3000, 128, 0, true));
 }
 
 // Fixed-volume capillary bridges between unequal spheres: the law keeps a

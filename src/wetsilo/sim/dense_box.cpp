@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
+#include <vector>
 
 #include "wetsilo/core/constants.hpp"
 #include "wetsilo/core/rng.hpp"
@@ -24,7 +26,13 @@ Simulation make_dense_box(const DenseBoxSpec& spec) {
   p.force_block = spec.force_block;
   Simulation sim(p, make_model_set(spec.contact));
   Rng rng(spec.seed);
-  for (std::size_t k = 0; k < spec.count; ++k) {
+  std::vector<std::size_t> site(spec.count);
+  for (std::size_t k = 0; k < spec.count; ++k) site[k] = k;
+  if (spec.shuffle_ids)
+    for (std::size_t k = spec.count; k > 1; --k)
+      std::swap(site[k - 1], site[static_cast<std::size_t>(rng.uniform(0.0, static_cast<double>(k))) % k]);
+  for (std::size_t q = 0; q < spec.count; ++q) {
+    const std::size_t k = site[q];
     const double x = (static_cast<double>(k % side) + 0.5) * pitch;
     const double ri = rng.uniform(rmin, r * (1.0 + spec.spread));
     // A single row sits on the floor with a small overlap.

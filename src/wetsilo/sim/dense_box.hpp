@@ -21,6 +21,10 @@ struct DenseBoxSpec {
   std::uint64_t seed = 1;
   int threads = 1;
   int force_block = 4096;  ///< SimulationParams::force_block
+  /// Fill the lattice sites in a random order, so that particle ids (and so
+  /// which particle of a pair owns its entry) have nothing to do with where
+  /// the particles are: list entries then point to lower and higher slots.
+  bool shuffle_ids = false;
   /// Floor made of this many segments (the wall kernel's load); >= 1.
   std::size_t floor_segments = 1;
   /// Disks per lattice row; 0: a square block. count = columns gives one

@@ -410,11 +410,11 @@ void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEve
     p_.force[i] = p_.mass[i] * g;
     p_.torque[i] = 0.0;
   }
+  std::uint32_t c = cross_row_first_[i0];  // the block's cross slots run on row after row
   for (std::size_t i = i0; i < i1; ++i) {
     Vec fi = p_.force[i];
     double ti = p_.torque[i];
     const double ri = p_.radius[i];
-    std::uint32_t c = cross_row_first_[i];
     for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k) {
       const PairResult r = pair_entry(p_, pairs_, i, k, pm, pdp, pair_reach, dt, ev, max_ov);
       const std::uint32_t j = pairs_.partner[k];
@@ -454,8 +454,18 @@ void Simulation::compute_forces_with(const ModelSet<M>& models) {
     // hoists their derived constants out of the loop.
     const M pm = models.particle;
     const M wm = models.wall;
-    for (std::size_t b = 0; b < blocks; ++b) force_block(pm, wm, b, ev, max_ov);
-    for (const std::uint32_t j : cross_receivers_) add_cross(j);
+    // Step 2 for a particle as soon as every entry it receives is there: when
+    // all cross entries join neighbouring blocks, those of block b - 1 are
+    // complete after block b, and its particles are still in the cache.
+    std::size_t r = 0;
+    const auto cross_below = [&](std::size_t end) {
+      for (; r < cross_receivers_.size() && cross_receivers_[r] < end; ++r) add_cross(cross_receivers_[r]);
+    };
+    for (std::size_t b = 0; b < blocks; ++b) {
+      force_block(pm, wm, b, ev, max_ov);
+      if (cross_adjacent_ && b > 0) cross_below(b * block);
+    }
+    cross_below(n);
   } else {
     const auto nb = static_cast<std::ptrdiff_t>(blocks);
     const auto sn = static_cast<std::ptrdiff_t>(cross_receivers_.size());
@@ -513,6 +523,12 @@ void Simulation::build_cross_index() {
       for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k)
         if (cross(i, pairs_.partner[k])) put(pairs_.partner[k], c++);
   });
+  cross_adjacent_ = true;
+  for (std::size_t i = 0; i < n && n > block; ++i)
+    for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k) {
+      const std::size_t bi = i / block, bj = pairs_.partner[k] / block;
+      if (bi > bj + 1 || bj > bi + 1) cross_adjacent_ = false;
+    }
   cross_receivers_.clear();
   for (std::size_t j = 0; j < n && n > block; ++j)
     if (cross_in_first_[j + 1] != cross_in_first_[j]) cross_receivers_.push_back(static_cast<std::uint32_t>(j));

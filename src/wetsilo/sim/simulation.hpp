@@ -181,6 +181,7 @@ class Simulation {
   // slots' force on the owner and torque factor; the particles that receive
   // any (step 2 of the force pass visits only these).
   std::vector<std::uint32_t> cross_row_first_, cross_in_first_, cross_in_, cross_receivers_;
+  bool cross_adjacent_ = true;  // every cross entry joins neighbouring blocks (b and b +- 1)
   std::vector<Vec> cross_f_;
   std::vector<double> cross_t_;
 };
