@@ -410,7 +410,7 @@ void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEve
     p_.force[i] = p_.mass[i] * g;
     p_.torque[i] = 0.0;
   }
-  std::uint32_t c = cross_row_first_[i0];  // the block's cross slots run on row after row
+  std::uint32_t c = cross_block_first_[b];  // the block's cross slots, row after row
   for (std::size_t i = i0; i < i1; ++i) {
     Vec fi = p_.force[i];
     double ti = p_.torque[i];
@@ -511,24 +511,23 @@ void Simulation::build_cross_index() {
   const std::size_t n = p_.size();
   const auto block = static_cast<std::size_t>(params_.force_block);
   const auto cross = [&](std::size_t i, std::uint32_t j) { return j / block != i / block; };
-  cross_row_first_.assign(n + 1, 0);
-  for (std::size_t i = 0; i < n && n > block; ++i) {
-    std::uint32_t count = 0;
-    for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k) count += cross(i, pairs_.partner[k]) ? 1 : 0;
-    cross_row_first_[i + 1] = cross_row_first_[i] + count;
-  }
+  // Per block its first slot, and whether every cross entry joins
+  // neighbouring blocks (b and b +- 1).
+  cross_block_first_.assign((n + block - 1) / block + 1, 0);
+  cross_adjacent_ = true;
+  for (std::size_t i = 0; i < n && n > block; ++i)
+    for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k) {
+      const std::size_t bi = i / block, bj = pairs_.partner[k] / block;
+      cross_block_first_[bi + 1] += bi != bj ? 1 : 0;
+      if (bi > bj + 1 || bj > bi + 1) cross_adjacent_ = false;
+    }
+  for (std::size_t b = 1; b < cross_block_first_.size(); ++b) cross_block_first_[b] += cross_block_first_[b - 1];
   fill_rows(n, cross_in_first_, cross_in_, [&](auto&& put) {
     std::uint32_t c = 0;
     for (std::size_t i = 0; i < n && n > block; ++i)
       for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k)
         if (cross(i, pairs_.partner[k])) put(pairs_.partner[k], c++);
   });
-  cross_adjacent_ = true;
-  for (std::size_t i = 0; i < n && n > block; ++i)
-    for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k) {
-      const std::size_t bi = i / block, bj = pairs_.partner[k] / block;
-      if (bi > bj + 1 || bj > bi + 1) cross_adjacent_ = false;
-    }
   cross_receivers_.clear();
   for (std::size_t j = 0; j < n && n > block; ++j)
     if (cross_in_first_[j + 1] != cross_in_first_[j]) cross_receivers_.push_back(static_cast<std::uint32_t>(j));
@@ -690,7 +689,7 @@ double Simulation::kinetic_energy() const {
 std::size_t Simulation::memory_bytes() const {
   const auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
   return p_.memory_bytes() + pairs_.memory_bytes() + wall_list_.memory_bytes() + search_.memory_bytes() +
-         bytes(built_at_) + bytes(keep_) + bytes(walls_prepared_) + bytes(cross_row_first_) +
+         bytes(built_at_) + bytes(keep_) + bytes(walls_prepared_) + bytes(cross_block_first_) +
          bytes(cross_in_first_) + bytes(cross_in_) + bytes(cross_receivers_) + bytes(cross_f_) + bytes(cross_t_);
 }
 

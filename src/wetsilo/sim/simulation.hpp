@@ -177,10 +177,10 @@ class Simulation {
   double max_overlap_ = 0.0;
   ContactEvents events_;
   // Pair entries whose partner lies in another force block (compute_forces_with):
-  // per owner row its first slot, per partner the slots it receives, and the
-  // slots' force on the owner and torque factor; the particles that receive
-  // any (step 2 of the force pass visits only these).
-  std::vector<std::uint32_t> cross_row_first_, cross_in_first_, cross_in_, cross_receivers_;
+  // per block its first slot (slots run row after row), per partner the slots
+  // it receives, and the slots' force on the owner and torque factor; the
+  // particles that receive any (step 2 of the force pass visits only these).
+  std::vector<std::uint32_t> cross_block_first_, cross_in_first_, cross_in_, cross_receivers_;
   bool cross_adjacent_ = true;  // every cross entry joins neighbouring blocks (b and b +- 1)
   std::vector<Vec> cross_f_;
   std::vector<double> cross_t_;
