@@ -7,12 +7,18 @@
 //   build/release/bench/wetsilo_bench --benchmark_filter=Silo
 #include <benchmark/benchmark.h>
 
+#include <chrono>
+#include <cmath>
 #include <optional>
+#include <stdexcept>
+#include <vector>
 
+#include "wetsilo/core/rng.hpp"
 #include "wetsilo/io/config_reader.hpp"
 #include "wetsilo/io/run_pictures.hpp"
 #include "wetsilo/io/silo_config.hpp"
 #include "wetsilo/silo/experiment.hpp"
+#include "wetsilo/silo/geometry.hpp"
 
 #ifndef WETSILO_SOURCE_DIR
 #define WETSILO_SOURCE_DIR "."
@@ -21,6 +27,25 @@
 namespace {
 
 double removal_y = 0.0;
+double big_removal_y = 0.0;
+
+// The run's state `after` seconds after the gate opened.
+wetsilo::Simulation state_after_gate(const wetsilo::SiloSpec& spec, double after) {
+  std::optional<wetsilo::Simulation> state;
+  wetsilo::SiloCallbacks cb;
+  double gate = -1.0;
+  cb.on_gate_open = [&](const wetsilo::Simulation& sim, const std::vector<wetsilo::Vec>&) { gate = sim.time(); };
+  cb.on_row = [&](const wetsilo::Simulation& sim, const wetsilo::TimeseriesRow&) {
+    if (gate >= 0.0 && !state && sim.time() >= gate + after) state.emplace(sim);
+  };
+  cb.stop = [&](double) { return state.has_value(); };
+  try {
+    (void)wetsilo::run_silo(spec, cb);
+  } catch (const wetsilo::RunStopped&) {
+  }
+  if (!state) throw std::runtime_error("bench: the silo run ended before the state was taken");
+  return *std::move(state);
+}
 
 const wetsilo::Simulation& discharging_silo() {
   static std::optional<wetsilo::Simulation> state;
@@ -30,17 +55,7 @@ const wetsilo::Simulation& discharging_silo() {
   (void)wetsilo::io::read_picture_options(r);
   r.finish();
   removal_y = -spec.discharge.removal_depth;
-  wetsilo::SiloCallbacks cb;
-  double gate = -1.0;
-  cb.on_gate_open = [&](const wetsilo::Simulation& sim, const std::vector<wetsilo::Vec>&) { gate = sim.time(); };
-  cb.on_row = [&](const wetsilo::Simulation& sim, const wetsilo::TimeseriesRow&) {
-    if (gate >= 0.0 && !state && sim.time() >= gate + 0.3) state.emplace(sim);
-  };
-  cb.stop = [&](double) { return state.has_value(); };
-  try {
-    (void)wetsilo::run_silo(spec, cb);
-  } catch (const wetsilo::RunStopped&) {
-  }
+  state.emplace(state_after_gate(spec, 0.3));
   return *state;
 }
 
@@ -76,5 +91,135 @@ void BM_SiloStep(benchmark::State& state) {
   state.counters["list_builds"] = static_cast<double>(sim.list_builds());
 }
 BENCHMARK(BM_SiloStep)->Unit(benchmark::kMicrosecond);
+
+// A silo of 10^5 disks (the thread target): the paper's contacts and
+// density, radii uniform in [0.9, 1.1] mm, a silo 0.5 m wide and 1.1 m high
+// with a 60 degree hopper and a 30 mm outlet (xi = 15). The disks start on a
+// triangular lattice of pitch 2.2 mm filling the interior from the gate up,
+// settle for 0.02 s, and the state is taken 0.1 s after the gate opened, when
+// the flow through the outlet has started and disks are being removed.
+constexpr std::size_t kBigSiloDisks = 100000;
+
+std::vector<wetsilo::InitialDisk> lattice_in(const wetsilo::SiloGeometry& geo, double pitch, double rmax,
+                                             std::size_t count, double rmin, wetsilo::Rng& rng) {
+  std::vector<wetsilo::InitialDisk> disks;
+  const double dy = pitch * std::sqrt(3.0) / 2.0;
+  for (std::size_t row = 0; disks.size() < count; ++row) {
+    const double y = rmax * 1.01 + static_cast<double>(row) * dy;
+    if (y > geo.height - rmax) throw std::runtime_error("big silo: the lattice does not fit");
+    const double x0 = -0.5 * geo.width + rmax + (row % 2 == 1 ? 0.5 * pitch : 0.0);
+    for (double x = x0; x < 0.5 * geo.width - rmax && disks.size() < count; x += pitch)
+      if (geo.clearance({x, y}) > rmax * 1.01) disks.push_back({{x, y}, rng.uniform(rmin, rmax), {}, 0.0});
+  }
+  return disks;
+}
+
+const wetsilo::Simulation& big_silo() {
+  static std::optional<wetsilo::Simulation> state;
+  if (state) return *state;
+  toml::table cfg = wetsilo::parse_config_file(WETSILO_SOURCE_DIR "/examples/paper/dry.toml");
+  for (const char* o : {"silo.width=0.5", "silo.height=1.1", "silo.outlet_width=0.03", "sample.radius_min=0.0009",
+                        "sample.radius_max=0.0011", "settle.min_time=0.02", "settle.max_time=0.02",
+                        "parallel.threads=2"})
+    wetsilo::apply_override(cfg, o);
+  wetsilo::ConfigReader r(std::move(cfg));
+  wetsilo::SiloSpec spec = wetsilo::read_silo_spec(r);
+  (void)wetsilo::io::read_picture_options(r);
+  r.finish();
+  wetsilo::Rng rng(spec.seed);
+  spec.sample.source = "file";
+  spec.sample.file_settled = false;
+  spec.sample.initial = lattice_in(wetsilo::SiloGeometry(spec.geometry), 2.2e-3, spec.sample.radius_max,
+                                   kBigSiloDisks, spec.sample.radius_min, rng);
+  spec.sample.count = spec.sample.initial.size();
+  big_removal_y = -spec.discharge.removal_depth;
+  state.emplace(state_after_gate(spec, 0.1));
+  return *state;
+}
+
+void BM_BigSiloForces(benchmark::State& state) {
+  wetsilo::Simulation sim = big_silo();
+  sim.set_threads(static_cast<int>(state.range(0)));
+  for (auto _ : state) {
+    sim.evaluate_forces();
+    benchmark::DoNotOptimize(sim.particles().force.data());
+  }
+  counters(state, sim);
+}
+BENCHMARK(BM_BigSiloForces)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Whole steps of the 10^5-disk silo, in runs of 20 with the removal, for 1
+// and 2 threads: 25 runs (500 steps) from the same state, so both thread
+// counts compute the same (bit-identical) trajectory.
+void BM_BigSiloStep(benchmark::State& state) {
+  wetsilo::Simulation sim = big_silo();
+  sim.set_threads(static_cast<int>(state.range(0)));
+  double particle_steps = 0.0;
+  const std::uint64_t builds0 = sim.list_builds();
+  double pair_entries = 0.0, wall_entries = 0.0;
+  for (auto _ : state) {
+    sim.advance(20, [&] { particle_steps += static_cast<double>(sim.particles().size()); });
+    pair_entries += static_cast<double>(sim.pair_contacts().size());
+    wall_entries += static_cast<double>(sim.wall_contacts().size());
+    const wetsilo::Particles& p = sim.particles();
+    sim.remove_if([&](std::size_t i) { return p.position[i].y < big_removal_y; });
+  }
+  counters(state, sim);
+  const double runs = static_cast<double>(state.iterations()) * static_cast<double>(sim.particles().size());
+  state.counters["pair_entries_per_particle"] = pair_entries / runs;
+  state.counters["wall_entries_per_particle"] = wall_entries / runs;
+  state.counters["particle_steps_per_s"] = benchmark::Counter(particle_steps, benchmark::Counter::kIsRate);
+  state.counters["list_builds"] = static_cast<double>(sim.list_builds() - builds0);
+}
+BENCHMARK(BM_BigSiloStep)->ArgName("threads")->Arg(1)->Arg(2)->Iterations(25)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Two threads against one on the 10^5-disk silo, interleaved: two copies of
+// the state, one run with 1 thread and one with 2, taking turns (the order
+// swapped every turn) so that both see the same load on a shared machine;
+// they compute the same thing bit for bit. speedup = time(1) / time(2).
+template <class Turn>
+void interleave_threads(benchmark::State& state, Turn&& turn) {
+  using clock = std::chrono::steady_clock;
+  wetsilo::Simulation sims[2] = {big_silo(), big_silo()};
+  sims[0].set_threads(1);
+  sims[1].set_threads(2);
+  double seconds[2] = {0.0, 0.0};
+  double particle_steps = 0.0;
+  int k = 0;
+  for (auto _ : state) {
+    for (const int s : {k % 2, 1 - k % 2}) {
+      const auto start = clock::now();
+      const double steps = turn(sims[s]);
+      seconds[s] += std::chrono::duration<double>(clock::now() - start).count();
+      if (s == 0) particle_steps += steps;
+    }
+    ++k;
+  }
+  if (sims[0].particles().position != sims[1].particles().position) state.SkipWithError("1 and 2 threads differ");
+  state.counters["speedup"] = seconds[0] / seconds[1];
+  state.counters["steps_per_s_1_thread"] = particle_steps / seconds[0];
+  state.counters["steps_per_s_2_threads"] = particle_steps / seconds[1];
+}
+
+// Whole steps: 20 and the removal per turn, 50 turns.
+void BM_BigSiloThreads(benchmark::State& state) {
+  interleave_threads(state, [](wetsilo::Simulation& sim) {
+    const double n = static_cast<double>(sim.particles().size());
+    sim.advance(20, {});
+    const wetsilo::Particles& p = sim.particles();
+    sim.remove_if([&](std::size_t i) { return p.position[i].y < big_removal_y; });
+    return 20.0 * n;
+  });
+}
+BENCHMARK(BM_BigSiloThreads)->Iterations(50)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The force pass alone: 10 evaluations per turn, 30 turns.
+void BM_BigSiloForcesThreads(benchmark::State& state) {
+  interleave_threads(state, [](wetsilo::Simulation& sim) {
+    for (int e = 0; e < 10; ++e) sim.evaluate_forces();
+    return 10.0 * static_cast<double>(sim.particles().size());
+  });
+}
+BENCHMARK(BM_BigSiloForcesThreads)->Iterations(30)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

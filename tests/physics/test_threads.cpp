@@ -54,20 +54,32 @@ ContactSpec migrating_bridges() {
 // advance > 0: the steps are taken by Simulation::advance in runs of that
 // many (the fused kicks), the hashes taken in its hook.
 // shuffle: DenseBoxSpec::shuffle_ids (entries point to lower and higher slots).
-FinalState run_with_threads(int threads, const ContactSpec& contact = linear_bridges(), int steps = 3000,
-                            int force_block = 128, int advance = 0, bool shuffle = false) {
+Simulation moving_box(std::size_t count, std::uint64_t seed, int threads, const ContactSpec& contact, int force_block,
+                      bool shuffle) {
   DenseBoxSpec b;
   b.force_block = force_block;
   b.shuffle_ids = shuffle;
-  b.count = 700;
+  b.count = count;
   b.speed = 2.0;
-  b.seed = 5;
+  b.seed = seed;
   b.threads = threads;
   b.floor_segments = 7;
   b.contact = contact;
   Simulation sim = make_dense_box(b);
   sim.initialize();
   sim.start_wetting();
+  return sim;
+}
+
+FinalState final_state(const Simulation& sim, std::uint64_t force_hash) {
+  const Particles& p = sim.particles();
+  return {p.id,         p.position, p.velocity, p.force, p.angular_velocity, sim.events(), sim.list_builds(),
+          force_hash, sim.cross_block_entries()};
+}
+
+FinalState run_with_threads(int threads, const ContactSpec& contact = linear_bridges(), int steps = 3000,
+                            int force_block = 128, int advance = 0, bool shuffle = false) {
+  Simulation sim = moving_box(700, 5, threads, contact, force_block, shuffle);
   const Particles& p = sim.particles();
   std::uint64_t h = 14695981039346656037ull;
   const auto hash_step = [&] {
@@ -92,8 +104,7 @@ FinalState run_with_threads(int threads, const ContactSpec& contact = linear_bri
     }
   }
   EXPECT_EQ(hooks, steps);
-  return {p.id,         p.position,         p.velocity, p.force, p.angular_velocity, sim.events(),
-          sim.list_builds(), h, sim.cross_block_entries()};
+  return final_state(sim, h);
 }
 
 template <class T>
@@ -150,6 +161,37 @@ TEST(Threads, LiquidMigrationGivesTheSerialBits) {
   ASSERT_GT(one.events.bridges_ruptured, 0u);
   expect_identical(one, run_with_threads(2, migrating_bridges(), 2000));
   expect_identical(one, run_with_threads(3, migrating_bridges(), 2000));
+}
+
+// Above NeighborSearch::kParallelBuildMin particles the threads build the
+// lists and archive the histories in bands; the lists come out in the
+// serial order. Particles leave on the way (the lists are compacted), ids
+// in random order so that rows are sorted by id, not slot.
+FinalState big_box_with_removals(int threads) {
+  Simulation sim = moving_box(6000, 9, threads, linear_bridges(), 1024, true);
+  const Particles& p = sim.particles();
+  std::uint64_t h = 14695981039346656037ull;
+  double top = 0.0;
+  for (const Vec& x : p.position) top = std::max(top, x.y);
+  for (int run = 0; run < 60; ++run) {
+    sim.advance(50, [&] {
+      hash_bytes(h, p.force.data(), p.force.size() * sizeof(Vec));
+      hash_bytes(h, p.torque.data(), p.torque.size() * sizeof(double));
+    });
+    const double cut = top * (1.0 - 0.002 * run);  // the top rows leave, a few at a time
+    sim.remove_if([&](std::size_t i) { return p.position[i].y > cut; });
+  }
+  return final_state(sim, h);
+}
+
+TEST(Threads, ParallelListBuildsGiveTheSerialBits) {
+  const FinalState one = big_box_with_removals(1);
+  ASSERT_GE(one.builds, 3u);
+  ASSERT_GE(one.id.size(), NeighborSearch::kParallelBuildMin);
+  ASSERT_LT(one.id.size(), 5900u);  // some left
+  ASSERT_GT(one.cross, 100u);
+  expect_identical(one, big_box_with_removals(2));
+  expect_identical(one, big_box_with_removals(3));
 }
 
 // One block holding everything is the plain serial loop; other block sizes

@@ -56,17 +56,19 @@ void bin_particles(const Particles& p, const Grid& g, std::vector<std::uint32_t>
   });
 }
 
-/// Compressed rows from (owner << 32 | partner) candidates: a counting sort
-/// by owner (linear time), stable, so a row keeps the candidates' order.
-void to_rows(const std::vector<std::uint64_t>& cand, std::size_t n_owner, ContactList& list) {
+/// Compressed rows from (owner << 32 | partner) candidates, band after band:
+/// a counting sort by owner (linear time), stable, so a row keeps the
+/// candidates' order.
+void to_rows(const std::vector<std::vector<std::uint64_t>>& bands, std::size_t n_owner, ContactList& list) {
   fill_rows(n_owner, list.first, list.partner, [&](auto&& put) {
-    for (const std::uint64_t c : cand) put(c >> 32, static_cast<std::uint32_t>(c & 0xffffffffu));
+    for (const auto& cand : bands)
+      for (const std::uint64_t c : cand) put(c >> 32, static_cast<std::uint32_t>(c & 0xffffffffu));
   });
 }
 
 }  // namespace
 
-void HistoryArchive::store(const ContactList& list, const Particles& p, bool pairs) {
+void HistoryArchive::store(const ContactList& list, const Particles& p, bool pairs, int threads) {
   ParticleId max_id = 0;
   for (ParticleId id : p.id) max_id = std::max(max_id, id);
   first_by_id.assign(static_cast<std::size_t>(max_id) + 2, 0);
@@ -80,7 +82,10 @@ void HistoryArchive::store(const ContactList& list, const Particles& p, bool pai
   for (std::size_t k = 1; k < first_by_id.size(); ++k) first_by_id[k] += first_by_id[k - 1];
   key.resize(list.size());
   history.resize(list.size());
-  for (std::size_t i = 0; i < n; ++i) {
+  const auto rows = static_cast<std::ptrdiff_t>(n);
+#pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
+  for (std::ptrdiff_t r = 0; r < rows; ++r) {  // rows are independent
+    const auto i = static_cast<std::size_t>(r);
     std::uint32_t out = first_by_id[p.id[i]];
     for (std::uint32_t k = list.first[i]; k < list.first[i + 1]; ++k, ++out) {
       key[out] = pairs ? p.id[list.partner[k]] : list.partner[k];
@@ -97,8 +102,9 @@ const ContactHistory* HistoryArchive::find(ParticleId owner, std::uint32_t k) co
 }
 
 void NeighborSearch::archive(const Particles& p, const ContactList& pairs, const ContactList& wall_list) {
-  archive_pairs_.store(pairs, p, true);
-  archive_walls_.store(wall_list, p, false);
+  const int nt = p.size() >= kParallelBuildMin ? threads_ : 1;
+  archive_pairs_.store(pairs, p, true, nt);
+  archive_walls_.store(wall_list, p, false, nt);
 }
 
 std::vector<std::size_t> NeighborSearch::spatial_order(const Particles& p, double cell) const {
@@ -120,47 +126,63 @@ void NeighborSearch::build(const Particles& p, const std::vector<Segment>& walls
   const double pair_cut_extra = np.pair_reach + np.skin;
   const double cell = std::max(2.0 * rmax + pair_cut_extra, 1e-12);
 
-  candidates_.clear();
+  // Threads take bands of consecutive cell rows (pairs) or particle slots
+  // (walls), each into its own candidate vector; read in band order, they are
+  // the serial candidates, so the lists do not depend on the thread count.
+  const int nt = n >= kParallelBuildMin ? threads_ : 1;
+  bands_.resize(static_cast<std::size_t>(nt));
+  const auto band = [nt](long count, int t) { return count * t / nt; };
   Grid g;
   if (n > 0) {
     g = make_grid(p, cell);
     bin_particles(p, g, cell_start_, cell_items_);
     static constexpr long kStencil[5][2] = {{0, 0}, {1, 0}, {-1, 1}, {0, 1}, {1, 1}};
-    for (long cy = 0; cy < g.ny; ++cy)
-      for (long cx = 0; cx < g.nx; ++cx) {
-        const auto c = static_cast<std::size_t>(cy * g.nx + cx);
-        for (const auto& s : kStencil) {
-          const long ox = cx + s[0], oy = cy + s[1];
-          if (ox < 0 || ox >= g.nx || oy >= g.ny) continue;
-          const auto o = static_cast<std::size_t>(oy * g.nx + ox);
-          const bool same = (o == c);
-          for (std::uint32_t a = cell_start_[c]; a < cell_start_[c + 1]; ++a) {
-            const std::uint32_t i = cell_items_[a];
-            const std::uint32_t b0 = same ? a + 1 : cell_start_[o];
-            for (std::uint32_t b = b0; b < cell_start_[o + 1]; ++b) {
-              const std::uint32_t j = cell_items_[b];
-              const double cut = p.radius[i] + p.radius[j] + pair_cut_extra;
-              if (norm2(p.position[j] - p.position[i]) >= cut * cut) continue;
-              const bool i_owns = p.id[i] < p.id[j];
-              const std::uint64_t owner = i_owns ? i : j, other = i_owns ? j : i;
-              candidates_.push_back(owner << 32 | other);
+#pragma omp parallel for num_threads(nt) schedule(static, 1) if (nt > 1)
+    for (int t = 0; t < nt; ++t) {
+      std::vector<std::uint64_t>& out = bands_[static_cast<std::size_t>(t)];
+      out.clear();
+      for (long cy = band(g.ny, t); cy < band(g.ny, t + 1); ++cy)
+        for (long cx = 0; cx < g.nx; ++cx) {
+          const auto c = static_cast<std::size_t>(cy * g.nx + cx);
+          for (const auto& s : kStencil) {
+            const long ox = cx + s[0], oy = cy + s[1];
+            if (ox < 0 || ox >= g.nx || oy >= g.ny) continue;
+            const auto o = static_cast<std::size_t>(oy * g.nx + ox);
+            const bool same = (o == c);
+            for (std::uint32_t a = cell_start_[c]; a < cell_start_[c + 1]; ++a) {
+              const std::uint32_t i = cell_items_[a];
+              const std::uint32_t b0 = same ? a + 1 : cell_start_[o];
+              for (std::uint32_t b = b0; b < cell_start_[o + 1]; ++b) {
+                const std::uint32_t j = cell_items_[b];
+                const double cut = p.radius[i] + p.radius[j] + pair_cut_extra;
+                if (norm2(p.position[j] - p.position[i]) >= cut * cut) continue;
+                const bool i_owns = p.id[i] < p.id[j];
+                const std::uint64_t owner = i_owns ? i : j, other = i_owns ? j : i;
+                out.push_back(owner << 32 | other);
+              }
             }
           }
         }
-      }
+    }
+  } else {
+    for (auto& b : bands_) b.clear();
   }
-  to_rows(candidates_, n, pairs);
-  // Within a row, order partners by id (independent of slot order).
-  for (std::size_t i = 0; i < n; ++i)
-    std::sort(pairs.partner.begin() + pairs.first[i], pairs.partner.begin() + pairs.first[i + 1],
-              [&](std::uint32_t a, std::uint32_t b) { return p.id[a] < p.id[b]; });
+  to_rows(bands_, n, pairs);
+  // Within a row, order partners by id (independent of slot order); then the
+  // histories of the last archive. Rows are independent.
   pairs.history.assign(pairs.size(), ContactHistory{});
   pairs.normal_force.clear();
-  for (std::size_t i = 0; i < n; ++i)
+  const auto rows = static_cast<std::ptrdiff_t>(n);
+#pragma omp parallel for num_threads(nt) schedule(static) if (nt > 1)
+  for (std::ptrdiff_t r = 0; r < rows; ++r) {
+    const auto i = static_cast<std::size_t>(r);
+    std::sort(pairs.partner.begin() + pairs.first[i], pairs.partner.begin() + pairs.first[i + 1],
+              [&](std::uint32_t a, std::uint32_t b) { return p.id[a] < p.id[b]; });
     for (std::uint32_t k = pairs.first[i]; k < pairs.first[i + 1]; ++k)
       if (const ContactHistory* h = archive_pairs_.find(p.id[i], p.id[pairs.partner[k]])) pairs.history[k] = *h;
+  }
 
-  candidates_.clear();
+  for (auto& b : bands_) b.clear();
   const double wall_extra = np.wall_reach + np.skin;
   std::vector<PreparedSegment> prepared;
   std::vector<std::uint32_t> active;
@@ -189,17 +211,23 @@ void NeighborSearch::build(const Particles& p, const std::vector<Segment>& walls
       for (std::size_t a = 0; a < prepared.size(); ++a)
         each_cell(a, [&](std::size_t c) { put(c, static_cast<std::uint32_t>(a)); });
     });
-    for (std::size_t i = 0; i < n; ++i) {
-      const double cut = p.radius[i] + wall_extra;
-      const auto c = static_cast<std::size_t>(g.cy(p.position[i].y) * g.nx + g.cx(p.position[i].x));
-      for (std::uint32_t e = wall_cell_start_[c]; e < wall_cell_start_[c + 1]; ++e) {
-        const std::uint32_t a = wall_cell_items_[e];
-        if (closest_on_segment2(prepared[a], p.position[i]).distance2 < cut * cut)
-          candidates_.push_back(std::uint64_t{i} << 32 | active[a]);
+#pragma omp parallel for num_threads(nt) schedule(static, 1) if (nt > 1)
+    for (int t = 0; t < nt; ++t) {
+      std::vector<std::uint64_t>& out = bands_[static_cast<std::size_t>(t)];
+      const auto i0 = static_cast<std::size_t>(band(static_cast<long>(n), t));
+      const auto i1 = static_cast<std::size_t>(band(static_cast<long>(n), t + 1));
+      for (std::size_t i = i0; i < i1; ++i) {
+        const double cut = p.radius[i] + wall_extra;
+        const auto c = static_cast<std::size_t>(g.cy(p.position[i].y) * g.nx + g.cx(p.position[i].x));
+        for (std::uint32_t e = wall_cell_start_[c]; e < wall_cell_start_[c + 1]; ++e) {
+          const std::uint32_t a = wall_cell_items_[e];
+          if (closest_on_segment2(prepared[a], p.position[i]).distance2 < cut * cut)
+            out.push_back(std::uint64_t{i} << 32 | active[a]);
+        }
       }
     }
   }
-  to_rows(candidates_, n, wall_list);
+  to_rows(bands_, n, wall_list);
   wall_list.history.assign(wall_list.size(), ContactHistory{});
   wall_list.normal_force.assign(wall_list.size(), 0.0);
   wall_list.point.assign(wall_list.size(), Vec{});
@@ -222,8 +250,9 @@ std::size_t ContactList::memory_bytes() const {
 }
 
 std::size_t NeighborSearch::memory_bytes() const {
-  std::size_t b = bytes_of(cell_start_) + bytes_of(cell_items_) + bytes_of(candidates_) +
-                  bytes_of(wall_cell_start_) + bytes_of(wall_cell_items_);
+  std::size_t b = bytes_of(cell_start_) + bytes_of(cell_items_) + bytes_of(wall_cell_start_) +
+                  bytes_of(wall_cell_items_);
+  for (const auto& band : bands_) b += bytes_of(band);
   for (const HistoryArchive* a : {&archive_pairs_, &archive_walls_})
     b += bytes_of(a->first_by_id) + bytes_of(a->key) + bytes_of(a->history);
   return b;

@@ -37,7 +37,7 @@ struct HistoryArchive {
   std::vector<std::uint32_t> first_by_id;  ///< size max_id + 2
   std::vector<std::uint32_t> key;          ///< partner id (pairs) or wall index (walls)
   std::vector<ContactHistory> history;
-  void store(const ContactList& list, const Particles& p, bool pairs);
+  void store(const ContactList& list, const Particles& p, bool pairs, int threads = 1);
   /// The stored history of (owner id, partner key), or nullptr.
   [[nodiscard]] const ContactHistory* find(ParticleId owner, std::uint32_t k) const;
 };
@@ -61,6 +61,10 @@ class NeighborSearch {
   [[nodiscard]] std::vector<std::size_t> spatial_order(const Particles& p, double cell) const;
   /// Bytes held by the cell grid, the candidates and the archives (capacity).
   [[nodiscard]] std::size_t memory_bytes() const;
+  /// Threads for build() and archive() (>= 1); the lists are the same for any.
+  void set_threads(int threads) { threads_ = threads < 1 ? 1 : threads; }
+  /// Below this many particles build() and archive() run serially.
+  static constexpr std::size_t kParallelBuildMin = 4096;
   /// The archived histories (checkpoints; defined in sim/checkpoint.cpp).
   [[nodiscard]] HistoryArchive& archive_pairs() { return archive_pairs_; }
   [[nodiscard]] HistoryArchive& archive_walls() { return archive_walls_; }
@@ -70,7 +74,8 @@ class NeighborSearch {
  private:
   std::vector<std::uint32_t> cell_start_, cell_items_;
   std::vector<std::uint32_t> wall_cell_start_, wall_cell_items_;  // walls by cell (compressed rows)
-  std::vector<std::uint64_t> candidates_;
+  std::vector<std::vector<std::uint64_t>> bands_;  // candidates, one vector per thread's band
+  int threads_ = 1;
   HistoryArchive archive_pairs_, archive_walls_;
 };
 

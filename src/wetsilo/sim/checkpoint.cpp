@@ -17,7 +17,7 @@ namespace {
 constexpr std::uint32_t kSimMagic = 0x4D495357;  // "WSIM"
 // 2: liquid films and budget; 3: 2D shear spring as its tangential component;
 // 4: no pair normal forces (computed on demand)
-constexpr std::uint32_t kSimVersion = 4;
+constexpr std::uint32_t kSimVersion = 5;  // 5: removals keep the lists (no archived flag)
 
 // The arrays of a list and of an archive, in file order: one place, so that
 // save and load cannot disagree.
@@ -77,7 +77,6 @@ void Simulation::save_state(BinaryWriter& w) const {
   save_archive(w, search_.archive_walls());
   w.put_vector(built_at_);
   w.put<std::uint8_t>(dirty_ ? 1 : 0);
-  w.put<std::uint8_t>(archived_ ? 1 : 0);
   w.put<std::uint8_t>(wet_ ? 1 : 0);
   w.put(next_id_);
   w.put(time_);
@@ -87,7 +86,6 @@ void Simulation::save_state(BinaryWriter& w) const {
   w.put(events_);
   w.put(liquid_added_);
   w.put(liquid_removed_);
-  w.put(archived_bridge_liquid_);
 }
 
 void Simulation::load_state(BinaryReader& r) {
@@ -120,7 +118,6 @@ void Simulation::load_state(BinaryReader& r) {
   load_archive(r, search_.archive_walls());
   r.get_vector(built_at_);
   dirty_ = r.get<std::uint8_t>() != 0;
-  archived_ = r.get<std::uint8_t>() != 0;
   wet_ = r.get<std::uint8_t>() != 0;
   r.get(next_id_);
   r.get(time_);
@@ -130,10 +127,9 @@ void Simulation::load_state(BinaryReader& r) {
   r.get(events_);
   r.get(liquid_added_);
   r.get(liquid_removed_);
-  r.get(archived_bridge_liquid_);
   if (built_at_.size() != n) throw std::runtime_error("checkpoint: inconsistent neighbour-list state");
   const auto check_list = [&](const ContactList& l, std::size_t partners, bool walls) {
-    if (l.first.empty() && l.partner.empty()) return;  // cleared by a removal, rebuilt next step
+    if (l.first.empty() && l.partner.empty()) return;  // never built, built at the next step
     if (l.first.size() != n + 1 || l.history.size() != l.partner.size() ||
         l.normal_force.size() != (walls ? l.partner.size() : 0) || l.first.back() != l.partner.size())
       throw std::runtime_error("checkpoint: inconsistent contact list");

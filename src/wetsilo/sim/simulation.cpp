@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <string>
 #include <type_traits>
 
 #include "wetsilo/core/constants.hpp"
@@ -66,7 +67,6 @@ std::size_t Simulation::add_wall(Segment s) {
 }
 
 void Simulation::set_wall_active(std::size_t wall, bool active) {
-  if (migrating_ && !active && archived_) rebuild();  // after a removal: the wall's bridges back in the lists
   if (migrating_ && !active && walls_.at(wall).active && wall_list_.first.size() == p_.size() + 1)
     for (std::size_t i = 0; i < p_.size(); ++i)
       for (std::uint32_t k = wall_list_.first[i]; k < wall_list_.first[i + 1]; ++k) {
@@ -108,8 +108,8 @@ void Simulation::start_wetting() {
 }
 
 void Simulation::rebuild() {
-  if (!archived_) search_.archive(p_, pairs_, wall_list_);
-  archived_ = false;
+  search_.set_threads(params_.threads);
+  search_.archive(p_, pairs_, wall_list_);
   double rmax = 0.0;
   for (double r : p_.radius) rmax = std::max(rmax, r);
   double pair_reach = 0.0, wall_reach = 0.0;
@@ -130,6 +130,11 @@ void Simulation::rebuild() {
   ++builds_;
   dirty_ = false;
   build_cross_index();
+}
+
+void Simulation::set_threads(int threads) {
+  if (threads < 1) throw std::invalid_argument("Simulation: threads must be at least 1, got " + std::to_string(threads));
+  params_.threads = threads;
 }
 
 void Simulation::initialize() {
@@ -621,7 +626,7 @@ void Simulation::move_liquid(const ModelSet<M>& models) {
   }
 }
 
-// Called by remove_if with keep_ set, before the lists are archived: every
+// Called by remove_if with keep_ set, before the lists are compacted: every
 // living bridge of a particle that leaves ruptures (half back to a partner
 // that stays, by the pair rule), then the leaving films count as removed.
 void Simulation::release_liquid_of_removed() {
@@ -652,23 +657,84 @@ void Simulation::release_liquid_of_removed() {
       }
   for (std::size_t i = 0; i < n; ++i)
     if (!keep_[i]) liquid_removed_ += p_.liquid[i];
-  // The lists are cleared until the next build: remember what their bridges hold.
-  archived_bridge_liquid_ = 0.0;
-  for (std::size_t i = 0; i + 1 < pairs_.first.size(); ++i)
-    for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k)
-      if (keep_[i] && keep_[pairs_.partner[k]] && pairs_.history[k].has(ContactHistory::kBridge))
-        archived_bridge_liquid_ += pairs_.history[k].liquid_volume;
-  for (std::size_t i = 0; i + 1 < wall_list_.first.size(); ++i)
-    for (std::uint32_t k = wall_list_.first[i]; k < wall_list_.first[i + 1]; ++k)
-      if (keep_[i] && wall_list_.history[k].has(ContactHistory::kBridge))
-        archived_bridge_liquid_ += wall_list_.history[k].liquid_volume;
+}
+
+namespace {
+
+// Drops the rows of the particles that leave and, in the pair list, the
+// entries that point to one; renumbers the partners to the new slots. The
+// entries that stay keep their order and histories. In place: the write
+// position never passes the read position.
+void compact_list(ContactList& l, const std::vector<char>& keep, const std::vector<std::uint32_t>& slot,
+                  bool pairs) {
+  const std::size_t n = keep.size();
+  const std::size_t entries = l.partner.size();
+  const bool walls = l.normal_force.size() == entries && l.point.size() == entries && l.force.size() == entries;
+  std::uint32_t out = 0, begin = l.first[0];
+  std::size_t row = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t end = l.first[i + 1];
+    if (keep[i]) {
+      l.first[row++] = out;
+      for (std::uint32_t k = begin; k < end; ++k) {
+        if (pairs && !keep[l.partner[k]]) continue;
+        l.partner[out] = pairs ? slot[l.partner[k]] : l.partner[k];
+        l.history[out] = l.history[k];
+        if (walls) {
+          l.normal_force[out] = l.normal_force[k];
+          l.point[out] = l.point[k];
+          l.force[out] = l.force[k];
+        }
+        ++out;
+      }
+    }
+    begin = end;
+  }
+  l.first[row] = out;
+  l.first.resize(row + 1);
+  l.partner.resize(out);
+  l.history.resize(out);
+  if (walls) {
+    l.normal_force.resize(out);
+    l.point.resize(out);
+    l.force.resize(out);
+  }
+}
+
+}  // namespace
+
+// Called by remove_if with keep_ set. Lists that match the particles are
+// compacted and stay valid: every pair within reach + skin of the last
+// build's positions is still in them, and built_at_ keeps those positions.
+// (Lists that do not match, never built or older than added particles, are
+// rebuilt at the next step as before.)
+void Simulation::compact_removed() {
+  const std::size_t n = p_.size();
+  const bool lists_match = pairs_.first.size() == n + 1 && wall_list_.first.size() == n + 1;
+  if (lists_match) {
+    std::vector<std::uint32_t> slot(n, 0);
+    std::uint32_t next = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      if (keep_[i]) slot[i] = next++;
+    compact_list(pairs_, keep_, slot, true);
+    compact_list(wall_list_, keep_, slot, false);
+  } else {
+    pairs_ = {};
+    wall_list_ = {};
+    dirty_ = true;
+  }
+  std::size_t out = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (keep_[i]) built_at_[out++] = built_at_[i];
+  built_at_.resize(out);
+  p_.compact(keep_);
+  if (lists_match) build_cross_index();
 }
 
 LiquidTotals Simulation::liquid_totals() const {
   LiquidTotals t;
   if (!migrating_) return t;
   for (double v : p_.liquid) t.films += v;
-  if (archived_) t.bridges = archived_bridge_liquid_;
   for (const auto& h : pairs_.history)
     if (h.has(ContactHistory::kBridge)) t.bridges += h.liquid_volume;
   for (const auto& h : wall_list_.history)

@@ -73,6 +73,9 @@ class Simulation {
   /// goes back to the particles).
   void set_wall_active(std::size_t wall, bool active);
 
+  /// Threads for the loops from now on (>= 1; the results do not depend on it).
+  void set_threads(int threads);
+
   /// Builds the lists and computes the forces of the current state.
   void initialize();
   /// One time step.
@@ -89,7 +92,9 @@ class Simulation {
   void evaluate_forces();
 
   /// Removes the particles for which pred(slot) is true; returns their ids
-  /// and masses through `removed`. The lists are rebuilt before the next force.
+  /// and masses through `removed`. The lists keep their entries between the
+  /// particles that stay, with their histories, and stay valid (what the
+  /// skin covers does not change): no rebuild is needed for it.
   template <class Pred>
   void remove_if(Pred pred, std::vector<std::pair<ParticleId, double>>* removed = nullptr);
 
@@ -150,6 +155,7 @@ class Simulation {
   template <class M>
   void move_liquid(const ModelSet<M>& m);
   void release_liquid_of_removed();
+  void compact_removed();
   void build_cross_index();
   void check_health() const;
 
@@ -163,12 +169,10 @@ class Simulation {
   std::vector<Vec> built_at_;
   std::vector<char> keep_;
   bool dirty_ = true;
-  bool archived_ = false;  // histories already archived (by a removal) for the next build
   bool wet_ = false;
   bool migrating_ = false;
   double liquid_per_particle_ = 0.0;
   double liquid_added_ = 0.0, liquid_removed_ = 0.0;
-  double archived_bridge_liquid_ = 0.0;  // in the bridges while the lists wait for their rebuild
   std::vector<double> liquid_start_, liquid_scale_;  // scratch of move_liquid
   ParticleId next_id_ = 0;
   double time_ = 0.0;
@@ -188,9 +192,6 @@ class Simulation {
 
 template <class Pred>
 void Simulation::remove_if(Pred pred, std::vector<std::pair<ParticleId, double>>* removed) {
-  // A second removal before the next build: liquid migration needs the lists
-  // (the bridges of the leaving particles) back first.
-  if (migrating_ && archived_) rebuild();
   bool any = false;
   keep_.assign(p_.size(), 1);
   for (std::size_t i = 0; i < p_.size(); ++i)
@@ -201,16 +202,7 @@ void Simulation::remove_if(Pred pred, std::vector<std::pair<ParticleId, double>>
     }
   if (!any) return;
   if (migrating_) release_liquid_of_removed();
-  search_.archive(p_, pairs_, wall_list_);
-  p_.compact(keep_);
-  std::size_t out = 0;
-  for (std::size_t i = 0; i < keep_.size(); ++i)
-    if (keep_[i]) built_at_[out++] = built_at_[i];
-  built_at_.resize(out);
-  pairs_ = {};
-  wall_list_ = {};
-  dirty_ = true;
-  archived_ = true;
+  compact_removed();
 }
 
 }  // namespace wetsilo
