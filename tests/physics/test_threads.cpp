@@ -142,6 +142,16 @@ TEST(Threads, EntriesPointingBothWaysGiveTheSerialBits) {
   expect_identical(one, run_with_threads(2, linear_bridges(), 3000, 128, 0, true));
 }
 
+// Blocks of 16 disks, shorter than a row of the packing, and ids in random
+// order: entries join blocks two and more apart in both directions, and the
+// serial loop must then add the cross entries after all blocks, as the
+// threads do (adding them after the next block would be early for some).
+TEST(Threads, EntriesBeyondTheNextBlockGiveTheSerialBits) {
+  const FinalState one = run_with_threads(1, linear_bridges(), 1500, 16, 0, true);
+  ASSERT_GT(one.cross, 300u);
+  expect_identical(one, run_with_threads(2, linear_bridges(), 1500, 16, 0, true));
+}
+
 // Fixed-volume capillary bridges between unequal spheres: the law keeps a
 // cache of the last radii seen, so each thread needs its own copy of it.
 TEST(Threads, CapillaryLawCacheIsNotShared) {

@@ -515,26 +515,41 @@ void Simulation::add_cross(std::size_t j) {
 void Simulation::build_cross_index() {
   const std::size_t n = p_.size();
   const auto block = static_cast<std::size_t>(params_.force_block);
-  const auto cross = [&](std::size_t i, std::uint32_t j) { return j / block != i / block; };
+  const std::size_t blocks = n > block ? (n + block - 1) / block : 0;
+  // fn(b, i0, i1) for each block [i0, i1) of slots; a block's rows are one
+  // run of entries, and an entry is a cross entry when its partner lies
+  // outside [i0, i1) (range tests: no division per entry).
+  const auto each_block = [&](auto&& fn) {
+    for (std::size_t b = 0; b < blocks; ++b) fn(b, b * block, std::min(n, (b + 1) * block));
+  };
   // Per block its first slot, and whether every cross entry joins
   // neighbouring blocks (b and b +- 1).
-  cross_block_first_.assign((n + block - 1) / block + 1, 0);
+  cross_block_first_.assign(std::max<std::size_t>(blocks, 1) + 1, 0);
   cross_adjacent_ = true;
-  for (std::size_t i = 0; i < n && n > block; ++i)
-    for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k) {
-      const std::size_t bi = i / block, bj = pairs_.partner[k] / block;
-      cross_block_first_[bi + 1] += bi != bj ? 1 : 0;
-      if (bi > bj + 1 || bj > bi + 1) cross_adjacent_ = false;
+  each_block([&](std::size_t b, std::size_t i0, std::size_t i1) {
+    const std::size_t lo = i0 > block ? i0 - block : 0, hi = std::min(n, i1 + block);
+    std::uint32_t count = 0;
+    bool adjacent = true;
+    for (std::uint32_t k = pairs_.first[i0]; k < pairs_.first[i1]; ++k) {
+      const std::uint32_t j = pairs_.partner[k];
+      count += j < i0 || j >= i1 ? 1 : 0;
+      adjacent = adjacent && j >= lo && j < hi;
     }
+    cross_block_first_[b + 1] = count;
+    cross_adjacent_ = cross_adjacent_ && adjacent;
+  });
   for (std::size_t b = 1; b < cross_block_first_.size(); ++b) cross_block_first_[b] += cross_block_first_[b - 1];
   fill_rows(n, cross_in_first_, cross_in_, [&](auto&& put) {
     std::uint32_t c = 0;
-    for (std::size_t i = 0; i < n && n > block; ++i)
-      for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k)
-        if (cross(i, pairs_.partner[k])) put(pairs_.partner[k], c++);
+    each_block([&](std::size_t, std::size_t i0, std::size_t i1) {
+      for (std::uint32_t k = pairs_.first[i0]; k < pairs_.first[i1]; ++k) {
+        const std::uint32_t j = pairs_.partner[k];
+        if (j < i0 || j >= i1) put(j, c++);
+      }
+    });
   });
   cross_receivers_.clear();
-  for (std::size_t j = 0; j < n && n > block; ++j)
+  for (std::size_t j = 0; j < n && blocks > 0; ++j)
     if (cross_in_first_[j + 1] != cross_in_first_[j]) cross_receivers_.push_back(static_cast<std::uint32_t>(j));
   cross_f_.resize(cross_in_.size());
   cross_t_.resize(cross_in_.size());
