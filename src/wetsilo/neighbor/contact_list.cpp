@@ -102,7 +102,7 @@ const ContactHistory* HistoryArchive::find(ParticleId owner, std::uint32_t k) co
 }
 
 void NeighborSearch::archive(const Particles& p, const ContactList& pairs, const ContactList& wall_list) {
-  const int nt = p.size() >= kParallelBuildMin ? threads_ : 1;
+  const int nt = threads_for(p.size());
   archive_pairs_.store(pairs, p, true, nt);
   archive_walls_.store(wall_list, p, false, nt);
 }
@@ -129,8 +129,9 @@ void NeighborSearch::build(const Particles& p, const std::vector<Segment>& walls
   // Threads take bands of consecutive cell rows (pairs) or particle slots
   // (walls), each into its own candidate vector; read in band order, they are
   // the serial candidates, so the lists do not depend on the thread count.
-  const int nt = n >= kParallelBuildMin ? threads_ : 1;
+  const int nt = threads_for(n);
   bands_.resize(static_cast<std::size_t>(nt));
+  for (auto& b : bands_) b.clear();
   const auto band = [nt](long count, int t) { return count * t / nt; };
   Grid g;
   if (n > 0) {
@@ -140,7 +141,6 @@ void NeighborSearch::build(const Particles& p, const std::vector<Segment>& walls
 #pragma omp parallel for num_threads(nt) schedule(static, 1) if (nt > 1)
     for (int t = 0; t < nt; ++t) {
       std::vector<std::uint64_t>& out = bands_[static_cast<std::size_t>(t)];
-      out.clear();
       for (long cy = band(g.ny, t); cy < band(g.ny, t + 1); ++cy)
         for (long cx = 0; cx < g.nx; ++cx) {
           const auto c = static_cast<std::size_t>(cy * g.nx + cx);
@@ -164,8 +164,6 @@ void NeighborSearch::build(const Particles& p, const std::vector<Segment>& walls
           }
         }
     }
-  } else {
-    for (auto& b : bands_) b.clear();
   }
   to_rows(bands_, n, pairs);
   // Within a row, order partners by id (independent of slot order); then the

@@ -76,6 +76,7 @@ class NeighborSearch {
   std::vector<std::uint32_t> wall_cell_start_, wall_cell_items_;  // walls by cell (compressed rows)
   std::vector<std::vector<std::uint64_t>> bands_;  // candidates, one vector per thread's band
   int threads_ = 1;
+  [[nodiscard]] int threads_for(std::size_t n) const { return n >= kParallelBuildMin ? threads_ : 1; }
   HistoryArchive archive_pairs_, archive_walls_;
 };
 

@@ -130,8 +130,9 @@ void Simulation::load_state(BinaryReader& r) {
   if (built_at_.size() != n) throw std::runtime_error("checkpoint: inconsistent neighbour-list state");
   const auto check_list = [&](const ContactList& l, std::size_t partners, bool walls) {
     if (l.first.empty() && l.partner.empty()) return;  // never built, built at the next step
-    if (l.first.size() != n + 1 || l.history.size() != l.partner.size() ||
-        l.normal_force.size() != (walls ? l.partner.size() : 0) || l.first.back() != l.partner.size())
+    const std::size_t per_entry = walls ? l.partner.size() : 0;  // a wall entry's last force and point
+    if (l.first.size() != n + 1 || l.history.size() != l.partner.size() || l.normal_force.size() != per_entry ||
+        l.point.size() != per_entry || l.force.size() != per_entry || l.first.back() != l.partner.size())
       throw std::runtime_error("checkpoint: inconsistent contact list");
     for (std::uint32_t k : l.partner)
       if (k >= partners) throw std::runtime_error("checkpoint: contact partner out of range");

@@ -683,8 +683,7 @@ namespace {
 void compact_list(ContactList& l, const std::vector<char>& keep, const std::vector<std::uint32_t>& slot,
                   bool pairs) {
   const std::size_t n = keep.size();
-  const std::size_t entries = l.partner.size();
-  const bool walls = l.normal_force.size() == entries && l.point.size() == entries && l.force.size() == entries;
+  const bool walls = !pairs;  // a wall list also keeps each entry's last force and point
   std::uint32_t out = 0, begin = l.first[0];
   std::size_t row = 0;
   for (std::size_t i = 0; i < n; ++i) {
