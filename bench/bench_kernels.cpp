@@ -6,10 +6,27 @@
 //                 Simulation::advance takes them, 1 and 2 threads
 //   NeighborBuild the Verlet-list build with history transfer
 //   WallContacts  one row of disks resting on a floor of N/10 segments
+//   ContactLoopWays  the force evaluation taken row by row (screen 0) or
+//                 screened (screen 1) at any size (SimulationParams::
+//                 force_way; automatic picks one by the list's size and the
+//                 entries in reach)
+//   Scaling       a 10^4 and a 10^6 box in turns, so that both see the same
+//                 load on a shared machine: the cost of a particle-step at
+//                 10^6 over that at 10^4 (kernel 0: contact loop, 1: step)
+//   WaysInterleaved  the same box twice, one copy taken row by row and one
+//                 screened, in turns: speedup = time(rows) / time(screen)
+//   ContactLoopCopies  copies of the 10^4 box evaluated in turn, all the same
+//                 state (seeds 0) or each its own (seeds 1): the same memory,
+//                 the same work; the copies that are alike let the branch
+//                 predictor learn which entries are in reach
 // Counters: particle_steps_per_s (disks x evaluations / s) and
 // bytes_per_particle (Simulation::memory_bytes() / N: every array it holds).
 //   build/release/bench/wetsilo_bench --benchmark_filter='ContactLoop|Step|Neighbor|Wall'
 #include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <utility>
+#include <vector>
 
 #include "wetsilo/sim/dense_box.hpp"
 
@@ -32,15 +49,20 @@ DenseBoxSpec box(benchmark::State& state) {
   return b;
 }
 
-void BM_ContactLoop(benchmark::State& state) {
-  Simulation sim = wetsilo::make_dense_box(box(state));
+void contact_loop(benchmark::State& state, const DenseBoxSpec& b) {
+  Simulation sim = wetsilo::make_dense_box(b);
   sim.initialize();
   for (auto _ : state) {
     sim.evaluate_forces();
     benchmark::DoNotOptimize(sim.particles().force.data());
   }
   set_counters(state, sim);
+  state.counters["pair_entries"] = static_cast<double>(sim.pair_contacts().size());
+  state.counters["in_reach"] =
+      static_cast<double>(sim.pairs_in_reach()) / static_cast<double>(sim.pair_contacts().size());
 }
+
+void BM_ContactLoop(benchmark::State& state) { contact_loop(state, box(state)); }
 BENCHMARK(BM_ContactLoop)->RangeMultiplier(10)->Range(1000, 1000000)->Unit(benchmark::kMillisecond);
 
 void BM_Step(benchmark::State& state) {
@@ -94,5 +116,126 @@ void BM_WallContacts(benchmark::State& state) {
       static_cast<double>(sim.wall_contacts().size()) / static_cast<double>(sim.particles().size());
 }
 BENCHMARK(BM_WallContacts)->RangeMultiplier(10)->Range(1000, 1000000)->Unit(benchmark::kMillisecond);
+
+void BM_ContactLoopWays(benchmark::State& state) {
+  DenseBoxSpec b = box(state);
+  b.force_way = state.range(1) != 0 ? wetsilo::ForceWay::screen : wetsilo::ForceWay::rows;
+  contact_loop(state, b);
+}
+BENCHMARK(BM_ContactLoopWays)
+    ->ArgsProduct({{1000, 10000, 30000, 100000, 1000000}, {0, 1}})
+    ->ArgNames({"n", "screen"})
+    ->Unit(benchmark::kMillisecond);
+
+// Two simulations in turns, the order swapped every turn; turn(sim, which)
+// advances one and returns its particle-steps. Seconds and particle-steps of
+// each.
+template <class Turn>
+std::pair<double, double> interleave(benchmark::State& state, Simulation (&sims)[2], Turn&& turn, double (&work)[2]) {
+  using clock = std::chrono::steady_clock;
+  double seconds[2] = {0.0, 0.0};
+  work[0] = work[1] = 0.0;
+  int k = 0;
+  for (auto _ : state) {
+    for (const int s : {k % 2, 1 - k % 2}) {
+      const auto start = clock::now();
+      work[s] += turn(sims[s], s);
+      seconds[s] += std::chrono::duration<double>(clock::now() - start).count();
+    }
+    ++k;
+  }
+  return {seconds[0], seconds[1]};
+}
+
+// One unit of a kernel on sim: a force evaluation (kernel 0) or a run of 10
+// steps (kernel 1); returns its particle-steps.
+double kernel_unit(Simulation& sim, int kernel) {
+  const auto n = static_cast<double>(sim.particles().size());
+  if (kernel == 0) {
+    sim.evaluate_forces();
+    benchmark::DoNotOptimize(sim.particles().force.data());
+    return n;
+  }
+  sim.advance(10, {});
+  return 10.0 * n;
+}
+
+void BM_Scaling(benchmark::State& state) {
+  const int kernel = static_cast<int>(state.range(0));
+  DenseBoxSpec small, large;
+  small.count = 10000;
+  large.count = 1000000;
+  small.speed = large.speed = 0.05;
+  Simulation sims[2] = {wetsilo::make_dense_box(small), wetsilo::make_dense_box(large)};
+  for (Simulation& sim : sims) sim.initialize();
+  double work[2];
+  // 100 units of the small box per unit of the large one: equal work.
+  const auto [t_small, t_large] = interleave(
+      state, sims,
+      [&](Simulation& sim, int s) {
+        double w = 0.0;
+        for (int r = 0; r < (s == 0 ? 100 : 1); ++r) w += kernel_unit(sim, kernel);
+        return w;
+      },
+      work);
+  state.counters["rate_1e4"] = work[0] / t_small;
+  state.counters["rate_1e6"] = work[1] / t_large;
+  state.counters["cost_ratio"] = (t_large / work[1]) / (t_small / work[0]);
+}
+BENCHMARK(BM_Scaling)->ArgName("kernel")->Arg(0)->Arg(1)->Iterations(30)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_WaysInterleaved(benchmark::State& state) {
+  DenseBoxSpec b = box(state);
+  const int kernel = static_cast<int>(state.range(1));
+  b.force_way = wetsilo::ForceWay::rows;
+  Simulation rows = wetsilo::make_dense_box(b);
+  b.force_way = wetsilo::ForceWay::screen;
+  Simulation sims[2] = {std::move(rows), wetsilo::make_dense_box(b)};
+  for (Simulation& sim : sims) sim.initialize();
+  const int reps = static_cast<int>(std::max<std::int64_t>(1, 1000000 / state.range(0)));
+  double work[2];
+  const auto [t_rows, t_screen] = interleave(
+      state, sims,
+      [&](Simulation& sim, int) {
+        double w = 0.0;
+        for (int r = 0; r < reps; ++r) w += kernel_unit(sim, kernel);
+        return w;
+      },
+      work);
+  state.counters["rate_rows"] = work[0] / t_rows;
+  state.counters["rate_screen"] = work[1] / t_screen;
+  state.counters["speedup"] = (t_rows / work[0]) / (t_screen / work[1]);
+}
+BENCHMARK(BM_WaysInterleaved)
+    ->ArgsProduct({{1000, 10000, 30000, 100000, 1000000}, {0, 1}})
+    ->ArgNames({"n", "kernel"})
+    ->Iterations(20)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+void BM_ContactLoopCopies(benchmark::State& state) {
+  const auto copies = static_cast<std::size_t>(state.range(0));
+  std::vector<Simulation> sims;
+  for (std::size_t c = 0; c < copies; ++c) {
+    DenseBoxSpec b;
+    b.count = 10000;
+    b.speed = 0.05;
+    b.seed = state.range(1) != 0 ? 1 + c : 1;
+    b.force_way = state.range(2) != 0 ? wetsilo::ForceWay::screen : wetsilo::ForceWay::rows;
+    sims.push_back(wetsilo::make_dense_box(b));
+    sims.back().initialize();
+  }
+  for (auto _ : state)
+    for (Simulation& sim : sims) {
+      sim.evaluate_forces();
+      benchmark::DoNotOptimize(sim.particles().force.data());
+    }
+  state.counters["particle_steps_per_s"] = benchmark::Counter(
+      1e4 * static_cast<double>(copies) * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_ContactLoopCopies)
+    ->ArgsProduct({{10}, {0, 1}, {0, 1}})
+    ->ArgNames({"copies", "seeds", "screen"})
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace

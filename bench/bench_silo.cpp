@@ -173,16 +173,14 @@ void BM_BigSiloStep(benchmark::State& state) {
 }
 BENCHMARK(BM_BigSiloStep)->ArgName("threads")->Arg(1)->Arg(2)->Iterations(25)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// Two threads against one on the 10^5-disk silo, interleaved: two copies of
-// the state, one run with 1 thread and one with 2, taking turns (the order
-// swapped every turn) so that both see the same load on a shared machine;
-// they compute the same thing bit for bit. speedup = time(1) / time(2).
+// Two copies of a state stepped in turns (the order swapped every turn), so
+// that both see the same load on a shared machine. Counters: speedup =
+// time(first) / time(second), and the rates named by `names`; with `differ`
+// set, an error when the copies end in other positions.
 template <class Turn>
-void interleave_threads(benchmark::State& state, Turn&& turn) {
+void interleave_copies(benchmark::State& state, wetsilo::Simulation (&sims)[2], Turn&& turn,
+                       const char* const (&names)[2], const char* differ) {
   using clock = std::chrono::steady_clock;
-  wetsilo::Simulation sims[2] = {big_silo(), big_silo()};
-  sims[0].set_threads(1);
-  sims[1].set_threads(2);
   double seconds[2] = {0.0, 0.0};
   double particle_steps = 0.0;
   int k = 0;
@@ -195,11 +193,41 @@ void interleave_threads(benchmark::State& state, Turn&& turn) {
     }
     ++k;
   }
-  if (sims[0].particles().position != sims[1].particles().position) state.SkipWithError("1 and 2 threads differ");
+  if (differ != nullptr && sims[0].particles().position != sims[1].particles().position) state.SkipWithError(differ);
   state.counters["speedup"] = seconds[0] / seconds[1];
-  state.counters["steps_per_s_1_thread"] = particle_steps / seconds[0];
-  state.counters["steps_per_s_2_threads"] = particle_steps / seconds[1];
+  state.counters[names[0]] = particle_steps / seconds[0];
+  state.counters[names[1]] = particle_steps / seconds[1];
 }
+
+// Two threads against one on the 10^5-disk silo, interleaved: the copies
+// compute the same thing bit for bit. speedup = time(1) / time(2).
+template <class Turn>
+void interleave_threads(benchmark::State& state, Turn&& turn) {
+  wetsilo::Simulation sims[2] = {big_silo(), big_silo()};
+  sims[0].set_threads(1);
+  sims[1].set_threads(2);
+  interleave_copies(state, sims, turn, {"steps_per_s_1_thread", "steps_per_s_2_threads"}, "1 and 2 threads differ");
+}
+
+// The force pass taken row by row against screened (SimulationParams::
+// force_way), one thread, interleaved: speedup = time(rows) /
+// time(screen). (The two part by round-off, so the copies are not compared.)
+void BM_BigSiloWays(benchmark::State& state) {
+  wetsilo::Simulation sims[2] = {big_silo(), big_silo()};
+  sims[0].set_force_way(wetsilo::ForceWay::rows);
+  sims[1].set_force_way(wetsilo::ForceWay::screen);
+  for (wetsilo::Simulation& sim : sims) sim.set_threads(1);
+  interleave_copies(
+      state, sims,
+      [](wetsilo::Simulation& sim) {
+        for (int e = 0; e < 10; ++e) sim.evaluate_forces();
+        return 10.0 * static_cast<double>(sim.particles().size());
+      },
+      {"steps_per_s_rows", "steps_per_s_screen"}, nullptr);
+  state.counters["in_reach"] = static_cast<double>(sims[0].pairs_in_reach()) /
+                               static_cast<double>(sims[0].pair_contacts().size());
+}
+BENCHMARK(BM_BigSiloWays)->Iterations(30)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // Whole steps: 20 and the removal per turn, 50 turns.
 void BM_BigSiloThreads(benchmark::State& state) {

@@ -4,9 +4,11 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <vector>
 
+#include "wetsilo/core/binary_io.hpp"
 #include "wetsilo/sim/dense_box.hpp"
 
 namespace wetsilo {
@@ -20,6 +22,7 @@ struct FinalState {
   std::uint64_t builds = 0;
   std::uint64_t force_hash = 0;  ///< of the force and torque bits after every step
   std::size_t cross = 0;         ///< cross-block entries at the end
+  std::size_t entries_min = 0, entries_max = 0;  ///< pair entries over the run (big_box_with_removals)
 };
 
 // FNV-1a over raw bytes: any difference in any bit of any step shows.
@@ -33,6 +36,15 @@ ContactSpec linear_bridges() {
   c.model = "bridge_linear";
   c.max_bridge_force = 5e-4;
   c.rupture_distance = 2e-5;
+  return c;
+}
+
+// Contact bonds at every contact when wetting starts: a bonded pair pulled
+// apart is held (in tension) until the bond breaks, out of any reach.
+ContactSpec bonds() {
+  ContactSpec c;
+  c.model = "bond";
+  c.max_bridge_force = 2e-3;
   return c;
 }
 
@@ -55,8 +67,13 @@ ContactSpec migrating_bridges() {
 // many (the fused kicks), the hashes taken in its hook.
 // shuffle: DenseBoxSpec::shuffle_ids (entries point to lower and higher slots).
 Simulation moving_box(std::size_t count, std::uint64_t seed, int threads, const ContactSpec& contact, int force_block,
-                      bool shuffle) {
+                      bool shuffle, ForceWay way = ForceWay::automatic,
+                      std::size_t screen_entries = SimulationParams{}.screen_entries,
+                      double screen_max_in_reach = SimulationParams{}.screen_max_in_reach) {
   DenseBoxSpec b;
+  b.force_way = way;
+  b.screen_entries = screen_entries;
+  b.screen_max_in_reach = screen_max_in_reach;
   b.force_block = force_block;
   b.shuffle_ids = shuffle;
   b.count = count;
@@ -78,8 +95,9 @@ FinalState final_state(const Simulation& sim, std::uint64_t force_hash) {
 }
 
 FinalState run_with_threads(int threads, const ContactSpec& contact = linear_bridges(), int steps = 3000,
-                            int force_block = 128, int advance = 0, bool shuffle = false) {
-  Simulation sim = moving_box(700, 5, threads, contact, force_block, shuffle);
+                            int force_block = 128, int advance = 0, bool shuffle = false,
+                            ForceWay way = ForceWay::automatic) {
+  Simulation sim = moving_box(700, 5, threads, contact, force_block, shuffle, way);
   const Particles& p = sim.particles();
   std::uint64_t h = 14695981039346656037ull;
   const auto hash_step = [&] {
@@ -121,6 +139,21 @@ void expect_identical(const FinalState& a, const FinalState& b) {
   EXPECT_TRUE(same_bits(a.omega, b.omega));
   EXPECT_EQ(a.events.bridges_formed, b.events.bridges_formed);
   EXPECT_EQ(a.events.bridges_ruptured, b.events.bridges_ruptured);
+}
+
+// Two runs of 1500 steps whose sums ran in another order (a different
+// force hash) but agree to round-off: positions within 1e-12 m (the disks
+// are 1 mm), velocities within 1e-9 m/s.
+void expect_round_off_apart(const FinalState& a, const FinalState& b) {
+  ASSERT_EQ(a.id, b.id);
+  EXPECT_NE(a.force_hash, b.force_hash);
+  double dx = 0.0, dv = 0.0;
+  for (std::size_t i = 0; i < a.position.size(); ++i) {
+    dx = std::max(dx, norm(a.position[i] - b.position[i]));
+    dv = std::max(dv, norm(a.velocity[i] - b.velocity[i]));
+  }
+  EXPECT_LT(dx, 1e-12);
+  EXPECT_LT(dv, 1e-9);
 }
 
 TEST(Threads, TwoAndThreeThreadsGiveTheSerialBits) {
@@ -177,13 +210,20 @@ TEST(Threads, LiquidMigrationGivesTheSerialBits) {
 // lists and archive the histories in bands; the lists come out in the
 // serial order. Particles leave on the way (the lists are compacted), ids
 // in random order so that rows are sorted by id, not slot.
-FinalState big_box_with_removals(int threads) {
-  Simulation sim = moving_box(6000, 9, threads, linear_bridges(), 1024, true);
+// way automatic with screen_entries > 0: screened while the lists hold at
+// least that many entries, whatever the fraction in reach.
+FinalState big_box_with_removals(int threads, ForceWay way = ForceWay::automatic, std::size_t screen_entries = 0) {
+  Simulation sim = screen_entries > 0
+                       ? moving_box(6000, 9, threads, linear_bridges(), 1024, true, way, screen_entries, 2.0)
+                       : moving_box(6000, 9, threads, linear_bridges(), 1024, true, way);
   const Particles& p = sim.particles();
   std::uint64_t h = 14695981039346656037ull;
   double top = 0.0;
   for (const Vec& x : p.position) top = std::max(top, x.y);
+  std::size_t lo = sim.pair_contacts().size(), hi = lo;
   for (int run = 0; run < 60; ++run) {
+    lo = std::min(lo, sim.pair_contacts().size());
+    hi = std::max(hi, sim.pair_contacts().size());
     sim.advance(50, [&] {
       hash_bytes(h, p.force.data(), p.force.size() * sizeof(Vec));
       hash_bytes(h, p.torque.data(), p.torque.size() * sizeof(double));
@@ -191,7 +231,10 @@ FinalState big_box_with_removals(int threads) {
     const double cut = top * (1.0 - 0.002 * run);  // the top rows leave, a few at a time
     sim.remove_if([&](std::size_t i) { return p.position[i].y > cut; });
   }
-  return final_state(sim, h);
+  FinalState f = final_state(sim, h);
+  f.entries_min = lo;
+  f.entries_max = hi;
+  return f;
 }
 
 TEST(Threads, ParallelListBuildsGiveTheSerialBits) {
@@ -204,6 +247,177 @@ TEST(Threads, ParallelListBuildsGiveTheSerialBits) {
   expect_identical(one, big_box_with_removals(3));
 }
 
+// The force pass screens the entries of large lists for reach before it
+// evaluates them (no branch on the geometry) and takes small lists row by row
+// (SimulationParams::force_way). Both ways compute the same terms; they
+// add a particle's wall forces at another point of its sum.
+constexpr ForceWay kScreenAlways = ForceWay::screen, kScreenNever = ForceWay::rows;
+
+// One evaluation of one state both ways: every spring and every force on a
+// particle that touches no wall has the same bits (a skipped or doubled
+// entry, a wrong owner or partner shows), and the others agree to round-off.
+// The dense box (few disks at its walls), and a row of disks on a floor of 7
+// segments (every disk at a wall), ids in random order.
+void expect_the_row_loops_forces(Simulation rows, std::size_t min_exact, std::size_t min_walled) {
+  rows.set_force_way(kScreenNever);
+  Simulation screened = rows;
+  screened.set_force_way(kScreenAlways);
+  rows.evaluate_forces();
+  screened.evaluate_forces();
+  const Particles &a = rows.particles(), &b = screened.particles();
+  std::vector<char> at_wall(a.size(), 0);
+  const ContactList& wl = rows.wall_contacts();
+  for (std::size_t i = 0; i < a.size(); ++i)
+    for (std::uint32_t k = wl.first[i]; k < wl.first[i + 1]; ++k)
+      if (wl.normal_force[k] != 0.0) at_wall[i] = 1;
+  std::size_t exact = 0, walled = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (at_wall[i] == 0) {
+      EXPECT_TRUE(std::memcmp(&a.force[i], &b.force[i], sizeof(Vec)) == 0) << "particle " << i;
+      EXPECT_TRUE(std::memcmp(&a.torque[i], &b.torque[i], sizeof(double)) == 0) << "particle " << i;
+      ++exact;
+    } else {
+      EXPECT_LT(norm(a.force[i] - b.force[i]), 1e-13 * norm(a.force[i])) << "particle " << i;
+      EXPECT_LT(std::abs(a.torque[i] - b.torque[i]), 1e-13 * (std::abs(a.torque[i]) + 1e-12)) << "particle " << i;
+      ++walled;
+    }
+  }
+  EXPECT_GE(exact, min_exact);
+  EXPECT_GE(walled, min_walled);
+  const ContactList &pa = rows.pair_contacts(), &pb = screened.pair_contacts();
+  ASSERT_EQ(pa.size(), pb.size());
+  EXPECT_TRUE(std::memcmp(pa.history.data(), pb.history.data(), pa.size() * sizeof(ContactHistory)) == 0);
+  const ContactList& wb = screened.wall_contacts();
+  ASSERT_EQ(wl.size(), wb.size());
+  EXPECT_TRUE(std::memcmp(wl.history.data(), wb.history.data(), wl.size() * sizeof(ContactHistory)) == 0);
+}
+
+Simulation floor_row(const ContactSpec& c, double speed, int threads, ForceWay way) {
+  DenseBoxSpec b;
+  b.count = b.columns = 600;
+  b.spread = 0.0;  // pitch 1.99 R: every neighbour pressed
+  b.floor_segments = 7;
+  b.shuffle_ids = true;
+  b.force_block = 128;
+  b.speed = speed;
+  b.contact = c;
+  b.threads = threads;
+  b.force_way = way;
+  Simulation row = make_dense_box(b);
+  row.initialize();
+  row.start_wetting();
+  return row;
+}
+
+TEST(Screen, OneEvaluationGivesTheRowLoopsForces) {
+  for (const ContactSpec& c : {ContactSpec{}, bonds(), linear_bridges(), migrating_bridges()}) {
+    Simulation box = moving_box(700, 5, 1, c, 128, true, kScreenNever);
+    box.advance(400, {});
+    expect_the_row_loops_forces(box, 600, 0);
+    Simulation row = floor_row(c, 0.02, 1, kScreenNever);
+    row.advance(5, {});
+    expect_the_row_loops_forces(row, 0, 500);
+  }
+}
+
+// A bridged pair pulled past the law's reach within one step (the list
+// still holds it): the screen must keep the entry for its flags, so that the
+// law ruptures the bridge, as the row loop does.
+TEST(Screen, KeepsABridgeThatJumpedPastItsReach) {
+  Simulation rows = moving_box(700, 5, 1, linear_bridges(), 128, true, kScreenNever);
+  rows.advance(400, {});
+  const ContactList& pl = rows.pair_contacts();
+  Particles& p = rows.particles();
+  std::size_t moved = 0;
+  for (std::size_t i = 0; i < p.size() && moved < 5; ++i)
+    for (std::uint32_t k = pl.first[i]; k < pl.first[i + 1]; ++k) {
+      if (!pl.history[k].has(ContactHistory::kBridge)) continue;
+      const std::uint32_t j = pl.partner[k];
+      const Vec dx = p.position[j] - p.position[i];
+      const double gap = norm(dx) - p.radius[i] - p.radius[j];
+      // To a gap of 3 rupture distances (a move well within the skin, 0.5 mm).
+      p.position[j] += ((3.0 * linear_bridges().rupture_distance - gap) / norm(dx)) * dx;
+      ++moved;
+      break;
+    }
+  ASSERT_EQ(moved, 5u);
+  Simulation screened = rows;
+  screened.set_force_way(kScreenAlways);
+  const std::uint64_t before = rows.events().bridges_ruptured;
+  rows.evaluate_forces();
+  screened.evaluate_forces();
+  EXPECT_GE(rows.events().bridges_ruptured, before + 5);
+  EXPECT_EQ(screened.events().bridges_ruptured, rows.events().bridges_ruptured);
+  EXPECT_TRUE(same_bits(rows.pair_contacts().history, screened.pair_contacts().history));
+}
+
+// The count of entries in reach that the automatic choice reads: the dry
+// entries whose disks overlap (a row of disks on a floor, flying apart), either way and on any number of threads; a
+// checkpoint carries it, so that a resumed run chooses as the original.
+TEST(Screen, CountsTheEntriesInReachAndCheckpointsTheCount) {
+  for (const ForceWay way : {kScreenNever, kScreenAlways})
+    for (const int threads : {1, 2}) {
+      Simulation sim = floor_row(ContactSpec{}, 2.0, threads, way);
+      sim.advance(1000, {});
+      const Particles& p = sim.particles();
+      const ContactList& pl = sim.pair_contacts();
+      std::size_t touching = 0;
+      for (std::size_t i = 0; i < p.size(); ++i)
+        for (std::uint32_t k = pl.first[i]; k < pl.first[i + 1]; ++k) {
+          const double sum = p.radius[i] + p.radius[pl.partner[k]];
+          touching += norm2(p.position[pl.partner[k]] - p.position[i]) < sum * sum ? 1 : 0;
+        }
+      EXPECT_GT(touching, 5u);
+      EXPECT_EQ(sim.pairs_in_reach(), touching);
+      BinaryWriter w;
+      sim.save_state(w);
+      Simulation resumed = floor_row(ContactSpec{}, 2.0, threads, way);
+      ASSERT_NE(resumed.pairs_in_reach(), touching);  // the row at the start: more pressed
+      BinaryReader r(w.bytes());
+      resumed.load_state(r);
+      EXPECT_EQ(resumed.pairs_in_reach(), touching);
+    }
+}
+
+// The screened way on 1 thread and on 2 or 3: the same bits, for the dry law (an
+// entry out of reach is dropped), wet laws whose bridges outlive the contact
+// (an entry apart but bridged is kept), bonds held in tension, liquid migration, and entries
+// between blocks with ids in random order.
+TEST(Screen, OtherThreadCountsGiveTheSerialBits) {
+  for (const ContactSpec& c : {ContactSpec{}, bonds(), linear_bridges(), migrating_bridges()})
+    for (const bool shuffle : {false, true}) {
+      const FinalState one = run_with_threads(1, c, 1200, 128, 0, shuffle, kScreenAlways);
+      ASSERT_GT(one.cross, 50u);
+      ASSERT_GE(one.builds, 2u);
+      expect_identical(one, run_with_threads(shuffle ? 3 : 2, c, 1200, 128, 7, shuffle, kScreenAlways));
+    }
+}
+
+// Over a run the two ways part only by round-off: the row of disks on a
+// floor, bouncing (every disk at a wall at times), 1500 steps.
+TEST(Screen, ChangesOnlyRoundOff) {
+  const auto run = [](int threads, ForceWay way) {
+    Simulation sim = floor_row(linear_bridges(), 0.3, threads, way);
+    std::uint64_t h = 14695981039346656037ull;
+    const Particles& p = sim.particles();
+    sim.advance(1500, [&] { hash_bytes(h, p.force.data(), p.force.size() * sizeof(Vec)); });
+    return final_state(sim, h);
+  };
+  // The wall forces do join the sums elsewhere; the disks move at 0.3 m/s.
+  expect_round_off_apart(run(1, kScreenNever), run(2, kScreenAlways));
+}
+
+// Lists that cross the threshold on the way as particles leave, with
+// parallel list builds: the way switches at the same step for any number of
+// threads, so the bits are the same.
+TEST(Screen, SwitchingWaysWhileParticlesLeaveKeepsTheSerialBits) {
+  const FinalState rows = big_box_with_removals(1, kScreenNever);
+  ASSERT_LT(rows.entries_min + 100, rows.entries_max);
+  const std::size_t mid = (rows.entries_min + rows.entries_max) / 2;
+  const FinalState one = big_box_with_removals(1, ForceWay::automatic, mid);
+  expect_identical(one, big_box_with_removals(2, ForceWay::automatic, mid));
+}
+
 // One block holding everything is the plain serial loop; other block sizes
 // change only the order of the sums, i.e. the last bits, not the physics.
 TEST(Threads, ForceBlockSizeChangesOnlyRoundOff) {
@@ -211,15 +425,7 @@ TEST(Threads, ForceBlockSizeChangesOnlyRoundOff) {
   const FinalState whole = run_with_threads(1, linear_bridges(), 1500, 100000);
   ASSERT_GT(blocks.cross, 50u);
   EXPECT_EQ(whole.cross, 0u);
-  ASSERT_EQ(blocks.id, whole.id);
-  EXPECT_NE(blocks.force_hash, whole.force_hash);  // the sums do run in another order
-  double dx = 0.0, dv = 0.0;
-  for (std::size_t i = 0; i < whole.position.size(); ++i) {
-    dx = std::max(dx, norm(blocks.position[i] - whole.position[i]));
-    dv = std::max(dv, norm(blocks.velocity[i] - whole.velocity[i]));
-  }
-  EXPECT_LT(dx, 1e-12);  // m, after 1500 steps; the disks are 1 mm
-  EXPECT_LT(dv, 1e-9);   // m/s; they move at about 2 m/s
+  expect_round_off_apart(blocks, whole);  // the disks move at about 2 m/s
 }
 
 }  // namespace

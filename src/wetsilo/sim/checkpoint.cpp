@@ -17,7 +17,7 @@ namespace {
 constexpr std::uint32_t kSimMagic = 0x4D495357;  // "WSIM"
 // 2: liquid films and budget; 3: 2D shear spring as its tangential component;
 // 4: no pair normal forces (computed on demand)
-constexpr std::uint32_t kSimVersion = 5;  // 5: removals keep the lists (no archived flag)
+constexpr std::uint32_t kSimVersion = 6;  // 5: removals keep the lists (no archived flag); 6: entries in reach
 
 // The arrays of a list and of an archive, in file order: one place, so that
 // save and load cannot disagree.
@@ -83,6 +83,7 @@ void Simulation::save_state(BinaryWriter& w) const {
   w.put(steps_);
   w.put(builds_);
   w.put(max_overlap_);
+  w.put<std::uint64_t>(pairs_in_reach_);
   w.put(events_);
   w.put(liquid_added_);
   w.put(liquid_removed_);
@@ -124,6 +125,7 @@ void Simulation::load_state(BinaryReader& r) {
   r.get(steps_);
   r.get(builds_);
   r.get(max_overlap_);
+  pairs_in_reach_ = r.get<std::uint64_t>();
   r.get(events_);
   r.get(liquid_added_);
   r.get(liquid_removed_);

@@ -24,6 +24,9 @@ Simulation make_dense_box(const DenseBoxSpec& spec) {
   p.skin = 0.5 * r;
   p.threads = spec.threads;
   p.force_block = spec.force_block;
+  p.force_way = spec.force_way;
+  p.screen_entries = spec.screen_entries;
+  p.screen_max_in_reach = spec.screen_max_in_reach;
   Simulation sim(p, make_model_set(spec.contact));
   Rng rng(spec.seed);
   std::vector<std::size_t> site(spec.count);

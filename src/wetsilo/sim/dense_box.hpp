@@ -21,6 +21,9 @@ struct DenseBoxSpec {
   std::uint64_t seed = 1;
   int threads = 1;
   int force_block = 4096;  ///< SimulationParams::force_block
+  ForceWay force_way = ForceWay::automatic;                           ///< SimulationParams::force_way
+  std::size_t screen_entries = SimulationParams{}.screen_entries;      ///< SimulationParams::screen_entries
+  double screen_max_in_reach = SimulationParams{}.screen_max_in_reach;  ///< SimulationParams::screen_max_in_reach
   /// Fill the lattice sites in a random order, so that particle ids (and so
   /// which particle of a pair owns its entry) have nothing to do with where
   /// the particles are: list entries then point to lower and higher slots.

@@ -289,6 +289,14 @@ namespace {
 /// The force of one pair entry (on the owner i; -f on the partner) and the
 /// torque factor t (torque on i is R_i t, on j R_j t). on = false: out of
 /// reach, nothing acts. The same code serves the serial and threaded loops.
+/// A pair entry in reach, found by the screen of force_block: its index, its
+/// owner's slot, and its cross slot (kSameBlock: the partner is in the block).
+struct ScreenedEntry {
+  std::uint32_t k, owner, slot;
+};
+constexpr std::uint32_t kSameBlock = ~std::uint32_t{0};
+constexpr std::size_t kChunkRows = 64;
+
 struct PairResult {
   Vec f;
   double t;
@@ -390,20 +398,36 @@ template <class M>
 }  // namespace
 
 // The force evaluation, in blocks of params_.force_block consecutive slots
-// (spatially sorted, so a block is a compact region). The reference order of
-// the sums, the same for any number of threads:
-//   1. per block, rows in ascending slot order: gravity, then each row's pair
-//      entries by ascending k (the owner's sum kept in registers through its
-//      row, the partner's added at once when it is in the same block), then
-//      the row's wall entries;
+// (spatially sorted, so a block is a compact region). The pair entries go
+// one of two ways (SimulationParams::screen_entries picks it):
+//   rows   (Screen = false): row by row, an entry out of reach skipped by a
+//          branch. Fastest while the lists are small enough for the branch
+//          predictor to learn which entries are in reach (up to a few 10^4
+//          entries in a packing that changes little from step to step).
+//   screen (Screen = true): in chunks of kChunkRows rows; a first loop over
+//          a chunk's entries decides, without a branch on the outcome, which
+//          are in reach (clearing the springs and the cross slots of the
+//          others) and writes those to a buffer; a second loop evaluates
+//          only them. No branch depends on the contacts' geometry, which
+//          matters once the predictor cannot learn them (10^5 disks: 1.5x
+//          faster than the rows way).
+// The order of the sums, the same for any number of threads:
+//   1. per block: gravity; then the pair entries by ascending k, each added
+//      to its owner and, when the partner is in the same block, at once to
+//      the partner; the wall entries of a row
+//        rows:   right after the row's pair entries,
+//        screen: after the pair entries of the row's chunk;
 //   2. per particle, the entries of other blocks' rows whose partner it is
 //      (stored by their owner's thread), by ascending k.
-// A block is processed by one thread and writes only its own particles and
-// its own cross-block slots, so the blocks can run in any order or in
-// parallel: the results are bit-identical for every thread count. With one
-// block (n <= force_block) step 2 is empty and this is the plain serial loop.
-template <class M>
-void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEvents& ev, double& max_ov) {
+// The two ways give the same sums in another order for a particle touching a
+// wall (the last bits), the same bits for any other. A block is processed by
+// one thread and writes only its own particles and its own cross-block
+// slots, so the blocks can run in any order or in parallel: the results are
+// bit-identical for every thread count. With one block (n <= force_block)
+// step 2 is empty and this is the plain serial loop.
+template <class M, bool Screen>
+void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEvents& ev, double& max_ov,
+                             std::size_t& in_reach) {
   const std::size_t block = static_cast<std::size_t>(params_.force_block);
   const std::size_t i0 = b * block, i1 = std::min(p_.size(), i0 + block);
   const Vec g = params_.gravity;
@@ -415,35 +439,102 @@ void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEve
     p_.force[i] = p_.mass[i] * g;
     p_.torque[i] = 0.0;
   }
-  std::uint32_t c = cross_block_first_[b];  // the block's cross slots, row after row
-  for (std::size_t i = i0; i < i1; ++i) {
-    Vec fi = p_.force[i];
-    double ti = p_.torque[i];
-    const double ri = p_.radius[i];
-    for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k) {
-      const PairResult r = pair_entry(p_, pairs_, i, k, pm, pdp, pair_reach, dt, ev, max_ov);
-      const std::uint32_t j = pairs_.partner[k];
-      const bool other_block = j < i0 || j >= i1;
-      if (other_block) {  // the partner's block adds it in step 2
-        cross_f_[c] = r.on ? r.f : Vec{};
-        cross_t_[c] = r.on ? r.t : 0.0;
-        ++c;
-      }
-      if (!r.on) continue;
-      fi += r.f;
-      ti += ri * r.t;
-      if (other_block) continue;
-      p_.force[j] -= r.f;
-      p_.torque[j] += p_.radius[j] * r.t;
-    }
+  std::uint32_t c = cross_block_first_[b];  // the block's cross slots, in entry order
+  // Row i's wall entries, added to its sums fi, ti.
+  const auto add_walls = [&](std::size_t i, Vec& fi, double& ti) {
     for (std::uint32_t k = wall_list_.first[i]; k < wall_list_.first[i + 1]; ++k) {
       const WallResult r = wall_entry(p_, walls_prepared_, wall_list_, i, k, wm, wdp, wall_reach, dt, ev, max_ov);
       if (!r.on) continue;
       fi += r.f;
       ti += r.torque;
     }
-    p_.force[i] = fi;
-    p_.torque[i] = ti;
+  };
+  if constexpr (!Screen) {
+    for (std::size_t i = i0; i < i1; ++i) {
+      Vec fi = p_.force[i];
+      double ti = p_.torque[i];
+      const double ri = p_.radius[i];
+      for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k) {
+        const PairResult r = pair_entry(p_, pairs_, i, k, pm, pdp, pair_reach, dt, ev, max_ov);
+        const std::uint32_t j = pairs_.partner[k];
+        const bool other_block = j < i0 || j >= i1;
+        if (other_block) {  // the partner's block adds it in step 2
+          cross_f_[c] = r.on ? r.f : Vec{};
+          cross_t_[c] = r.on ? r.t : 0.0;
+          ++c;
+        }
+        if (!r.on) continue;
+        ++in_reach;
+        fi += r.f;
+        ti += ri * r.t;
+        if (other_block) continue;
+        p_.force[j] -= r.f;
+        p_.torque[j] += p_.radius[j] * r.t;
+      }
+      add_walls(i, fi, ti);
+      p_.force[i] = fi;
+      p_.torque[i] = ti;
+    }
+    return;
+  }
+  // Screen buffers, one per thread, grown to the largest chunk seen.
+  static thread_local std::vector<ScreenedEntry> on;
+  static thread_local std::vector<std::uint32_t> ends;
+  for (std::size_t r0 = i0; r0 < i1; r0 += kChunkRows) {
+    const std::size_t r1 = std::min(i1, r0 + kChunkRows);
+    const std::uint32_t k0 = pairs_.first[r0], k1 = pairs_.first[r1];
+    const std::size_t m = k1 - k0;
+    if (on.size() < m) on.resize(m);
+    // The owner of each entry without a branch per row: ends[e] counts the
+    // rows that end at entry k0 + e, and an entry's owner is r0 + the number
+    // of rows ended at or before it.
+    ends.assign(m + 1, 0);
+    for (std::size_t i = r0; i < r1; ++i) ++ends[pairs_.first[i + 1] - k0];
+    auto owner = static_cast<std::uint32_t>(r0);
+    std::size_t n_on = 0;
+    for (std::uint32_t k = k0; k < k1; ++k) {
+      owner += ends[k - k0];
+      const std::uint32_t j = pairs_.partner[k];
+      ContactHistory& h = pairs_.history[k];
+      const Vec dx = p_.position[j] - p_.position[owner];
+      const double cut = p_.radius[owner] + p_.radius[j] + pair_reach;  // as pair_entry has it
+      bool hit = norm2(dx) < cut * cut;
+      if constexpr (M::keeps_flags) hit = hit || h.flags != 0;
+      h.shear = hit ? h.shear : Tangent{};
+      std::uint32_t slot = kSameBlock;
+      if (j < i0 || j >= i1) [[unlikely]] {  // zero unless evaluated below
+        cross_f_[c] = {};
+        cross_t_[c] = 0.0;
+        slot = c++;
+      }
+      on[n_on] = {k, owner, slot};
+      n_on += hit ? 1 : 0;
+    }
+    in_reach += n_on;
+    for (std::size_t e = 0; e < n_on; ++e) {
+      const ScreenedEntry s = on[e];
+      const std::size_t i = s.owner;
+      // In reach by the same test as the screen's: r.on is true.
+      const PairResult r = pair_entry(p_, pairs_, i, s.k, pm, pdp, pair_reach, dt, ev, max_ov);
+      p_.force[i] += r.f;
+      p_.torque[i] += p_.radius[i] * r.t;
+      if (s.slot != kSameBlock) {  // the partner's block adds it in step 2
+        cross_f_[s.slot] = r.f;
+        cross_t_[s.slot] = r.t;
+        continue;
+      }
+      const std::uint32_t j = pairs_.partner[s.k];
+      p_.force[j] -= r.f;
+      p_.torque[j] += p_.radius[j] * r.t;
+    }
+    for (std::size_t i = r0; i < r1; ++i) {
+      if (wall_list_.first[i] == wall_list_.first[i + 1]) continue;
+      Vec fi = p_.force[i];
+      double ti = p_.torque[i];
+      add_walls(i, fi, ti);
+      p_.force[i] = fi;
+      p_.torque[i] = ti;
+    }
   }
 }
 
@@ -454,6 +545,14 @@ void Simulation::compute_forces_with(const ModelSet<M>& models) {
   const std::size_t blocks = (n + block - 1) / block;  // the cross index comes with every list build
   double max_ov = 0.0;
   ContactEvents ev;
+  std::size_t in_reach = 0;
+  const bool screen = screen_next();
+  const auto run_block = [&](const M& pm, const M& wm, std::size_t b, ContactEvents& e, double& mo, std::size_t& on) {
+    if (screen)
+      force_block<M, true>(pm, wm, b, e, mo, on);
+    else
+      force_block<M, false>(pm, wm, b, e, mo, on);
+  };
   if (params_.threads <= 1 || blocks <= 1) {
     // Local copies: the compiler then knows the stores leave them alone and
     // hoists their derived constants out of the loop.
@@ -467,14 +566,14 @@ void Simulation::compute_forces_with(const ModelSet<M>& models) {
       for (; r < cross_receivers_.size() && cross_receivers_[r] < end; ++r) add_cross(cross_receivers_[r]);
     };
     for (std::size_t b = 0; b < blocks; ++b) {
-      force_block(pm, wm, b, ev, max_ov);
+      run_block(pm, wm, b, ev, max_ov, in_reach);
       if (cross_adjacent_ && b > 0) cross_below(b * block);
     }
     cross_below(n);
   } else {
     const auto nb = static_cast<std::ptrdiff_t>(blocks);
     const auto sn = static_cast<std::ptrdiff_t>(cross_receivers_.size());
-#pragma omp parallel num_threads(params_.threads) reduction(max : max_ov)
+#pragma omp parallel num_threads(params_.threads) reduction(max : max_ov) reduction(+ : in_reach)
     {
       // One copy of the model per thread: a law may keep a mutable cache (the
       // capillary laws' law-per-radii), which threads must not share.
@@ -482,7 +581,7 @@ void Simulation::compute_forces_with(const ModelSet<M>& models) {
       const M wm = models.wall;
       ContactEvents local;
 #pragma omp for schedule(dynamic, 1)
-      for (std::ptrdiff_t b = 0; b < nb; ++b) force_block(pm, wm, static_cast<std::size_t>(b), local, max_ov);
+      for (std::ptrdiff_t b = 0; b < nb; ++b) run_block(pm, wm, static_cast<std::size_t>(b), local, max_ov, in_reach);
 #pragma omp critical(wetsilo_events)
       ev += local;  // integer counts: the order does not matter
 #pragma omp for schedule(static)
@@ -490,6 +589,7 @@ void Simulation::compute_forces_with(const ModelSet<M>& models) {
     }
   }
   max_overlap_ = max_ov;
+  pairs_in_reach_ = in_reach;
   events_ += ev;
   if constexpr (M::migrates_liquid)
     if (ev.bridges_formed + ev.bridges_ruptured > 0) move_liquid(models);

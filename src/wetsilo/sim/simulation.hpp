@@ -26,6 +26,13 @@ class SimulationError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// How the force pass takes the pair entries (simulation.cpp, force_block).
+enum class ForceWay {
+  automatic,  ///< screen when SimulationParams::screen_entries and screen_max_in_reach say so
+  rows,       ///< always row by row
+  screen,     ///< always screened
+};
+
 struct SimulationParams {
   double dt = 0.0;                     ///< s
   Vec gravity{0.0, -9.8};              ///< m/s^2
@@ -40,6 +47,17 @@ struct SimulationParams {
   /// threads. Not physics, but it sets the order of the force sums (the last
   /// bits of the results); the thread count does not.
   int force_block = 4096;
+  /// The force pass screens the pair entries for reach before evaluating
+  /// them, in one flat loop, instead of a loop per row with a branch per
+  /// entry (simulation.cpp, force_block), when the lists hold at least
+  /// screen_entries entries and fewer than screen_max_in_reach of them were
+  /// in reach in the previous pass. Speed, not physics: the two ways differ
+  /// only in the order in which a particle's wall forces join its pair
+  /// forces (the last bits), and the choice depends only on the state, not
+  /// on the thread count.
+  ForceWay force_way = ForceWay::automatic;
+  std::size_t screen_entries = 1u << 15;
+  double screen_max_in_reach = 0.2;
 };
 
 /// Where the liquid is (m^3), for models with liquid migration
@@ -75,6 +93,8 @@ class Simulation {
 
   /// Threads for the loops from now on (>= 1; the results do not depend on it).
   void set_threads(int threads);
+  /// SimulationParams::force_way, from the next force pass on.
+  void set_force_way(ForceWay way) { params_.force_way = way; }
 
   /// Builds the lists and computes the forces of the current state.
   void initialize();
@@ -130,6 +150,9 @@ class Simulation {
   [[nodiscard]] bool migrates_liquid() const { return migrating_; }
   /// Pair entries whose partner is in another force block than their owner.
   [[nodiscard]] std::size_t cross_block_entries() const { return cross_in_.size(); }
+  /// Pair entries in reach in the last force evaluation (an integer count:
+  /// the same for any thread count).
+  [[nodiscard]] std::size_t pairs_in_reach() const { return pairs_in_reach_; }
   /// Largest overlap / smaller radius seen in the last force evaluation.
   [[nodiscard]] double max_overlap_fraction() const { return max_overlap_; }
 
@@ -147,8 +170,14 @@ class Simulation {
   void compute_forces();
   template <class M>
   void compute_forces_with(const ModelSet<M>& m);
-  template <class M>
-  void force_block(const M& pm, const M& wm, std::size_t b, ContactEvents& ev, double& max_ov);
+  template <class M, bool Screen>
+  void force_block(const M& pm, const M& wm, std::size_t b, ContactEvents& ev, double& max_ov, std::size_t& in_reach);
+  /// Whether the next force pass screens its pair entries (screen_entries).
+  [[nodiscard]] bool screen_next() const {
+    if (params_.force_way != ForceWay::automatic) return params_.force_way == ForceWay::screen;
+    return pairs_.size() >= params_.screen_entries &&
+           static_cast<double>(pairs_in_reach_) < params_.screen_max_in_reach * static_cast<double>(pairs_.size());
+  }
   void add_cross(std::size_t j);
   template <class Fn>
   void for_ranges(std::size_t n, Fn&& fn, int& flag) const;
@@ -179,6 +208,7 @@ class Simulation {
   std::uint64_t steps_ = 0;
   std::uint64_t builds_ = 0;
   double max_overlap_ = 0.0;
+  std::size_t pairs_in_reach_ = 0;
   ContactEvents events_;
   // Pair entries whose partner lies in another force block (compute_forces_with):
   // per block its first slot (slots run row after row), per partner the slots
