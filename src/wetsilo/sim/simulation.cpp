@@ -500,7 +500,8 @@ void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEve
       const double cut = p_.radius[owner] + p_.radius[j] + pair_reach;  // as pair_entry has it
       bool hit = norm2(dx) < cut * cut;
       if constexpr (M::keeps_flags) hit = hit || h.flags != 0;
-      h.shear = hit ? h.shear : Tangent{};
+      if (!hit & (h.shear != Tangent{})) [[unlikely]]
+        h.shear = Tangent{};  // a contact just opened (most entries out of reach are clear already)
       std::uint32_t slot = kSameBlock;
       if (j < i0 || j >= i1) [[unlikely]] {  // zero unless evaluated below
         cross_f_[c] = {};
