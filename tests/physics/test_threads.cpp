@@ -292,7 +292,8 @@ void expect_the_row_loops_forces(Simulation rows, std::size_t min_exact, std::si
   EXPECT_TRUE(std::memcmp(wl.history.data(), wb.history.data(), wl.size() * sizeof(ContactHistory)) == 0);
 }
 
-Simulation floor_row(const ContactSpec& c, double speed, int threads, ForceWay way) {
+Simulation floor_row(const ContactSpec& c, double speed, int threads, ForceWay way,
+                     std::size_t screen_entries = SimulationParams{}.screen_entries) {
   DenseBoxSpec b;
   b.count = b.columns = 600;
   b.spread = 0.0;  // pitch 1.99 R: every neighbour pressed
@@ -303,6 +304,7 @@ Simulation floor_row(const ContactSpec& c, double speed, int threads, ForceWay w
   b.contact = c;
   b.threads = threads;
   b.force_way = way;
+  b.screen_entries = screen_entries;
   Simulation row = make_dense_box(b);
   row.initialize();
   row.start_wetting();
@@ -351,13 +353,15 @@ TEST(Screen, KeepsABridgeThatJumpedPastItsReach) {
   EXPECT_TRUE(same_bits(rows.pair_contacts().history, screened.pair_contacts().history));
 }
 
-// The count of entries in reach that the automatic choice reads: the dry
-// entries whose disks overlap (a row of disks on a floor, flying apart), either way and on any number of threads; a
-// checkpoint carries it, so that a resumed run chooses as the original.
+// The count of entries in reach that the automatic choice reads (counted from
+// screen_entries entries on: here from 0): the dry entries whose disks
+// overlap (a row of disks on a floor, flying apart), either way and on any
+// number of threads; a checkpoint carries it, so that a resumed run chooses
+// as the original.
 TEST(Screen, CountsTheEntriesInReachAndCheckpointsTheCount) {
   for (const ForceWay way : {kScreenNever, kScreenAlways})
     for (const int threads : {1, 2}) {
-      Simulation sim = floor_row(ContactSpec{}, 2.0, threads, way);
+      Simulation sim = floor_row(ContactSpec{}, 2.0, threads, way, 0);
       sim.advance(1000, {});
       const Particles& p = sim.particles();
       const ContactList& pl = sim.pair_contacts();
@@ -371,7 +375,7 @@ TEST(Screen, CountsTheEntriesInReachAndCheckpointsTheCount) {
       EXPECT_EQ(sim.pairs_in_reach(), touching);
       BinaryWriter w;
       sim.save_state(w);
-      Simulation resumed = floor_row(ContactSpec{}, 2.0, threads, way);
+      Simulation resumed = floor_row(ContactSpec{}, 2.0, threads, way, 0);
       ASSERT_NE(resumed.pairs_in_reach(), touching);  // the row at the start: more pressed
       BinaryReader r(w.bytes());
       resumed.load_state(r);

@@ -425,7 +425,7 @@ template <class M>
 // slots, so the blocks can run in any order or in parallel: the results are
 // bit-identical for every thread count. With one block (n <= force_block)
 // step 2 is empty and this is the plain serial loop.
-template <class M, bool Screen>
+template <class M, bool Screen, bool Count>
 void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEvents& ev, double& max_ov,
                              std::size_t& in_reach) {
   const std::size_t block = static_cast<std::size_t>(params_.force_block);
@@ -450,6 +450,7 @@ void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEve
     }
   };
   if constexpr (!Screen) {
+    std::size_t on = 0;
     for (std::size_t i = i0; i < i1; ++i) {
       Vec fi = p_.force[i];
       double ti = p_.torque[i];
@@ -464,17 +465,25 @@ void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEve
           ++c;
         }
         if (!r.on) continue;
-        ++in_reach;
+        if constexpr (Count) ++on;  // costs 3 % on the 1000-disk silo: only where the choice needs it
         fi += r.f;
         ti += ri * r.t;
         if (other_block) continue;
         p_.force[j] -= r.f;
         p_.torque[j] += p_.radius[j] * r.t;
       }
-      add_walls(i, fi, ti);
+      // The wall entries as add_walls has them, written out: the lambda
+      // here cost 3-4 % on the 1000-disk silo.
+      for (std::uint32_t k = wall_list_.first[i]; k < wall_list_.first[i + 1]; ++k) {
+        const WallResult r = wall_entry(p_, walls_prepared_, wall_list_, i, k, wm, wdp, wall_reach, dt, ev, max_ov);
+        if (!r.on) continue;
+        fi += r.f;
+        ti += r.torque;
+      }
       p_.force[i] = fi;
       p_.torque[i] = ti;
     }
+    in_reach += on;
     return;
   }
   // Screen buffers, one per thread, grown to the largest chunk seen.
@@ -548,11 +557,14 @@ void Simulation::compute_forces_with(const ModelSet<M>& models) {
   ContactEvents ev;
   std::size_t in_reach = 0;
   const bool screen = screen_next();
+  const bool count = pairs_.size() >= params_.screen_entries;
   const auto run_block = [&](const M& pm, const M& wm, std::size_t b, ContactEvents& e, double& mo, std::size_t& on) {
     if (screen)
-      force_block<M, true>(pm, wm, b, e, mo, on);
+      force_block<M, true, true>(pm, wm, b, e, mo, on);
+    else if (count)
+      force_block<M, false, true>(pm, wm, b, e, mo, on);
     else
-      force_block<M, false>(pm, wm, b, e, mo, on);
+      force_block<M, false, false>(pm, wm, b, e, mo, on);
   };
   if (params_.threads <= 1 || blocks <= 1) {
     // Local copies: the compiler then knows the stores leave them alone and

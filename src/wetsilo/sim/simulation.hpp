@@ -151,7 +151,9 @@ class Simulation {
   /// Pair entries whose partner is in another force block than their owner.
   [[nodiscard]] std::size_t cross_block_entries() const { return cross_in_.size(); }
   /// Pair entries in reach in the last force evaluation (an integer count:
-  /// the same for any thread count).
+  /// the same for any thread count), counted when the lists held at least
+  /// SimulationParams::screen_entries entries or the pass was screened; 0
+  /// otherwise.
   [[nodiscard]] std::size_t pairs_in_reach() const { return pairs_in_reach_; }
   /// Largest overlap / smaller radius seen in the last force evaluation.
   [[nodiscard]] double max_overlap_fraction() const { return max_overlap_; }
@@ -170,7 +172,7 @@ class Simulation {
   void compute_forces();
   template <class M>
   void compute_forces_with(const ModelSet<M>& m);
-  template <class M, bool Screen>
+  template <class M, bool Screen, bool Count>
   void force_block(const M& pm, const M& wm, std::size_t b, ContactEvents& ev, double& max_ov, std::size_t& in_reach);
   /// Whether the next force pass screens its pair entries (screen_entries).
   [[nodiscard]] bool screen_next() const {
