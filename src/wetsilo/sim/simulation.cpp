@@ -399,18 +399,21 @@ template <class M>
 
 // The force evaluation, in blocks of params_.force_block consecutive slots
 // (spatially sorted, so a block is a compact region). The pair entries go
-// one of two ways (SimulationParams::screen_entries picks it):
+// one of two ways (SimulationParams::force_way; automatic: screen_next()):
 //   rows   (Screen = false): row by row, an entry out of reach skipped by a
 //          branch. Fastest while the lists are small enough for the branch
-//          predictor to learn which entries are in reach (up to a few 10^4
-//          entries in a packing that changes little from step to step).
+//          predictor to learn where the rows end and which entries are in
+//          reach (up to a few 10^4 entries in a packing that changes little
+//          from step to step), and where many entries are in reach (the
+//          10^5-disk silo, 39 %). Count: count the entries in reach (for
+//          the automatic choice; an increment per entry costs 3 %).
 //   screen (Screen = true): in chunks of kChunkRows rows; a first loop over
 //          a chunk's entries decides, without a branch on the outcome, which
 //          are in reach (clearing the springs and the cross slots of the
 //          others) and writes those to a buffer; a second loop evaluates
 //          only them. No branch depends on the contacts' geometry, which
-//          matters once the predictor cannot learn them (10^5 disks: 1.5x
-//          faster than the rows way).
+//          matters once the predictor cannot learn it and few entries are
+//          in reach (the 10^5-disk dense box: 1.3-1.4x the rows way).
 // The order of the sums, the same for any number of threads:
 //   1. per block: gravity; then the pair entries by ascending k, each added
 //      to its owner and, when the partner is in the same block, at once to
