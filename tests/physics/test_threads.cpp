@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <utility>
 #include <vector>
 
 #include "wetsilo/core/binary_io.hpp"
@@ -69,8 +70,10 @@ ContactSpec migrating_bridges() {
 Simulation moving_box(std::size_t count, std::uint64_t seed, int threads, const ContactSpec& contact, int force_block,
                       bool shuffle, ForceWay way = ForceWay::automatic,
                       std::size_t screen_entries = SimulationParams{}.screen_entries,
-                      double screen_max_in_reach = SimulationParams{}.screen_max_in_reach) {
+                      double screen_max_in_reach = SimulationParams{}.screen_max_in_reach,
+                      int max_force_blocks = 0) {
   DenseBoxSpec b;
+  b.max_force_blocks = max_force_blocks;
   b.force_way = way;
   b.screen_entries = screen_entries;
   b.screen_max_in_reach = screen_max_in_reach;
@@ -420,6 +423,57 @@ TEST(Screen, SwitchingWaysWhileParticlesLeaveKeepsTheSerialBits) {
   const std::size_t mid = (rows.entries_min + rows.entries_max) / 2;
   const FinalState one = big_box_with_removals(1, ForceWay::automatic, mid);
   expect_identical(one, big_box_with_removals(2, ForceWay::automatic, mid));
+}
+
+// Blocks sized by the particle count (SimulationParams::max_force_blocks):
+// 700 disks in at most 8 blocks of at least 16 are blocks of 88, which shrink
+// as disks leave (the top rows, in runs of 100 steps); 1 and 3 threads give
+// the same bits, and fewer entries cross blocks than with blocks of 16.
+FinalState shrinking_box(int threads, int max_force_blocks,
+                         std::vector<std::pair<std::size_t, std::size_t>>* sizes = nullptr) {
+  Simulation sim = moving_box(700, 5, threads, linear_bridges(), 16, true, ForceWay::automatic,
+                              SimulationParams{}.screen_entries, SimulationParams{}.screen_max_in_reach,
+                              max_force_blocks);
+  const Particles& p = sim.particles();
+  std::uint64_t h = 14695981039346656037ull;
+  double top = 0.0;
+  for (const Vec& x : p.position) top = std::max(top, x.y);
+  std::size_t cross = 0;
+  for (int run = 0; run < 12; ++run) {
+    if (sizes != nullptr) sizes->emplace_back(p.size(), sim.force_block_size());
+    sim.advance(100, [&] {
+      hash_bytes(h, p.force.data(), p.force.size() * sizeof(Vec));
+      cross += sim.cross_block_entries();
+    });
+    const double cut = top * (1.0 - 0.02 * run);
+    sim.remove_if([&](std::size_t i) { return p.position[i].y > cut; });
+  }
+  FinalState f = final_state(sim, h);
+  f.cross = cross;
+  return f;
+}
+
+TEST(Threads, BlocksSizedByTheCountGiveTheSerialBits) {
+  std::vector<std::pair<std::size_t, std::size_t>> sizes;  // (disks, block) at the start of each run
+  const FinalState one = shrinking_box(1, 8, &sizes);
+  ASSERT_EQ(sizes.front(), std::make_pair(std::size_t{700}, std::size_t{88}));  // ceil(700 / 8)
+  ASSERT_LT(sizes.back().first, 600u);                                         // disks left
+  for (const auto& [n, block] : sizes) EXPECT_EQ(block, std::max<std::size_t>(16, (n + 7) / 8)) << n;
+  expect_identical(one, shrinking_box(3, 8));
+  const FinalState small = shrinking_box(1, 0);  // blocks of 16 throughout
+  EXPECT_GT(one.cross, 0u);
+  EXPECT_LT(2 * one.cross, small.cross);
+}
+
+TEST(Threads, RefusesANegativeBlockLimit) {
+  SimulationParams p;
+  p.max_force_blocks = -1;
+  try {
+    Simulation sim(p, make_model_set(ContactSpec{}));
+    FAIL() << "accepted max_force_blocks = -1";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "Simulation: max_force_blocks must be 0 (no limit) or positive");
+  }
 }
 
 // One block holding everything is the plain serial loop; other block sizes

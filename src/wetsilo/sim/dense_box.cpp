@@ -24,6 +24,7 @@ Simulation make_dense_box(const DenseBoxSpec& spec) {
   p.skin = 0.5 * r;
   p.threads = spec.threads;
   p.force_block = spec.force_block;
+  p.max_force_blocks = spec.max_force_blocks;
   p.force_way = spec.force_way;
   p.screen_entries = spec.screen_entries;
   p.screen_max_in_reach = spec.screen_max_in_reach;

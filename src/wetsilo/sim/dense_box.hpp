@@ -21,6 +21,7 @@ struct DenseBoxSpec {
   std::uint64_t seed = 1;
   int threads = 1;
   int force_block = 4096;  ///< SimulationParams::force_block
+  int max_force_blocks = SimulationParams{}.max_force_blocks;  ///< SimulationParams::max_force_blocks
   ForceWay force_way = ForceWay::automatic;                           ///< SimulationParams::force_way
   std::size_t screen_entries = SimulationParams{}.screen_entries;      ///< SimulationParams::screen_entries
   double screen_max_in_reach = SimulationParams{}.screen_max_in_reach;  ///< SimulationParams::screen_max_in_reach

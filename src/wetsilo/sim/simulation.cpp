@@ -37,6 +37,8 @@ double stable_time_step(double min_mass, double inertia_factor, const LinearSpri
 
 Simulation::Simulation(SimulationParams params, AnyModelSet models) : params_(params), models_(std::move(models)) {
   if (params_.force_block < 1) throw std::invalid_argument("Simulation: force_block must be at least 1");
+  if (params_.max_force_blocks < 0)
+    throw std::invalid_argument("Simulation: max_force_blocks must be 0 (no limit) or positive");
   std::visit(
       [&](const auto& m) {
         using M = std::decay_t<decltype(m.particle)>;
@@ -215,6 +217,13 @@ void Simulation::for_ranges(std::size_t n, Fn&& fn, int& flag) const {
     any |= fn(n * t / nt, n * (t + 1) / nt);
   }
   flag |= any;
+}
+
+std::size_t Simulation::force_block_size() const {
+  const auto block = static_cast<std::size_t>(params_.force_block);
+  if (params_.max_force_blocks == 0) return block;
+  const auto most = static_cast<std::size_t>(params_.max_force_blocks);
+  return std::max(block, (p_.size() + most - 1) / most);
 }
 
 void Simulation::step() { advance(1, {}); }
@@ -397,7 +406,7 @@ template <class M>
 
 }  // namespace
 
-// The force evaluation, in blocks of params_.force_block consecutive slots
+// The force evaluation, in blocks of force_block_size() consecutive slots
 // (spatially sorted, so a block is a compact region). The pair entries go
 // one of two ways (SimulationParams::force_way; automatic: screen_next()):
 //   rows   (Screen = false): row by row, an entry out of reach skipped by a
@@ -431,7 +440,7 @@ template <class M>
 template <class M, bool Screen, bool Count>
 void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEvents& ev, double& max_ov,
                              std::size_t& in_reach) {
-  const std::size_t block = static_cast<std::size_t>(params_.force_block);
+  const std::size_t block = force_block_size();
   const std::size_t i0 = b * block, i1 = std::min(p_.size(), i0 + block);
   const Vec g = params_.gravity;
   const double dt = params_.dt;
@@ -554,7 +563,7 @@ void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEve
 template <class M>
 void Simulation::compute_forces_with(const ModelSet<M>& models) {
   const std::size_t n = p_.size();
-  const auto block = static_cast<std::size_t>(params_.force_block);
+  const std::size_t block = force_block_size();
   const std::size_t blocks = (n + block - 1) / block;  // the cross index comes with every list build
   double max_ov = 0.0;
   ContactEvents ev;
@@ -630,7 +639,7 @@ void Simulation::add_cross(std::size_t j) {
 // k (row by row), and per partner the slots it receives, ascending.
 void Simulation::build_cross_index() {
   const std::size_t n = p_.size();
-  const auto block = static_cast<std::size_t>(params_.force_block);
+  const std::size_t block = force_block_size();
   const std::size_t blocks = n > block ? (n + block - 1) / block : 0;
   // fn(b, i0, i1) for each block [i0, i1) of slots; a block's rows are one
   // run of entries, and an entry is a cross entry when its partner lies

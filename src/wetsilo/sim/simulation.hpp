@@ -47,6 +47,14 @@ struct SimulationParams {
   /// threads. Not physics, but it sets the order of the force sums (the last
   /// bits of the results); the thread count does not.
   int force_block = 4096;
+  /// At most this many force blocks (0: no limit): a system of more than
+  /// max_force_blocks * force_block particles gets blocks of
+  /// ceil(n / max_force_blocks) (Simulation::force_block_size). Entries whose
+  /// partner lies in another block take a slower, deferred path, and in a
+  /// wide packing (10^6 disks, ~1000 per lattice row) blocks of 4096 make
+  /// about a quarter of them such entries. Like force_block, it sets the
+  /// order of the sums, not the physics; it depends on n, not on the threads.
+  int max_force_blocks = 32;
   /// The force pass screens the pair entries for reach before evaluating
   /// them, in one flat loop, instead of a loop per row with a branch per
   /// entry (simulation.cpp, force_block), when the lists hold at least
@@ -148,6 +156,9 @@ class Simulation {
   /// The liquid budget (all zero unless the model migrates liquid).
   [[nodiscard]] LiquidTotals liquid_totals() const;
   [[nodiscard]] bool migrates_liquid() const { return migrating_; }
+  /// Particles per force block for the current particle count:
+  /// max(force_block, ceil(n / max_force_blocks)).
+  [[nodiscard]] std::size_t force_block_size() const;
   /// Pair entries whose partner is in another force block than their owner.
   [[nodiscard]] std::size_t cross_block_entries() const { return cross_in_.size(); }
   /// Pair entries in reach in the last force evaluation (an integer count:
