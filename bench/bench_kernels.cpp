@@ -1,6 +1,7 @@
 // Kernels of one time step on a dense 2D packing (src/wetsilo/sim/dense_box),
 // for 10^3 .. 10^6 disks:
-//   ContactLoop   the force evaluation (pairs + walls), positions fixed
+//   ContactLoop   the force evaluation (pairs + walls), positions fixed;
+//                 counters: entries in reach, entries across force blocks
 //   Step          whole velocity-Verlet steps (kicks, drift, forces, list
 //                 rebuilds when the skin is used up), in runs of 10 as
 //                 Simulation::advance takes them, 1 and 2 threads
@@ -60,6 +61,9 @@ void contact_loop(benchmark::State& state, const DenseBoxSpec& b) {
   state.counters["pair_entries"] = static_cast<double>(sim.pair_contacts().size());
   state.counters["in_reach"] =
       static_cast<double>(sim.pairs_in_reach()) / static_cast<double>(sim.pair_contacts().size());
+  // Entries whose partner is in another force block (the deferred path).
+  state.counters["cross_block"] =
+      static_cast<double>(sim.cross_block_entries()) / static_cast<double>(sim.pair_contacts().size());
 }
 
 void BM_ContactLoop(benchmark::State& state) { contact_loop(state, box(state)); }

@@ -52,8 +52,9 @@ struct SimulationParams {
   /// ceil(n / max_force_blocks) (Simulation::force_block_size). Entries whose
   /// partner lies in another block take a slower, deferred path, and in a
   /// wide packing (10^6 disks, ~1000 per lattice row) blocks of 4096 make
-  /// about a quarter of them such entries. Like force_block, it sets the
-  /// order of the sums, not the physics; it depends on n, not on the threads.
+  /// 12 % of them such entries, blocks of n/32 1.5 %. Like force_block, it
+  /// sets the order of the sums, not the physics; it depends on n, not on
+  /// the threads.
   int max_force_blocks = 32;
   /// The force pass screens the pair entries for reach before evaluating
   /// them, in one flat loop, instead of a loop per row with a branch per
