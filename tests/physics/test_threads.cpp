@@ -67,6 +67,9 @@ ContactSpec migrating_bridges() {
 // advance > 0: the steps are taken by Simulation::advance in runs of that
 // many (the fused kicks), the hashes taken in its hook.
 // shuffle: DenseBoxSpec::shuffle_ids (entries point to lower and higher slots).
+// max_force_blocks 0 (no limit) by default, so that force_block is the block
+// size the tests name (700 disks in blocks of 16 would otherwise be blocks
+// of 22).
 Simulation moving_box(std::size_t count, std::uint64_t seed, int threads, const ContactSpec& contact, int force_block,
                       bool shuffle, ForceWay way = ForceWay::automatic,
                       std::size_t screen_entries = SimulationParams{}.screen_entries,

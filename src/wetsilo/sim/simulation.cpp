@@ -569,7 +569,7 @@ void Simulation::compute_forces_with(const ModelSet<M>& models) {
   ContactEvents ev;
   std::size_t in_reach = 0;
   const bool screen = screen_next();
-  const bool count = pairs_.size() >= params_.screen_entries;
+  const bool count = counts_in_reach();
   const auto run_block = [&](const M& pm, const M& wm, std::size_t b, ContactEvents& e, double& mo, std::size_t& on) {
     if (screen)
       force_block<M, true, true>(pm, wm, b, e, mo, on);

@@ -189,9 +189,12 @@ class Simulation {
   /// Whether the next force pass screens its pair entries (screen_entries).
   [[nodiscard]] bool screen_next() const {
     if (params_.force_way != ForceWay::automatic) return params_.force_way == ForceWay::screen;
-    return pairs_.size() >= params_.screen_entries &&
+    return counts_in_reach() &&
            static_cast<double>(pairs_in_reach_) < params_.screen_max_in_reach * static_cast<double>(pairs_.size());
   }
+  /// Whether a pass counts its entries in reach: the lists are large enough
+  /// (screen_entries) for screen_next() to read the count.
+  [[nodiscard]] bool counts_in_reach() const { return pairs_.size() >= params_.screen_entries; }
   void add_cross(std::size_t j);
   template <class Fn>
   void for_ranges(std::size_t n, Fn&& fn, int& flag) const;
