@@ -20,36 +20,50 @@ void permute_one(std::vector<T>& v, const std::vector<std::size_t>& order, std::
   v.swap(scratch);
 }
 
+constexpr int kArrays = 12;
+static_assert(sizeof(Particles) == kArrays * sizeof(std::vector<double>),
+              "a new particle array must join with_array");
+
+// f(array k of the particles), k < kArrays.
 template <class F>
-void for_each_array(Particles& p, F&& f) {
-  f(p.id);
-  f(p.position);
-  f(p.velocity);
-  f(p.force);
-  f(p.angular_velocity);
-  f(p.torque);
-  f(p.radius);
-  f(p.mass);
-  f(p.inv_mass);
-  f(p.inv_inertia);
-  f(p.sqrt_mass);
-  f(p.liquid);
+void with_array(Particles& p, int k, F&& f) {
+  switch (k) {
+    case 0: f(p.id); break;
+    case 1: f(p.position); break;
+    case 2: f(p.velocity); break;
+    case 3: f(p.force); break;
+    case 4: f(p.angular_velocity); break;
+    case 5: f(p.torque); break;
+    case 6: f(p.radius); break;
+    case 7: f(p.mass); break;
+    case 8: f(p.inv_mass); break;
+    case 9: f(p.inv_inertia); break;
+    case 10: f(p.sqrt_mass); break;
+    default: f(p.liquid); break;
+  }
+}
+
+// f on every array, the arrays shared out to `threads` threads.
+template <class F>
+void for_each_array(Particles& p, int threads, F&& f) {
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 1) if (threads > 1)
+  for (int k = 0; k < kArrays; ++k) with_array(p, k, f);
 }
 
 }  // namespace
 
 std::size_t Particles::memory_bytes() const {
   std::size_t b = 0;
-  for_each_array(const_cast<Particles&>(*this), [&](auto& v) { b += v.capacity() * sizeof(v[0]); });
+  for_each_array(const_cast<Particles&>(*this), 1, [&](auto& v) { b += v.capacity() * sizeof(v[0]); });
   return b;
 }
 
-void Particles::compact(const std::vector<char>& keep) {
-  for_each_array(*this, [&](auto& v) { compact_one(v, keep); });
+void Particles::compact(const std::vector<char>& keep, int threads) {
+  for_each_array(*this, threads, [&](auto& v) { compact_one(v, keep); });
 }
 
-void Particles::permute(const std::vector<std::size_t>& order) {
-  for_each_array(*this, [&](auto& v) {
+void Particles::permute(const std::vector<std::size_t>& order, int threads) {
+  for_each_array(*this, threads, [&](auto& v) {
     std::remove_reference_t<decltype(v)> scratch;
     permute_one(v, order, scratch);
   });

@@ -48,10 +48,12 @@ struct Particles {
   /// Bytes held by the arrays (capacity).
   [[nodiscard]] std::size_t memory_bytes() const;
 
-  /// Keeps the particles for which keep[i] is true, in their order.
-  void compact(const std::vector<char>& keep);
-  /// Reorders slots: new slot k holds old slot order[k].
-  void permute(const std::vector<std::size_t>& order);
+  /// Keeps the particles for which keep[i] is true, in their order. With
+  /// threads > 1 the arrays are shared out to threads (each array whole:
+  /// the same result).
+  void compact(const std::vector<char>& keep, int threads = 1);
+  /// Reorders slots: new slot k holds old slot order[k]. Threads as compact.
+  void permute(const std::vector<std::size_t>& order, int threads = 1);
 };
 
 }  // namespace wetsilo

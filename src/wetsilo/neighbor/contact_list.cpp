@@ -128,7 +128,10 @@ void NeighborSearch::build(const Particles& p, const std::vector<Segment>& walls
 
   // Threads take bands of consecutive cell rows (pairs) or particle slots
   // (walls), each into its own candidate vector; read in band order, they are
-  // the serial candidates, so the lists do not depend on the thread count.
+  // the serial candidates, so the lists do not depend on the thread count
+  // (nor on where the bands end). The pair bands hold equal numbers of
+  // particles, not of rows: in a discharging silo the lower rows hold only
+  // the sparse stream below the outlet.
   const int nt = threads_for(n);
   bands_.resize(static_cast<std::size_t>(nt));
   for (auto& b : bands_) b.clear();
@@ -137,11 +140,29 @@ void NeighborSearch::build(const Particles& p, const std::vector<Segment>& walls
   if (n > 0) {
     g = make_grid(p, cell);
     bin_particles(p, g, cell_start_, cell_items_);
+    // Band t: the cell rows from the first whose particles start at or after
+    // slot n t / nt in cell order.
+    std::vector<long> band_row(static_cast<std::size_t>(nt) + 1, g.ny);
+    band_row[0] = 0;
+    for (int t = 1; t < nt; ++t) {
+      const auto want = static_cast<std::uint32_t>(band(static_cast<long>(n), t));
+      long lo = 0, hi = g.ny;  // first row whose start reaches `want`
+      while (lo < hi) {
+        const long mid = (lo + hi) / 2;
+        if (cell_start_[static_cast<std::size_t>(mid * g.nx)] >= want)
+          hi = mid;
+        else
+          lo = mid + 1;
+      }
+      band_row[static_cast<std::size_t>(t)] = std::max(lo, band_row[static_cast<std::size_t>(t) - 1]);
+    }
     static constexpr long kStencil[5][2] = {{0, 0}, {1, 0}, {-1, 1}, {0, 1}, {1, 1}};
 #pragma omp parallel for num_threads(nt) schedule(static, 1) if (nt > 1)
     for (int t = 0; t < nt; ++t) {
-      std::vector<std::uint64_t>& out = bands_[static_cast<std::size_t>(t)];
-      for (long cy = band(g.ny, t); cy < band(g.ny, t + 1); ++cy)
+      // A vector of the thread's own: the bands' headers share a cache line,
+      // and a push_back on a shared one costs the other thread its line.
+      std::vector<std::uint64_t> out = std::move(bands_[static_cast<std::size_t>(t)]);
+      for (long cy = band_row[static_cast<std::size_t>(t)]; cy < band_row[static_cast<std::size_t>(t) + 1]; ++cy)
         for (long cx = 0; cx < g.nx; ++cx) {
           const auto c = static_cast<std::size_t>(cy * g.nx + cx);
           for (const auto& s : kStencil) {
@@ -163,6 +184,7 @@ void NeighborSearch::build(const Particles& p, const std::vector<Segment>& walls
             }
           }
         }
+      bands_[static_cast<std::size_t>(t)] = std::move(out);
     }
   }
   to_rows(bands_, n, pairs);
@@ -211,7 +233,9 @@ void NeighborSearch::build(const Particles& p, const std::vector<Segment>& walls
     });
 #pragma omp parallel for num_threads(nt) schedule(static, 1) if (nt > 1)
     for (int t = 0; t < nt; ++t) {
-      std::vector<std::uint64_t>& out = bands_[static_cast<std::size_t>(t)];
+      // A vector of the thread's own: the bands' headers share a cache line,
+      // and a push_back on a shared one costs the other thread its line.
+      std::vector<std::uint64_t> out = std::move(bands_[static_cast<std::size_t>(t)]);
       const auto i0 = static_cast<std::size_t>(band(static_cast<long>(n), t));
       const auto i1 = static_cast<std::size_t>(band(static_cast<long>(n), t + 1));
       for (std::size_t i = i0; i < i1; ++i) {
@@ -223,6 +247,7 @@ void NeighborSearch::build(const Particles& p, const std::vector<Segment>& walls
             out.push_back(std::uint64_t{i} << 32 | active[a]);
         }
       }
+      bands_[static_cast<std::size_t>(t)] = std::move(out);
     }
   }
   to_rows(bands_, n, wall_list);

@@ -123,7 +123,7 @@ void Simulation::rebuild() {
       models_);
   if (params_.sort_every > 0 && builds_ % static_cast<std::uint64_t>(params_.sort_every) == 0 && !p_.empty()) {
     const auto order = search_.spatial_order(p_, 2.0 * rmax + pair_reach + params_.skin);
-    p_.permute(order);
+    p_.permute(order, p_.size() > static_cast<std::size_t>(params_.force_block) ? params_.threads : 1);
   }
   search_.build(p_, walls_, {params_.skin, pair_reach, wall_reach}, pairs_, wall_list_);
   walls_prepared_.resize(walls_.size());
@@ -850,23 +850,35 @@ void compact_list(ContactList& l, const std::vector<char>& keep, const std::vect
 void Simulation::compact_removed() {
   const std::size_t n = p_.size();
   const bool lists_match = pairs_.first.size() == n + 1 && wall_list_.first.size() == n + 1;
+  std::vector<std::uint32_t> slot;
   if (lists_match) {
-    std::vector<std::uint32_t> slot(n, 0);
+    slot.assign(n, 0);
     std::uint32_t next = 0;
     for (std::size_t i = 0; i < n; ++i)
       if (keep_[i]) slot[i] = next++;
-    compact_list(pairs_, keep_, slot, true);
-    compact_list(wall_list_, keep_, slot, false);
   } else {
     pairs_ = {};
     wall_list_ = {};
     dirty_ = true;
   }
-  std::size_t out = 0;
-  for (std::size_t i = 0; i < n; ++i)
-    if (keep_[i]) built_at_[out++] = built_at_[i];
-  built_at_.resize(out);
-  p_.compact(keep_);
+  // Independent parts: with threads, the pair list on one, the rest (wall
+  // list, built_at_, particles) on the other; each part alone as serially.
+  const auto particles_part = [&] {
+    if (lists_match) compact_list(wall_list_, keep_, slot, false);
+    std::size_t out = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      if (keep_[i]) built_at_[out++] = built_at_[i];
+    built_at_.resize(out);
+    p_.compact(keep_);
+  };
+  const int nt = params_.threads > 1 && n > static_cast<std::size_t>(params_.force_block) ? 2 : 1;
+#pragma omp parallel for num_threads(nt) schedule(static, 1) if (nt > 1)
+  for (int part = 0; part < 2; ++part) {
+    if (part == 0 && lists_match)
+      compact_list(pairs_, keep_, slot, true);
+    else if (part == 1)
+      particles_part();
+  }
   if (lists_match) build_cross_index();
 }
 
