@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <ranges>
 
 namespace wetsilo {
 namespace {
@@ -146,15 +147,8 @@ void NeighborSearch::build(const Particles& p, const std::vector<Segment>& walls
     band_row[0] = 0;
     for (int t = 1; t < nt; ++t) {
       const auto want = static_cast<std::uint32_t>(band(static_cast<long>(n), t));
-      long lo = 0, hi = g.ny;  // first row whose start reaches `want`
-      while (lo < hi) {
-        const long mid = (lo + hi) / 2;
-        if (cell_start_[static_cast<std::size_t>(mid * g.nx)] >= want)
-          hi = mid;
-        else
-          lo = mid + 1;
-      }
-      band_row[static_cast<std::size_t>(t)] = std::max(lo, band_row[static_cast<std::size_t>(t) - 1]);
+      band_row[static_cast<std::size_t>(t)] = *std::ranges::partition_point(
+          std::views::iota(0L, g.ny), [&](long row) { return cell_start_[static_cast<std::size_t>(row * g.nx)] < want; });
     }
     static constexpr long kStencil[5][2] = {{0, 0}, {1, 0}, {-1, 1}, {0, 1}, {1, 1}};
 #pragma omp parallel for num_threads(nt) schedule(static, 1) if (nt > 1)

@@ -123,7 +123,7 @@ void Simulation::rebuild() {
       models_);
   if (params_.sort_every > 0 && builds_ % static_cast<std::uint64_t>(params_.sort_every) == 0 && !p_.empty()) {
     const auto order = search_.spatial_order(p_, 2.0 * rmax + pair_reach + params_.skin);
-    p_.permute(order, p_.size() > static_cast<std::size_t>(params_.force_block) ? params_.threads : 1);
+    p_.permute(order, particle_threads(p_.size()));
   }
   search_.build(p_, walls_, {params_.skin, pair_reach, wall_reach}, pairs_, wall_list_);
   walls_prepared_.resize(walls_.size());
@@ -199,9 +199,7 @@ void kick(std::size_t a, std::size_t b, double half, Vec* __restrict v, double* 
 // or-ed into `flag`.
 template <class Fn>
 void Simulation::for_ranges(std::size_t n, Fn&& fn, int& flag) const {
-  // Up to one force block the forces run serially, and threads for the
-  // per-particle loops alone cost more than they give.
-  if (params_.threads <= 1 || n <= static_cast<std::size_t>(params_.force_block)) {
+  if (particle_threads(n) <= 1) {
     flag |= fn(std::size_t{0}, n);
     return;
   }
@@ -871,7 +869,7 @@ void Simulation::compact_removed() {
     built_at_.resize(out);
     p_.compact(keep_);
   };
-  const int nt = params_.threads > 1 && n > static_cast<std::size_t>(params_.force_block) ? 2 : 1;
+  const int nt = std::min(particle_threads(n), 2);
 #pragma omp parallel for num_threads(nt) schedule(static, 1) if (nt > 1)
   for (int part = 0; part < 2; ++part) {
     if (part == 0 && lists_match)

@@ -195,6 +195,12 @@ class Simulation {
   /// Whether a pass counts its entries in reach: the lists are large enough
   /// (screen_entries) for screen_next() to read the count.
   [[nodiscard]] bool counts_in_reach() const { return pairs_.size() >= params_.screen_entries; }
+  /// Threads for a per-particle loop over n particles: 1 up to one force
+  /// block (the forces run serially there, and threads for the per-particle
+  /// loops alone cost more than they give), else SimulationParams::threads.
+  [[nodiscard]] int particle_threads(std::size_t n) const {
+    return n <= static_cast<std::size_t>(params_.force_block) ? 1 : params_.threads;
+  }
   void add_cross(std::size_t j);
   template <class Fn>
   void for_ranges(std::size_t n, Fn&& fn, int& flag) const;
