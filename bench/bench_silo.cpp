@@ -7,6 +7,7 @@
 //   build/release/bench/wetsilo_bench --benchmark_filter=Silo
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <optional>
@@ -175,23 +176,35 @@ BENCHMARK(BM_BigSiloStep)->ArgName("threads")->Arg(1)->Arg(2)->Iterations(25)->U
 
 // Two copies of a state stepped in turns (the order swapped every turn), so
 // that both see the same load on a shared machine. Counters: speedup =
-// time(first) / time(second), and the rates named by `names`; with `differ`
-// set, an error when the copies end in other positions.
+// time(first) / time(second) over all turns; turn_speedup = the median over
+// the turns of the same ratio for one turn (the copies do the same work turn
+// by turn, and a burst of load on the machine then spoils one turn's ratio,
+// not the median); and the rates named by `names`. With `differ` set, an
+// error when the copies end in other positions.
 template <class Turn>
 void interleave_copies(benchmark::State& state, wetsilo::Simulation (&sims)[2], Turn&& turn,
                        const char* const (&names)[2], const char* differ) {
   using clock = std::chrono::steady_clock;
   double seconds[2] = {0.0, 0.0};
   double particle_steps = 0.0;
+  std::vector<double> ratios;
   int k = 0;
   for (auto _ : state) {
+    double took[2] = {0.0, 0.0};
     for (const int s : {k % 2, 1 - k % 2}) {
       const auto start = clock::now();
       const double steps = turn(sims[s]);
-      seconds[s] += std::chrono::duration<double>(clock::now() - start).count();
+      took[s] = std::chrono::duration<double>(clock::now() - start).count();
+      seconds[s] += took[s];
       if (s == 0) particle_steps += steps;
     }
+    ratios.push_back(took[0] / took[1]);
     ++k;
+  }
+  if (!ratios.empty()) {
+    const auto mid = ratios.begin() + static_cast<std::ptrdiff_t>(ratios.size() / 2);
+    std::nth_element(ratios.begin(), mid, ratios.end());
+    state.counters["turn_speedup"] = *mid;
   }
   if (differ != nullptr && sims[0].particles().position != sims[1].particles().position) state.SkipWithError(differ);
   state.counters["speedup"] = seconds[0] / seconds[1];

@@ -1,7 +1,9 @@
 #include "wetsilo/sim/simulation.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <ranges>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -17,7 +19,49 @@
 namespace wetsilo {
 namespace {
 constexpr double kInvSqrt2 = 0.70710678118654752440;
+
+// This thread's number and the team's size (0 and 1 without OpenMP).
+int thread_num() {
+#ifdef WETSILO_HAVE_OPENMP
+  return omp_get_thread_num();
+#else
+  return 0;
+#endif
 }
+int team_size() {
+#ifdef WETSILO_HAVE_OPENMP
+  return omp_get_num_threads();
+#else
+  return 1;
+#endif
+}
+
+// Blocks [0, n) taken from both ends by two threads: the front one ascending
+// from 0, the back one descending from n - 1, until they meet. As balanced as
+// a dynamic schedule, and each thread takes one contiguous run, which moves
+// little from pass to pass. One atomic word holds both ends (front << 32 |
+// back), so a block is taken once.
+class BlockEnds {
+ public:
+  explicit BlockEnds(std::size_t n) : ends_(static_cast<std::uint64_t>(n)) {}
+  /// Takes the next block from the front or the back; false when none is left.
+  bool take(bool front, std::size_t& block) {
+    std::uint64_t cur = ends_.load(std::memory_order_relaxed), next = 0;
+    do {
+      const std::uint64_t lo = cur >> 32, hi = cur & 0xffffffffu;
+      if (lo >= hi) return false;
+      block = static_cast<std::size_t>(front ? lo : hi - 1);
+      next = front ? ((lo + 1) << 32) | hi : (lo << 32) | (hi - 1);
+    } while (!ends_.compare_exchange_weak(cur, next, std::memory_order_relaxed));
+    return true;
+  }
+  /// Where they met: the front thread took [0, meet()).
+  [[nodiscard]] std::size_t meet() const { return static_cast<std::size_t>(ends_.load() >> 32); }
+
+ private:
+  std::atomic<std::uint64_t> ends_;
+};
+}  // namespace
 
 double contact_period(double mass_eff, double stiffness) { return kPi * std::sqrt(mass_eff / stiffness); }
 
@@ -206,13 +250,14 @@ void Simulation::for_ranges(std::size_t n, Fn&& fn, int& flag) const {
   int any = 0;
 #pragma omp parallel num_threads(params_.threads) reduction(| : any)
   {
-#ifdef WETSILO_HAVE_OPENMP
-    const auto t = static_cast<std::size_t>(omp_get_thread_num());
-    const auto nt = static_cast<std::size_t>(omp_get_num_threads());
-#else
-    const std::size_t t = 0, nt = 1;
-#endif
-    any |= fn(n * t / nt, n * (t + 1) / nt);
+    const auto t = static_cast<std::size_t>(thread_num());
+    const auto nt = static_cast<std::size_t>(team_size());
+    if (nt == 2 && split_block_ > 0) {  // each thread the particles it took in the force pass
+      const std::size_t m = std::min(n, split_block_ * force_block_size());
+      any |= t == 0 ? fn(std::size_t{0}, m) : fn(m, n);
+    } else {
+      any |= fn(n * t / nt, n * (t + 1) / nt);
+    }
   }
   flag |= any;
 }
@@ -596,6 +641,8 @@ void Simulation::compute_forces_with(const ModelSet<M>& models) {
   } else {
     const auto nb = static_cast<std::ptrdiff_t>(blocks);
     const auto sn = static_cast<std::ptrdiff_t>(cross_receivers_.size());
+    BlockEnds ends(blocks);
+    bool two = false;
 #pragma omp parallel num_threads(params_.threads) reduction(max : max_ov) reduction(+ : in_reach)
     {
       // One copy of the model per thread: a law may keep a mutable cache (the
@@ -603,13 +650,33 @@ void Simulation::compute_forces_with(const ModelSet<M>& models) {
       const M pm = models.particle;
       const M wm = models.wall;
       ContactEvents local;
+      if (team_size() == 2) {
+        // From both ends: each thread keeps about the same particles from pass
+        // to pass, and the sweeps (for_ranges) give it the same ones, so
+        // they stay in its core's caches (with schedule(dynamic, 1) the
+        // blocks alternate between the threads, and the sweeps find half
+        // their data in the other core's cache). The 10^5-disk silo on two
+        // threads (BM_BigSiloThreads): 1.80x one thread against 1.68x, the
+        // medians of 12 and 9 runs; faster in 8 of 9 alternating pairs.
+        // Step 2 likewise: each thread the receivers among its particles.
+        const bool front = thread_num() == 0;
+        for (std::size_t b = 0; ends.take(front, b);) run_block(pm, wm, b, local, max_ov, in_reach);
+        if (front) two = true;
+#pragma omp barrier
+        const auto mid = std::ranges::partition_point(
+            cross_receivers_, [m = std::min(n, ends.meet() * block)](std::uint32_t j) { return j < m; });
+        for (auto it = front ? cross_receivers_.begin() : mid; it != (front ? mid : cross_receivers_.end()); ++it)
+          add_cross(*it);
+      } else {
 #pragma omp for schedule(dynamic, 1)
-      for (std::ptrdiff_t b = 0; b < nb; ++b) run_block(pm, wm, static_cast<std::size_t>(b), local, max_ov, in_reach);
+        for (std::ptrdiff_t b = 0; b < nb; ++b) run_block(pm, wm, static_cast<std::size_t>(b), local, max_ov, in_reach);
+#pragma omp for schedule(static)
+        for (std::ptrdiff_t e = 0; e < sn; ++e) add_cross(cross_receivers_[static_cast<std::size_t>(e)]);
+      }
 #pragma omp critical(wetsilo_events)
       ev += local;  // integer counts: the order does not matter
-#pragma omp for schedule(static)
-      for (std::ptrdiff_t e = 0; e < sn; ++e) add_cross(cross_receivers_[static_cast<std::size_t>(e)]);
     }
+    split_block_ = two ? ends.meet() : 0;
   }
   max_overlap_ = max_ov;
   pairs_in_reach_ = in_reach;

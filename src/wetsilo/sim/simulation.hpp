@@ -241,6 +241,10 @@ class Simulation {
   bool cross_adjacent_ = true;  // every cross entry joins neighbouring blocks (b and b +- 1)
   std::vector<Vec> cross_f_;
   std::vector<double> cross_t_;
+  // Two threads: the force blocks [0, split_block_) that thread 0 took in the
+  // last force pass (compute_forces_with); for_ranges gives it their slots
+  // again. 0: split the particles evenly.
+  std::size_t split_block_ = 0;
 };
 
 template <class Pred>
