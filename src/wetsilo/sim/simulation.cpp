@@ -656,8 +656,8 @@ void Simulation::compute_forces_with(const ModelSet<M>& models) {
         // they stay in its core's caches (with schedule(dynamic, 1) the
         // blocks alternate between the threads, and the sweeps find half
         // their data in the other core's cache). The 10^5-disk silo on two
-        // threads (BM_BigSiloThreads): 1.80x one thread against 1.68x, the
-        // medians of 12 and 9 runs; faster in 8 of 9 alternating pairs.
+        // threads (BM_BigSiloThreads): 1.80x one thread against 1.70x, the
+        // medians of 16 and 13 runs; faster in 10 of 13 alternating pairs.
         // Step 2 likewise: each thread the receivers among its particles.
         const bool front = thread_num() == 0;
         for (std::size_t b = 0; ends.take(front, b);) run_block(pm, wm, b, local, max_ov, in_reach);
