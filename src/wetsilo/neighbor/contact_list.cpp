@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <ranges>
 
 namespace wetsilo {
 namespace {
@@ -147,8 +146,9 @@ void NeighborSearch::build(const Particles& p, const std::vector<Segment>& walls
     band_row[0] = 0;
     for (int t = 1; t < nt; ++t) {
       const auto want = static_cast<std::uint32_t>(band(static_cast<long>(n), t));
-      band_row[static_cast<std::size_t>(t)] = *std::ranges::partition_point(
-          std::views::iota(0L, g.ny), [&](long row) { return cell_start_[static_cast<std::size_t>(row * g.nx)] < want; });
+      long row = band_row[static_cast<std::size_t>(t) - 1];  // the row starts do not decrease
+      while (row < g.ny && cell_start_[static_cast<std::size_t>(row * g.nx)] < want) ++row;
+      band_row[static_cast<std::size_t>(t)] = row;
     }
     static constexpr long kStencil[5][2] = {{0, 0}, {1, 0}, {-1, 1}, {0, 1}, {1, 1}};
 #pragma omp parallel for num_threads(nt) schedule(static, 1) if (nt > 1)

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
-#include <ranges>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -663,8 +662,8 @@ void Simulation::compute_forces_with(const ModelSet<M>& models) {
         for (std::size_t b = 0; ends.take(front, b);) run_block(pm, wm, b, local, max_ov, in_reach);
         if (front) two = true;
 #pragma omp barrier
-        const auto mid = std::ranges::partition_point(
-            cross_receivers_, [m = std::min(n, ends.meet() * block)](std::uint32_t j) { return j < m; });
+        const auto mid = std::partition_point(cross_receivers_.begin(), cross_receivers_.end(),
+                                              [m = std::min(n, ends.meet() * block)](std::uint32_t j) { return j < m; });
         for (auto it = front ? cross_receivers_.begin() : mid; it != (front ? mid : cross_receivers_.end()); ++it)
           add_cross(*it);
       } else {
