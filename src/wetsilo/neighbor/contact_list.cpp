@@ -66,6 +66,21 @@ void to_rows(const std::vector<std::vector<std::uint64_t>>& bands, std::size_t n
   });
 }
 
+// fill(t, out) for every band t on one thread each, out being band t's
+// candidate vector moved out for the call: a vector of the thread's own (the
+// bands' headers share a cache line, and a push_back on a shared one costs
+// the other thread its line).
+template <class Fill>
+void fill_bands(std::vector<std::vector<std::uint64_t>>& bands, Fill&& fill) {
+  const int nt = static_cast<int>(bands.size());
+#pragma omp parallel for num_threads(nt) schedule(static, 1) if (nt > 1)
+  for (int t = 0; t < nt; ++t) {
+    std::vector<std::uint64_t> out = std::move(bands[static_cast<std::size_t>(t)]);
+    fill(t, out);
+    bands[static_cast<std::size_t>(t)] = std::move(out);
+  }
+}
+
 }  // namespace
 
 void HistoryArchive::store(const ContactList& list, const Particles& p, bool pairs, int threads) {
@@ -151,11 +166,7 @@ void NeighborSearch::build(const Particles& p, const std::vector<Segment>& walls
       band_row[static_cast<std::size_t>(t)] = row;
     }
     static constexpr long kStencil[5][2] = {{0, 0}, {1, 0}, {-1, 1}, {0, 1}, {1, 1}};
-#pragma omp parallel for num_threads(nt) schedule(static, 1) if (nt > 1)
-    for (int t = 0; t < nt; ++t) {
-      // A vector of the thread's own: the bands' headers share a cache line,
-      // and a push_back on a shared one costs the other thread its line.
-      std::vector<std::uint64_t> out = std::move(bands_[static_cast<std::size_t>(t)]);
+    fill_bands(bands_, [&](int t, std::vector<std::uint64_t>& out) {
       for (long cy = band_row[static_cast<std::size_t>(t)]; cy < band_row[static_cast<std::size_t>(t) + 1]; ++cy)
         for (long cx = 0; cx < g.nx; ++cx) {
           const auto c = static_cast<std::size_t>(cy * g.nx + cx);
@@ -178,8 +189,7 @@ void NeighborSearch::build(const Particles& p, const std::vector<Segment>& walls
             }
           }
         }
-      bands_[static_cast<std::size_t>(t)] = std::move(out);
-    }
+    });
   }
   to_rows(bands_, n, pairs);
   // Within a row, order partners by id (independent of slot order); then the
@@ -225,11 +235,7 @@ void NeighborSearch::build(const Particles& p, const std::vector<Segment>& walls
       for (std::size_t a = 0; a < prepared.size(); ++a)
         each_cell(a, [&](std::size_t c) { put(c, static_cast<std::uint32_t>(a)); });
     });
-#pragma omp parallel for num_threads(nt) schedule(static, 1) if (nt > 1)
-    for (int t = 0; t < nt; ++t) {
-      // A vector of the thread's own: the bands' headers share a cache line,
-      // and a push_back on a shared one costs the other thread its line.
-      std::vector<std::uint64_t> out = std::move(bands_[static_cast<std::size_t>(t)]);
+    fill_bands(bands_, [&](int t, std::vector<std::uint64_t>& out) {
       const auto i0 = static_cast<std::size_t>(band(static_cast<long>(n), t));
       const auto i1 = static_cast<std::size_t>(band(static_cast<long>(n), t + 1));
       for (std::size_t i = i0; i < i1; ++i) {
@@ -241,8 +247,7 @@ void NeighborSearch::build(const Particles& p, const std::vector<Segment>& walls
             out.push_back(std::uint64_t{i} << 32 | active[a]);
         }
       }
-      bands_[static_cast<std::size_t>(t)] = std::move(out);
-    }
+    });
   }
   to_rows(bands_, n, wall_list);
   wall_list.history.assign(wall_list.size(), ContactHistory{});
