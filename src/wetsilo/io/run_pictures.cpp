@@ -1,14 +1,21 @@
 #include "wetsilo/io/run_pictures.hpp"
 
+#include <pthread.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <condition_variable>
 #include <cstdlib>
+#include <deque>
 #include <fstream>
 #include <limits>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 #include <utility>
 
 #include <fmt/format.h>
@@ -474,20 +481,36 @@ void draw_request(Frame& f, const SnapshotLook& look, const SnapshotRequest& r, 
 
 }  // namespace
 
+// The pictures are drawn and written on a worker thread, so that the
+// simulation goes on meanwhile: capture() takes a Frame (a copy of what the
+// pictures show) on the simulation's thread and queues it; the worker draws
+// the queued frames in order (snapshots, movie frame, VTK, saved frame), the
+// same files with the same bytes as when drawn in line. On the paper's dry
+// silo with the movie, VTK and snapshots of examples/paper/dry.toml, drawing
+// took about half the run's wall time on the simulation's thread. At most
+// kMaxQueued frames wait (a larger backlog blocks capture()). Failures are
+// passed on to `warn` on the simulation's thread (flush_warnings), so that a
+// warning never cuts into a progress line.
 struct RunPictures::State {
+  static constexpr std::size_t kMaxQueued = 4;
+
   PictureOptions o;
   fs::path out;
   std::function<void(const std::string&)> warn;
 
-  std::optional<SnapshotLook> look;
+  // Simulation's thread only.
+  std::optional<SnapshotLook> look;  // set before the first frame is queued, then read-only
   std::vector<Vec> probes;
   std::size_t n_total = 0;
   bool fill_end_done = false, half_done = false;
   std::size_t next_request = 0;
   std::uint64_t movie_k = 0, vtk_k = 0, every_k = 0;
-  double movie_color_max = 0.0;  ///< see movie_frame_options
 
-  bool snapshots_ok = true, movie_ok = true, vtk_ok = true, frames_ok = true;
+  // Cleared by the thread whose picture failed; read by both.
+  std::atomic<bool> snapshots_ok = true, movie_ok = true, vtk_ok = true, frames_ok = true;
+
+  // The worker's (and the simulation's thread's once drain() has returned).
+  double movie_color_max = 0.0;  ///< see movie_frame_options
   std::unique_ptr<MovieWriter> mp4, gif;
   std::optional<PvdWriter> pvd;
   int vtk_steps = 0;
@@ -495,13 +518,43 @@ struct RunPictures::State {
   std::size_t frames_saved = 0;
   std::ofstream index;
 
-  void report(bool& ok, const std::string& what, const std::exception& e) {
+  // The queue, under mu.
+  struct Job {
+    Frame frame;
+    Uses uses;
+  };
+  std::mutex mu;
+  std::condition_variable changed;
+  std::deque<Job> queue;
+  bool drawing = false, closing = false;
+  std::vector<std::string> warnings;
+  std::thread worker;
+
+  State() = default;
+  State(const State&) = delete;
+  State& operator=(const State&) = delete;
+  ~State() {  // draws what is queued (the run may have stopped early), then ends the worker
+    if (!worker.joinable()) return;
+    {
+      const std::lock_guard lock(mu);
+      closing = true;
+    }
+    changed.notify_all();
+    worker.join();
+    try {
+      flush_warnings();
+    } catch (...) {  // a destructor must not throw
+    }
+  }
+
+  void report(std::atomic<bool>& ok, const std::string& what, const std::exception& e) {
     ok = false;
-    if (warn) warn(fmt::format("{} switched off: {}", what, e.what()));
+    const std::lock_guard lock(mu);
+    warnings.push_back(fmt::format("{} switched off: {}", what, e.what()));
   }
 
   template <class F>
-  void guarded(bool& ok, const std::string& what, F&& f) {
+  void guarded(std::atomic<bool>& ok, const std::string& what, F&& f) {
     if (!ok) return;
     try {
       f();
@@ -513,6 +566,12 @@ struct RunPictures::State {
   void init_look(const Simulation& sim);
   void capture(const Simulation& sim, const std::string& phase, const Uses& uses,
                const std::vector<ParticleId>& highlight = {});
+  void draw(Job& job);
+  void work();
+  /// Waits until every queued frame is drawn; then passes on the warnings.
+  void drain();
+  /// Passes the worker's warnings on to `warn` (simulation's thread).
+  void flush_warnings();
   void write_snapshot(Frame& f, const SnapshotRequest& r);
   void write_vtk(const Frame& f);
   void save(const Frame& f, const Uses& uses);
@@ -622,24 +681,84 @@ void RunPictures::State::save(const Frame& f, const Uses& uses) {
 void RunPictures::State::capture(const Simulation& sim, const std::string& phase, const Uses& uses,
                                  const std::vector<ParticleId>& highlight) {
   if (!look) init_look(sim);
-  Frame f = make_frame(sim, probes, phase, highlight);
-  for (const SnapshotRequest& r : uses.snapshots) write_snapshot(f, r);
-  if (uses.movie && (mp4 || gif || movie_ok)) {
-    guarded(movie_ok, "the movie", [&] {
-      if (!mp4 && !gif) {
-        const MovieOptions mo{o.movie_fps};
-        if (o.movie) mp4 = std::make_unique<MovieWriter>(out / "movie.mp4", look->width_px, look->height_px, mo);
-        if (o.gif)
-          gif = std::make_unique<MovieWriter>(out / "movie.gif", look->width_px, look->height_px,
-                                              gif_options(o.movie_fps, look->width_px));
-      }
-      const Image img = render_snapshot_image(f, movie_frame_options(f, *look, movie_color_max));
-      if (mp4) mp4->add_frame(img);
-      if (gif) gif->add_frame(img);
-    });
+  Job job{make_frame(sim, probes, phase, highlight), uses};
+  {
+    std::unique_lock lock(mu);
+    changed.wait(lock, [&] { return queue.size() < kMaxQueued; });
+    queue.push_back(std::move(job));
+    if (!worker.joinable()) worker = std::thread([this] { work(); });
   }
-  if (uses.vtk) write_vtk(f);
-  if (o.frames) save(f, uses);
+  changed.notify_all();
+  flush_warnings();
+}
+
+void RunPictures::State::work() {
+  // The stop signals (core/stop_flag) go to the simulation's thread: here they
+  // would interrupt a write of a picture (the handler has no SA_RESTART).
+  sigset_t stop;
+  sigemptyset(&stop);
+  sigaddset(&stop, SIGINT);
+  sigaddset(&stop, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &stop, nullptr);
+  std::unique_lock lock(mu);
+  for (;;) {
+    changed.wait(lock, [&] { return closing || !queue.empty(); });
+    if (queue.empty()) return;  // closing, and all drawn
+    Job job = std::move(queue.front());
+    queue.pop_front();
+    drawing = true;
+    lock.unlock();
+    changed.notify_all();  // room in the queue
+    draw(job);
+    lock.lock();
+    drawing = false;
+    changed.notify_all();  // drain() may be waiting
+  }
+}
+
+void RunPictures::State::draw(Job& job) {
+  Frame& f = job.frame;
+  const Uses& uses = job.uses;
+  try {
+    for (const SnapshotRequest& r : uses.snapshots) write_snapshot(f, r);
+    if (uses.movie && (mp4 || gif || movie_ok)) {
+      guarded(movie_ok, "the movie", [&] {
+        if (!mp4 && !gif) {
+          const MovieOptions mo{o.movie_fps};
+          if (o.movie) mp4 = std::make_unique<MovieWriter>(out / "movie.mp4", look->width_px, look->height_px, mo);
+          if (o.gif)
+            gif = std::make_unique<MovieWriter>(out / "movie.gif", look->width_px, look->height_px,
+                                                gif_options(o.movie_fps, look->width_px));
+        }
+        const Image img = render_snapshot_image(f, movie_frame_options(f, *look, movie_color_max));
+        if (mp4) mp4->add_frame(img);
+        if (gif) gif->add_frame(img);
+      });
+    }
+    if (uses.vtk) write_vtk(f);
+    if (o.frames) save(f, uses);
+  } catch (...) {  // guarded() takes every std::exception; nothing else may end the worker
+    const std::lock_guard lock(mu);
+    warnings.emplace_back("pictures: an unknown error while drawing a frame");
+  }
+}
+
+void RunPictures::State::drain() {
+  {
+    std::unique_lock lock(mu);
+    changed.wait(lock, [&] { return queue.empty() && !drawing; });
+  }
+  flush_warnings();
+}
+
+void RunPictures::State::flush_warnings() {
+  std::vector<std::string> w;
+  {
+    const std::lock_guard lock(mu);
+    w.swap(warnings);
+  }
+  if (warn)
+    for (const std::string& line : w) warn(line);
 }
 
 RunPictures::RunPictures(PictureOptions options, fs::path out_dir, std::function<void(const std::string&)> warning)
@@ -663,6 +782,7 @@ RunPictures::RunPictures(PictureOptions options, fs::path out_dir, std::function
 RunPictures::~RunPictures() = default;
 
 int RunPictures::movie_frames() const {
+  s_->drain();
   if (s_->mp4) return s_->mp4->frame_count();
   return s_->gif ? s_->gif->frame_count() : 0;
 }
@@ -738,16 +858,18 @@ void RunPictures::on_finish(const Simulation& sim, const SiloResult& res) {
     u.add({stem_at(t, "jam-arch"), "end: jammed, the arch", zoom});
   }
   s.capture(sim, "end", u, jam ? res.arch.particles : std::vector<ParticleId>{});
+  s.drain();  // the worker is idle from here on
 
   if (s.mp4) s.guarded(s.movie_ok, "the movie", [&] { s.mp4->close(); });
   if (s.gif) s.guarded(s.movie_ok, "the movie", [&] { s.gif->close(); });
   if (s.o.plots && !res.rows.empty()) {
-    bool plots_ok = true;
+    std::atomic<bool> plots_ok = true;
     s.guarded(plots_ok, "plots", [&] {
       write_run_plots(curves_from_result(res), s.o.plot_width_px, s.o.plot_height_px, s.out / "plots");
     });
   }
   if (s.index.is_open()) s.index.close();
+  s.flush_warnings();
 }
 
 void RunPictures::attach(SiloCallbacks& cb) {

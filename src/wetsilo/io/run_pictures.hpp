@@ -170,7 +170,8 @@ class RunPictures {
   /// Adds this object's three callbacks to `cb`, after any already there.
   void attach(SiloCallbacks& cb);
 
-  /// Movie frames written so far (mp4, else gif).
+  /// Movie frames written so far (mp4, else gif), once the frames queued
+  /// for drawing are drawn (it waits for them).
   [[nodiscard]] int movie_frames() const;
 
  private:
