@@ -389,6 +389,33 @@ TEST(Screen, CountsTheEntriesInReachAndCheckpointsTheCount) {
     }
 }
 
+// A broken bond is dry for good: apart, it is a dry pair apart, so the
+// engine skips it (ContactBond::live_flags: only an intact bond is seen out
+// of reach). The bonded row of disks, flying apart, breaks its bonds; then
+// the count of entries evaluated is the count of disks that overlap, as for
+// dry disks, on every way, while broken bonds apart are still in the lists.
+TEST(Screen, SkipsBrokenBondsApart) {
+  for (const ForceWay way : {kScreenNever, kScreenAlways}) {
+    Simulation sim = floor_row(bonds(), 2.0, 1, way, 0);
+    ASSERT_GT(sim.count_pairs_with(ContactHistory::kBonded), 500u);
+    sim.advance(1000, {});
+    const Particles& p = sim.particles();
+    const ContactList& pl = sim.pair_contacts();
+    std::size_t touching = 0, broken_apart = 0;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      for (std::uint32_t k = pl.first[i]; k < pl.first[i + 1]; ++k) {
+        const double sum = p.radius[i] + p.radius[pl.partner[k]];
+        const bool touch = norm2(p.position[pl.partner[k]] - p.position[i]) < sum * sum;
+        touching += touch ? 1 : 0;
+        broken_apart += !touch && pl.history[k].has(ContactHistory::kBondBroken) ? 1 : 0;
+      }
+    EXPECT_EQ(sim.count_pairs_with(ContactHistory::kBonded), 0u);
+    EXPECT_GT(broken_apart, 10u);
+    EXPECT_GT(touching, 5u);
+    EXPECT_EQ(sim.pairs_in_reach(), touching);
+  }
+}
+
 // The screened way on 1 thread and on 2 or 3: the same bits, for the dry law (an
 // entry out of reach is dropped), wet laws whose bridges outlive the contact
 // (an entry apart but bridged is kept), bonds held in tension, liquid migration, and entries

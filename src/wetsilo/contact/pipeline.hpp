@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <type_traits>
 
 #include "wetsilo/contact/geometry.hpp"
@@ -26,12 +27,26 @@ namespace wetsilo {
 template <class Law>
 constexpr bool migrates_liquid_v = requires { requires Law::migrates_liquid; };
 
+/// The history flags under which a law must still see an entry out of reach
+/// (a living bridge, to rupture it; an intact bond, to break it): an entry
+/// out of reach with none of them set gets no force and no change of state
+/// from the law (the pipeline's "apart & unbonded" branch), so the engine
+/// skips it. A law that does not say: every flag.
+template <class Law>
+constexpr std::uint32_t live_flags_v = [] {
+  if constexpr (requires { Law::live_flags; })
+    return std::uint32_t{Law::live_flags};
+  else
+    return ~std::uint32_t{0};
+}();
+
 template <class CohesionLaw>
 struct ContactModel {
   static constexpr bool migrates_liquid = migrates_liquid_v<CohesionLaw>;
-  /// False when no law state survives a separation: the engine may then skip
-  /// an entry out of reach without looking at its flags.
-  static constexpr bool keeps_flags = !std::is_same_v<CohesionLaw, NoCohesion>;
+  /// live_flags_v of the law; 0 (no law state survives a separation): the
+  /// engine skips an entry out of reach without looking at its flags.
+  static constexpr std::uint32_t live_flags = live_flags_v<CohesionLaw>;
+  static constexpr bool keeps_flags = live_flags != 0;
   LinearSpringDashpot dry;
   CohesionLaw cohesion;
 

@@ -368,7 +368,7 @@ template <class M>
   const double d2 = norm2(dx);
   const double sum_r = ri + p.radius[j];
   const double cut = sum_r + pair_reach;
-  if (d2 >= cut * cut && (!M::keeps_flags || h.flags == 0)) {
+  if (d2 >= cut * cut && (h.flags & M::live_flags) == 0) {
     h.shear = {};
     return {{}, 0.0, 0.0, false};
   }
@@ -419,7 +419,8 @@ template <class M>
   ContactHistory& h = wl.history[k];
   const SegmentClosest2 c = closest_on_segment2(w, xi);
   const double cut = ri + wall_reach;
-  if ((c.distance2 >= cut * cut && (!M::keeps_flags || h.flags == 0)) || !std::isfinite(c.distance2) || c.distance2 <= 0.0) {
+  if ((c.distance2 >= cut * cut && (h.flags & M::live_flags) == 0) || !std::isfinite(c.distance2) ||
+      c.distance2 <= 0.0) {
     h.shear = {};
     wl.normal_force[k] = 0.0;
     wl.force[k] = {};
@@ -562,7 +563,7 @@ void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEve
       const Vec dx = p_.position[j] - p_.position[owner];
       const double cut = p_.radius[owner] + p_.radius[j] + pair_reach;  // as pair_entry has it
       bool hit = norm2(dx) < cut * cut;
-      if constexpr (M::keeps_flags) hit = hit || h.flags != 0;
+      if constexpr (M::keeps_flags) hit = hit || (h.flags & M::live_flags) != 0;
       if (!hit & (h.shear != Tangent{})) [[unlikely]]
         h.shear = Tangent{};  // a contact just opened (most entries out of reach are clear already)
       std::uint32_t slot = kSameBlock;

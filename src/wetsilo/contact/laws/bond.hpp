@@ -16,6 +16,9 @@
 namespace wetsilo {
 
 struct ContactBond {
+  /// An intact bond is seen out of reach (to break it there); a broken one
+  /// (kBondBroken) apart is a dry pair apart: nothing (contact/pipeline.hpp).
+  static constexpr std::uint32_t live_flags = ContactHistory::kBonded;
   double normal_strength = 0.0;  ///< N, tension at which the bond breaks
   double shear_strength = 0.0;   ///< N, shear force at which the bond breaks
   bool bond_new_contacts = false;

@@ -19,6 +19,8 @@
 namespace wetsilo {
 
 struct LinearBridge {
+  /// A living bridge is seen out of reach, to rupture it (contact/pipeline.hpp).
+  static constexpr std::uint32_t live_flags = ContactHistory::kBridge;
   double max_force = 0.0;         ///< F_cmax (N)
   double rupture_distance = 0.0;  ///< delta_n (m)
   double rupture_fraction = 0.1;  ///< force left at delta_n, as a fraction of F_cmax

@@ -1,6 +1,8 @@
 // What a cohesion law tells the contact pipeline for one contact and step.
 #pragma once
 
+#include <cstdint>
+
 namespace wetsilo {
 
 struct Cohesion {
@@ -10,6 +12,7 @@ struct Cohesion {
 
 /// Dry contact: no cohesion at all.
 struct NoCohesion {
+  static constexpr std::uint32_t live_flags = 0;  ///< contact/pipeline.hpp: nothing survives a separation
   bool active = false;  ///< unused; present so that every law can be switched on uniformly
   [[nodiscard]] double reach(double /*normal_stiffness*/) const { return 0.0; }
   template <class G, class H, class E>
