@@ -245,44 +245,49 @@ TEST(RunPictures, RenderNeedsSavedFrames) {
   EXPECT_NE(r.output.find("jpg"), std::string::npos) << r.output;
 }
 
-// The pictures are drawn on a worker thread (run_pictures.cpp). A picture
-// that fails there is reported once, through the warning callback on the
-// thread that runs the simulation, and is switched off for the rest of the
-// run; the others go on.
+// The pictures are drawn on a worker thread (run_pictures.cpp), or in line
+// when the simulation's threads take every core (here: 256 threads; a
+// 100-disk box runs serially whatever the count). A picture that fails is
+// reported once, through the warning callback on the thread that runs the
+// simulation, and is switched off for the rest of the run; the others go on.
 TEST(RunPictures, AFailedPictureWarnsOnceOnTheSimulationsThread) {
-  const auto dir = fresh_dir("pictures_warning");
-  io::PictureOptions o;
-  o.plots = false;
-  o.frames = false;
-  o.vtk = true;
-  std::vector<std::pair<std::string, std::thread::id>> warnings;
-  {
-    io::RunPictures pictures(o, dir, [&](const std::string& w) {
-      warnings.emplace_back(w, std::this_thread::get_id());
-    });
-    DenseBoxSpec b;
-    b.count = 100;
-    Simulation sim = make_dense_box(b);
-    sim.initialize();
-    // A folder where the settled snapshot goes: writing it fails.
-    fs::create_directories(dir / "snapshots" / "t0.0000_settled.png");
-    TimeseriesRow row;
-    row.time = sim.time();
-    pictures.on_row(sim, row);  // a VTK step (filling, t = 0)
-    pictures.on_gate_open(sim, {});
-    sim.step();
-    SiloResult result;
-    result.outcome = "discharged";
-    pictures.on_finish(sim, result);
+  for (const int threads : {1, 256}) {
+    SCOPED_TRACE(threads);
+    const auto dir = fresh_dir("pictures_warning");
+    io::PictureOptions o;
+    o.plots = false;
+    o.frames = false;
+    o.vtk = true;
+    std::vector<std::pair<std::string, std::thread::id>> warnings;
+    {
+      io::RunPictures pictures(o, dir, [&](const std::string& w) {
+        warnings.emplace_back(w, std::this_thread::get_id());
+      });
+      DenseBoxSpec b;
+      b.count = 100;
+      b.threads = threads;
+      Simulation sim = make_dense_box(b);
+      sim.initialize();
+      // A folder where the settled snapshot goes: writing it fails.
+      fs::create_directories(dir / "snapshots" / "t0.0000_settled.png");
+      TimeseriesRow row;
+      row.time = sim.time();
+      pictures.on_row(sim, row);  // a VTK step (filling, t = 0)
+      pictures.on_gate_open(sim, {});
+      sim.step();
+      SiloResult result;
+      result.outcome = "discharged";
+      pictures.on_finish(sim, result);
+    }
+    ASSERT_EQ(warnings.size(), 1u);
+    EXPECT_EQ(warnings[0].first.rfind("snapshots switched off: ", 0), 0u) << warnings[0].first;
+    EXPECT_NE(warnings[0].first.find("t0.0000_settled.png"), std::string::npos) << warnings[0].first;
+    EXPECT_EQ(warnings[0].second, std::this_thread::get_id());
+    const auto names = names_in(dir / "snapshots");
+    EXPECT_EQ(count_ending(names, "_filling-end.png"), 1u);  // drawn before the failure
+    EXPECT_EQ(count_ending(names, "_end.png"), 0u);          // switched off
+    EXPECT_TRUE(fs::exists(dir / "vtk" / "run.pvd"));         // the other pictures go on
   }
-  ASSERT_EQ(warnings.size(), 1u);
-  EXPECT_EQ(warnings[0].first.rfind("snapshots switched off: ", 0), 0u) << warnings[0].first;
-  EXPECT_NE(warnings[0].first.find("t0.0000_settled.png"), std::string::npos) << warnings[0].first;
-  EXPECT_EQ(warnings[0].second, std::this_thread::get_id());
-  const auto names = names_in(dir / "snapshots");
-  EXPECT_EQ(count_ending(names, "_filling-end.png"), 1u);  // drawn before the failure
-  EXPECT_EQ(count_ending(names, "_end.png"), 0u);          // switched off
-  EXPECT_TRUE(fs::exists(dir / "vtk" / "run.pvd"));         // the other pictures go on
 }
 
 TEST(RunPictures, PlotsAndFramesOffStillLeaveTheEndSnapshot) {

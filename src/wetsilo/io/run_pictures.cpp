@@ -1,6 +1,7 @@
 #include "wetsilo/io/run_pictures.hpp"
 
 #include <pthread.h>
+#include <sched.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -529,6 +530,11 @@ struct RunPictures::State {
   bool drawing = false, closing = false;
   std::vector<std::string> warnings;
   std::thread worker;
+  // Drawn in line, without the worker, when the simulation's threads take
+  // every core (fixed at the first frame): a third thread beside a
+  // two-thread run on two cores made it slower (8000 disks with every
+  // picture: 48.8 s and 42.2 s against 46.1 s and 40.9 s in line).
+  std::optional<bool> in_line;
 
   State() = default;
   State(const State&) = delete;
@@ -678,10 +684,28 @@ void RunPictures::State::save(const Frame& f, const Uses& uses) {
   });
 }
 
+namespace {
+
+/// The cores this process may run on (its affinity mask), at least 1.
+int available_cores() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof set, &set) == 0) return std::max(1, CPU_COUNT(&set));
+  return std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+}
+
+}  // namespace
+
 void RunPictures::State::capture(const Simulation& sim, const std::string& phase, const Uses& uses,
                                  const std::vector<ParticleId>& highlight) {
   if (!look) init_look(sim);
   Job job{make_frame(sim, probes, phase, highlight), uses};
+  if (!in_line) in_line = sim.params().threads >= available_cores();
+  if (*in_line) {
+    draw(job);
+    flush_warnings();
+    return;
+  }
   {
     std::unique_lock lock(mu);
     changed.wait(lock, [&] { return queue.size() < kMaxQueued; });
