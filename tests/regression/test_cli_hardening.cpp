@@ -225,6 +225,16 @@ void expect_resume_equals_uninterrupted(const std::string& name, const std::stri
 
   EXPECT_TRUE(read_text(whole / "timeseries.csv") == read_text(pieces / "timeseries.csv")) << "timeseries.csv differs";
   EXPECT_EQ(summary_without_clock(pieces), whole_summary);
+  // The rate is the finishing process's: its particle-steps over its wall
+  // time. The last piece ran only from t2 on, so it did fewer than all.
+  const auto rate_times_wall = [](const fs::path& out) {
+    const auto j = nlohmann::json::parse(read_text(out / "summary.json"));
+    return j["particle_steps_per_s"].get<double>() * j["wall_time_s"].get<double>() /
+           j["particle_steps"].get<double>();
+  };
+  EXPECT_NEAR(rate_times_wall(whole), 1.0, 1e-9);
+  EXPECT_LT(rate_times_wall(pieces), 0.9);
+  EXPECT_GT(rate_times_wall(pieces), 0.0);
 }
 
 TEST(CliHardening, ResumeEqualsUninterruptedDry) { expect_resume_equals_uninterrupted("resume_dry", ""); }

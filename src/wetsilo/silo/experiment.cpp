@@ -186,6 +186,7 @@ SiloResult run_silo_impl(const SiloSpec& spec, const SiloCallbacks& cb, std::str
   Phase phase = Phase::filling;
   double ke_peak = 0.0;
   double particle_steps = 0.0;
+  double steps_before = 0.0;  // particle_steps done before a resume, by the run that checkpointed
   double discharged_mass = 0.0;
   double last_exit = 0.0;
   double next_checkpoint = cb.checkpoint_every;
@@ -277,6 +278,7 @@ SiloResult run_silo_impl(const SiloSpec& spec, const SiloCallbacks& cb, std::str
     }
     probes.load_state(r);
     sim.load_state(r);
+    steps_before = particle_steps;  // the rates below are this process's
     if (!r.at_end()) throw std::runtime_error("checkpoint: trailing bytes");
     if (cb.checkpoint_every > 0.0)
       next_checkpoint = cb.checkpoint_every * (std::floor(sim.time() / cb.checkpoint_every) + 1.0);
@@ -388,7 +390,7 @@ SiloResult run_silo_impl(const SiloSpec& spec, const SiloCallbacks& cb, std::str
     if (cb.progress && clock::now() - last_progress > std::chrono::seconds(1)) {
       last_progress = clock::now();
       const double el = std::chrono::duration<double>(last_progress - wall_start).count();
-      cb.progress({phase, t, row.particles_in_silo, sim.particles().size(), particle_steps / el});
+      cb.progress({phase, t, row.particles_in_silo, sim.particles().size(), (particle_steps - steps_before) / el});
     }
 
     if (phase == Phase::filling) {
@@ -445,7 +447,8 @@ SiloResult run_silo_impl(const SiloSpec& spec, const SiloCallbacks& cb, std::str
   res.liquid_migration = sim.migrates_liquid();
   res.liquid = sim.liquid_totals();
   res.wall_seconds = std::chrono::duration<double>(clock::now() - wall_start).count();
-  res.particle_steps_per_s = res.wall_seconds > 0.0 ? particle_steps / res.wall_seconds : 0.0;
+  // This process's rate: a resumed run's wall time starts at the resume.
+  res.particle_steps_per_s = res.wall_seconds > 0.0 ? (particle_steps - steps_before) / res.wall_seconds : 0.0;
 
   for (std::size_t k = 0; k < spec.probes.count; ++k) {
     ProbeSummary ps;

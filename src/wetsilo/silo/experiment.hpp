@@ -66,9 +66,9 @@ struct SiloResult {
   std::vector<TimeseriesRow> rows;
   std::vector<std::pair<double, double>> exits;  ///< (time after gate opening, mass) per removed particle
   std::uint64_t steps = 0;
-  double particle_steps = 0.0;
-  double wall_seconds = 0.0;
-  double particle_steps_per_s = 0.0;
+  double particle_steps = 0.0;        ///< sum over steps of the particles simulated, from t = 0 (a resumed run too)
+  double wall_seconds = 0.0;          ///< of this process (a resumed run: since the resume)
+  double particle_steps_per_s = 0.0;  ///< this process's particle-steps / wall_seconds
   std::uint64_t list_builds = 0;
   ContactEvents events;
   std::size_t bridges_end = 0, bonds_end = 0;
