@@ -14,7 +14,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <type_traits>
 
 #include "wetsilo/contact/geometry.hpp"
 #include "wetsilo/contact/history.hpp"
@@ -44,9 +43,8 @@ template <class CohesionLaw>
 struct ContactModel {
   static constexpr bool migrates_liquid = migrates_liquid_v<CohesionLaw>;
   /// live_flags_v of the law; 0 (no law state survives a separation): the
-  /// engine skips an entry out of reach without looking at its flags.
+  /// flag tests fold away and the engine skips every entry out of reach.
   static constexpr std::uint32_t live_flags = live_flags_v<CohesionLaw>;
-  static constexpr bool keeps_flags = live_flags != 0;
   LinearSpringDashpot dry;
   CohesionLaw cohesion;
 

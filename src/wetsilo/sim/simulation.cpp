@@ -563,7 +563,7 @@ void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEve
       const Vec dx = p_.position[j] - p_.position[owner];
       const double cut = p_.radius[owner] + p_.radius[j] + pair_reach;  // as pair_entry has it
       bool hit = norm2(dx) < cut * cut;
-      if constexpr (M::keeps_flags) hit = hit || (h.flags & M::live_flags) != 0;
+      hit = hit || (h.flags & M::live_flags) != 0;  // folds away for live_flags = 0
       if (!hit & (h.shear != Tangent{})) [[unlikely]]
         h.shear = Tangent{};  // a contact just opened (most entries out of reach are clear already)
       std::uint32_t slot = kSameBlock;
