@@ -15,7 +15,9 @@
 //                 load on a shared machine: the cost of a particle-step at
 //                 10^6 over that at 10^4 (kernel 0: contact loop, 1: step)
 //   WaysInterleaved  the same box twice, one copy taken row by row and one
-//                 screened, in turns: speedup = time(rows) / time(screen)
+//                 screened, in turns: speedup = time(rows) / time(screen);
+//                 radii spread (per mille) 200 as elsewhere, or less for more
+//                 entries in reach (0: every lattice neighbour pressed)
 //   ContactLoopCopies  copies of the 10^4 box evaluated in turn, all the same
 //                 state (seeds 0) or each its own (seeds 1): the same memory,
 //                 the same work; the copies that are alike let the branch
@@ -191,6 +193,7 @@ BENCHMARK(BM_Scaling)->ArgName("kernel")->Arg(0)->Arg(1)->Iterations(30)->Unit(b
 void BM_WaysInterleaved(benchmark::State& state) {
   DenseBoxSpec b = box(state);
   const int kernel = static_cast<int>(state.range(1));
+  b.spread = static_cast<double>(state.range(2)) / 1000.0;  // 0: every lattice neighbour pressed
   b.force_way = wetsilo::ForceWay::rows;
   Simulation rows = wetsilo::make_dense_box(b);
   b.force_way = wetsilo::ForceWay::screen;
@@ -209,10 +212,13 @@ void BM_WaysInterleaved(benchmark::State& state) {
   state.counters["rate_rows"] = work[0] / t_rows;
   state.counters["rate_screen"] = work[1] / t_screen;
   state.counters["speedup"] = (t_rows / work[0]) / (t_screen / work[1]);
+  state.counters["in_reach"] = static_cast<double>(sims[1].pairs_in_reach()) /
+                               static_cast<double>(sims[1].pair_contacts().size());
 }
 BENCHMARK(BM_WaysInterleaved)
-    ->ArgsProduct({{1000, 10000, 30000, 100000, 1000000}, {0, 1}})
-    ->ArgNames({"n", "kernel"})
+    ->ArgsProduct({{1000, 10000, 30000, 100000, 1000000}, {0, 1}, {200}})
+    ->ArgsProduct({{10000, 100000}, {0}, {0, 3, 5, 8}})
+    ->ArgNames({"n", "kernel", "spread_permille"})
     ->Iterations(20)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();

@@ -223,23 +223,27 @@ void interleave_threads(benchmark::State& state, Turn&& turn) {
 }
 
 // The force pass taken row by row against screened (SimulationParams::
-// force_way), one thread, interleaved: speedup = time(rows) /
-// time(screen). (The two part by round-off, so the copies are not compared.)
-void BM_BigSiloWays(benchmark::State& state) {
-  wetsilo::Simulation sims[2] = {big_silo(), big_silo()};
+// force_way), one thread, interleaved, `evals` evaluations a turn: speedup =
+// time(rows) / time(screen). (The two part by round-off, so the copies are
+// not compared.) in_reach: counted by the screened copy (the row way counts
+// only from screen_entries entries on).
+void interleave_ways(benchmark::State& state, const wetsilo::Simulation& base, int evals) {
+  wetsilo::Simulation sims[2] = {base, base};
   sims[0].set_force_way(wetsilo::ForceWay::rows);
   sims[1].set_force_way(wetsilo::ForceWay::screen);
   for (wetsilo::Simulation& sim : sims) sim.set_threads(1);
   interleave_copies(
       state, sims,
-      [](wetsilo::Simulation& sim) {
-        for (int e = 0; e < 10; ++e) sim.evaluate_forces();
-        return 10.0 * static_cast<double>(sim.particles().size());
+      [evals](wetsilo::Simulation& sim) {
+        for (int e = 0; e < evals; ++e) sim.evaluate_forces();
+        return evals * static_cast<double>(sim.particles().size());
       },
       {"steps_per_s_rows", "steps_per_s_screen"}, nullptr);
-  state.counters["in_reach"] = static_cast<double>(sims[0].pairs_in_reach()) /
-                               static_cast<double>(sims[0].pair_contacts().size());
+  state.counters["in_reach"] = static_cast<double>(sims[1].pairs_in_reach()) /
+                               static_cast<double>(sims[1].pair_contacts().size());
 }
+
+void BM_BigSiloWays(benchmark::State& state) { interleave_ways(state, big_silo(), 10); }
 BENCHMARK(BM_BigSiloWays)->Iterations(30)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // Whole steps: 20 and the removal per turn, 50 turns.
@@ -263,4 +267,11 @@ void BM_BigSiloForcesThreads(benchmark::State& state) {
 }
 BENCHMARK(BM_BigSiloForcesThreads)->Iterations(30)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+}  // namespace
+
+namespace {
+// The same for the paper silo (examples/paper/dry.toml, 0.3 s after the gate
+// opened, 1000 disks).
+void BM_SiloWays(benchmark::State& state) { interleave_ways(state, discharging_silo(), 1000); }
+BENCHMARK(BM_SiloWays)->Iterations(30)->Unit(benchmark::kMillisecond)->UseRealTime();
 }  // namespace

@@ -359,6 +359,35 @@ TEST(Screen, KeepsABridgeThatJumpedPastItsReach) {
   EXPECT_TRUE(same_bits(rows.pair_contacts().history, screened.pair_contacts().history));
 }
 
+// Dry contacts pulled apart within one step (the lists still hold them):
+// the screen must clear their springs, as the row loop does, or a contact
+// that closes again would start from the old spring. Entries at every lane
+// of the four-wide screen (the partners of rows spread over the box).
+TEST(Screen, ClearsTheSpringsOfContactsThatOpened) {
+  Simulation rows = floor_row(ContactSpec{}, 0.02, 1, kScreenNever);  // every neighbour pressed
+  rows.advance(50, {});
+  const ContactList& pl = rows.pair_contacts();
+  Particles& p = rows.particles();
+  std::vector<std::uint32_t> opened;
+  for (std::size_t i = 0; i < p.size() && opened.size() < 12; i += 41)
+    for (std::uint32_t k = pl.first[i]; k < pl.first[i + 1]; ++k) {
+      const std::uint32_t j = pl.partner[k];
+      const Vec dx = p.position[j] - p.position[i];
+      const double gap = norm(dx) - p.radius[i] - p.radius[j];
+      if (pl.history[k].shear == Tangent{} || gap >= 0.0) continue;
+      p.position[j] += ((0.1e-3 - gap) / norm(dx)) * dx;  // to a gap of 0.1 mm (the skin: 0.5 mm)
+      opened.push_back(k);
+      break;
+    }
+  ASSERT_GE(opened.size(), 8u);
+  Simulation screened = rows;
+  screened.set_force_way(kScreenAlways);
+  rows.evaluate_forces();
+  screened.evaluate_forces();
+  for (const std::uint32_t k : opened) EXPECT_EQ(screened.pair_contacts().history[k].shear, Tangent{}) << "entry " << k;
+  EXPECT_TRUE(same_bits(rows.pair_contacts().history, screened.pair_contacts().history));
+}
+
 // The count of entries in reach that the automatic choice reads (counted from
 // screen_entries entries on: here from 0): the dry entries whose disks
 // overlap (a row of disks on a floor, flying apart), either way and on any

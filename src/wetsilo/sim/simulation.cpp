@@ -14,6 +14,9 @@
 #ifdef WETSILO_HAVE_OPENMP
 #include <omp.h>
 #endif
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
 
 namespace wetsilo {
 namespace {
@@ -340,13 +343,29 @@ namespace {
 /// The force of one pair entry (on the owner i; -f on the partner) and the
 /// torque factor t (torque on i is R_i t, on j R_j t). on = false: out of
 /// reach, nothing acts. The same code serves the serial and threaded loops.
-/// A pair entry in reach, found by the screen of force_block: its index, its
-/// owner's slot, and its cross slot (kSameBlock: the partner is in the block).
-struct ScreenedEntry {
-  std::uint32_t k, owner, slot;
-};
 constexpr std::uint32_t kSameBlock = ~std::uint32_t{0};
 constexpr std::size_t kChunkRows = 64;
+
+#if defined(__AVX2__)
+// kPack4[mask]: the 32-bit lanes whose bit is set in mask, moved to the
+// front in order (the others follow, unused): a shuffle control per mask.
+struct Pack4Table {
+  alignas(16) std::int32_t lanes[16][4];
+  constexpr Pack4Table() : lanes{} {
+    for (int mask = 0; mask < 16; ++mask) {
+      int n = 0;
+      for (int l = 0; l < 4; ++l)
+        if (mask >> l & 1) lanes[mask][n++] = l;
+      for (int l = n; l < 4; ++l) lanes[mask][l] = 0;
+    }
+  }
+};
+constexpr Pack4Table kPack4Table{};
+constexpr const std::int32_t (&kPack4)[16][4] = kPack4Table.lanes;
+inline __m128i pack4(__m128i v, __m128i perm) {
+  return _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(v), perm));
+}
+#endif
 
 struct PairResult {
   Vec f;
@@ -541,14 +560,21 @@ void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEve
     in_reach += on;
     return;
   }
-  // Screen buffers, one per thread, grown to the largest chunk seen.
-  static thread_local std::vector<ScreenedEntry> on;
+  // Screen buffers, one per thread, grown to the largest chunk seen: the
+  // entries in reach (index, owner's slot, cross slot or kSameBlock), and the
+  // row ends of the chunk. The AVX2 screen stores four lanes at a time, so
+  // the buffers have room for three more.
+  static thread_local std::vector<std::uint32_t> on_k, on_owner, on_slot;
   static thread_local std::vector<std::uint32_t> ends;
   for (std::size_t r0 = i0; r0 < i1; r0 += kChunkRows) {
     const std::size_t r1 = std::min(i1, r0 + kChunkRows);
     const std::uint32_t k0 = pairs_.first[r0], k1 = pairs_.first[r1];
     const std::size_t m = k1 - k0;
-    if (on.size() < m) on.resize(m);
+    if (on_k.size() < m + 4) {
+      on_k.resize(m + 4);
+      on_owner.resize(m + 4);
+      on_slot.resize(m + 4);
+    }
     // The owner of each entry without a branch per row: ends[e] counts the
     // rows that end at entry k0 + e, and an entry's owner is r0 + the number
     // of rows ended at or before it.
@@ -556,7 +582,88 @@ void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEve
     for (std::size_t i = r0; i < r1; ++i) ++ends[pairs_.first[i + 1] - k0];
     auto owner = static_cast<std::uint32_t>(r0);
     std::size_t n_on = 0;
-    for (std::uint32_t k = k0; k < k1; ++k) {
+    std::uint32_t k = k0;
+#if defined(__AVX2__)
+    // Four entries at a time, by the same IEEE operations as the scalar
+    // screen below (no FMA; + and x commute exactly), so the same entries
+    // are found in reach. The rare lanes (a spring to clear, a partner in
+    // another block) are handled one by one, in entry order. Loads, not
+    // gathers: AVX2's gathers made the screen 1.5-2x slower on this core.
+    {
+      const Vec* pos = p_.position.data();
+      const double* rad = p_.radius.data();
+      const __m256d reach4 = _mm256_set1_pd(pair_reach);
+      const __m128i first4 = _mm_set1_epi32(static_cast<int>(i0));
+      const __m128i sign4 = _mm_set1_epi32(static_cast<int>(0x80000000u));
+      const __m128i width4 = _mm_xor_si128(_mm_set1_epi32(static_cast<int>(i1 - i0)), sign4);
+      const __m128i lane4 = _mm_setr_epi32(0, 1, 2, 3);
+      static_assert(std::is_same_v<Tangent, double>, "the 2D screen reads a scalar spring");
+      // x and y of four particles, from their (x, y) pairs.
+      const auto load_xy = [pos](const std::uint32_t (&q)[4], __m256d& x4, __m256d& y4) {
+        const __m256d t02 = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(&pos[q[0]].x)),
+                                                 _mm_loadu_pd(&pos[q[2]].x), 1);
+        const __m256d t13 = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(&pos[q[1]].x)),
+                                                 _mm_loadu_pd(&pos[q[3]].x), 1);
+        x4 = _mm256_unpacklo_pd(t02, t13);
+        y4 = _mm256_unpackhi_pd(t02, t13);
+      };
+      for (; k + 4 <= k1; k += 4) {
+        // The owners: an inclusive prefix of the four row-end counts.
+        __m128i own = _mm_loadu_si128(reinterpret_cast<const __m128i*>(ends.data() + (k - k0)));
+        own = _mm_add_epi32(own, _mm_slli_si128(own, 4));
+        own = _mm_add_epi32(own, _mm_slli_si128(own, 8));
+        own = _mm_add_epi32(own, _mm_set1_epi32(static_cast<int>(owner)));
+        owner = static_cast<std::uint32_t>(_mm_extract_epi32(own, 3));
+        alignas(16) std::uint32_t o[4], j[4];
+        _mm_store_si128(reinterpret_cast<__m128i*>(o), own);
+        const __m128i j4 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(pairs_.partner.data() + k));
+        _mm_store_si128(reinterpret_cast<__m128i*>(j), j4);
+        __m256d xj, yj, xo, yo;
+        load_xy(j, xj, yj);
+        load_xy(o, xo, yo);
+        const __m256d dx = _mm256_sub_pd(xj, xo), dy = _mm256_sub_pd(yj, yo);
+        const __m256d d2 = _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy));
+        const __m256d cut = _mm256_add_pd(_mm256_add_pd(_mm256_setr_pd(rad[o[0]], rad[o[1]], rad[o[2]], rad[o[3]]),
+                                                        _mm256_setr_pd(rad[j[0]], rad[j[1]], rad[j[2]], rad[j[3]])),
+                                          reach4);
+        int hit = _mm256_movemask_pd(_mm256_cmp_pd(d2, _mm256_mul_pd(cut, cut), _CMP_LT_OQ));
+        const ContactHistory* h = pairs_.history.data() + k;
+        if constexpr (M::live_flags != 0) {
+          const __m128i flags = _mm_setr_epi32(static_cast<int>(h[0].flags), static_cast<int>(h[1].flags),
+                                               static_cast<int>(h[2].flags), static_cast<int>(h[3].flags));
+          const __m128i dead = _mm_cmpeq_epi32(_mm_and_si128(flags, _mm_set1_epi32(static_cast<int>(M::live_flags))),
+                                               _mm_setzero_si128());
+          hit |= ~_mm_movemask_ps(_mm_castsi128_ps(dead)) & 0xf;
+        }
+        const int sprung = _mm256_movemask_pd(_mm256_cmp_pd(
+            _mm256_setr_pd(h[0].shear, h[1].shear, h[2].shear, h[3].shear), _mm256_setzero_pd(), _CMP_NEQ_UQ));
+        if (const int opened = ~hit & sprung; opened != 0) [[unlikely]]
+          for (std::uint32_t l = 0; l < 4; ++l)
+            if (opened >> l & 1) pairs_.history[k + l].shear = Tangent{};
+        // Partners outside [i0, i1): j - i0 >= i1 - i0 unsigned, by a signed
+        // compare with the sign bits flipped.
+        const __m128i off = _mm_xor_si128(_mm_sub_epi32(j4, first4), sign4);
+        const int other = ~_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpgt_epi32(width4, off))) & 0xf;
+        alignas(16) std::uint32_t slot[4] = {kSameBlock, kSameBlock, kSameBlock, kSameBlock};
+        if (other != 0) [[unlikely]]
+          for (int l = 0; l < 4; ++l)
+            if (other >> l & 1) {  // zero unless evaluated below
+              cross_f_[c] = {};
+              cross_t_[c] = 0.0;
+              slot[l] = c++;
+            }
+        // The lanes in reach, packed to the front and stored.
+        const __m128i perm = _mm_load_si128(reinterpret_cast<const __m128i*>(kPack4[hit]));
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(on_k.data() + n_on),
+                         pack4(_mm_add_epi32(_mm_set1_epi32(static_cast<int>(k)), lane4), perm));
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(on_owner.data() + n_on), pack4(own, perm));
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(on_slot.data() + n_on),
+                         pack4(_mm_load_si128(reinterpret_cast<const __m128i*>(slot)), perm));
+        n_on += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(hit)));
+      }
+    }
+#endif
+    for (; k < k1; ++k) {
       owner += ends[k - k0];
       const std::uint32_t j = pairs_.partner[k];
       ContactHistory& h = pairs_.history[k];
@@ -572,26 +679,29 @@ void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEve
         cross_t_[c] = 0.0;
         slot = c++;
       }
-      on[n_on] = {k, owner, slot};
+      on_k[n_on] = k;
+      on_owner[n_on] = owner;
+      on_slot[n_on] = slot;
       n_on += hit ? 1 : 0;
     }
     in_reach += n_on;
     for (std::size_t e = 0; e < n_on; ++e) {
-      const ScreenedEntry s = on[e];
-      const std::size_t i = s.owner;
+      const std::size_t i = on_owner[e];
+      const std::uint32_t sk = on_k[e], slot = on_slot[e];
       // In reach by the same test as the screen's: r.on is true.
-      const PairResult r = pair_entry(p_, pairs_, i, s.k, pm, pdp, pair_reach, dt, ev, max_ov);
+      const PairResult r = pair_entry(p_, pairs_, i, sk, pm, pdp, pair_reach, dt, ev, max_ov);
       p_.force[i] += r.f;
       p_.torque[i] += p_.radius[i] * r.t;
-      if (s.slot != kSameBlock) {  // the partner's block adds it in step 2
-        cross_f_[s.slot] = r.f;
-        cross_t_[s.slot] = r.t;
+      if (slot != kSameBlock) {  // the partner's block adds it in step 2
+        cross_f_[slot] = r.f;
+        cross_t_[slot] = r.t;
         continue;
       }
-      const std::uint32_t j = pairs_.partner[s.k];
+      const std::uint32_t j = pairs_.partner[sk];
       p_.force[j] -= r.f;
       p_.torque[j] += p_.radius[j] * r.t;
     }
+    if (wall_list_.first[r0] == wall_list_.first[r1]) continue;  // no wall entries in the chunk (most chunks)
     for (std::size_t i = r0; i < r1; ++i) {
       if (wall_list_.first[i] == wall_list_.first[i + 1]) continue;
       Vec fi = p_.force[i];

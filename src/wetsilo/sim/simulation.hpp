@@ -63,10 +63,13 @@ struct SimulationParams {
   /// in reach in the previous pass. Speed, not physics: the two ways differ
   /// only in the order in which a particle's wall forces join its pair
   /// forces (the last bits), and the choice depends only on the state, not
-  /// on the thread count.
+  /// on the thread count. Measured (README, "Performance"; AVX2 screen,
+  /// time(rows) / time(screen)): dense boxes of 10^5 disks 1.25, 1.28, 0.85
+  /// with 20, 51, 95 % of the entries in reach, the 10^5-disk silo 1.10 at
+  /// 39 %; 10^4 disks 1.00 and 0.85 at 20 and 51 %, the 1000-disk silo 0.85.
   ForceWay force_way = ForceWay::automatic;
   std::size_t screen_entries = 1u << 15;
-  double screen_max_in_reach = 0.2;
+  double screen_max_in_reach = 0.7;
 };
 
 /// Where the liquid is (m^3), for models with liquid migration
