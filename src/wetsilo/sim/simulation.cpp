@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <string>
 #include <type_traits>
+#include <utility>
 
 #include "wetsilo/core/constants.hpp"
 #include "wetsilo/neighbor/compressed_rows.hpp"
@@ -210,14 +211,22 @@ namespace {
 // Close, the closing half kick of the last step comes first, in the same
 // sweep (two additions, as apart: the same bits). Plain arrays that do not
 // alias: the compiler vectorises these loops.
+//
+// Having read a particle's force and torque, the sweep sets them to the
+// start of the next force pass's sums (its weight, no torque) while their
+// lines are in the cache, and the force pass does not sweep them again: at
+// 10^6 disks that pass read them back from memory (see force_block).
 template <bool Close>
-int kick_drift(std::size_t a, std::size_t b, double half, double dt, double skin_half2, Vec* __restrict v,
-               double* __restrict w, Vec* __restrict x, const Vec* __restrict f, const double* __restrict t,
-               const double* __restrict inv_m, const double* __restrict inv_i, const Vec* __restrict x0) {
+int kick_drift(std::size_t a, std::size_t b, double half, double dt, double skin_half2, Vec g, Vec* __restrict v,
+               double* __restrict w, Vec* __restrict x, Vec* __restrict f, double* __restrict t,
+               const double* __restrict m, const double* __restrict inv_m, const double* __restrict inv_i,
+               const Vec* __restrict x0) {
   int need = 0;
   for (std::size_t i = a; i < b; ++i) {
     const Vec dv = (half * inv_m[i]) * f[i];
     const double dw = half * inv_i[i] * t[i];
+    f[i] = m[i] * g;
+    t[i] = 0.0;
     if constexpr (Close) {
       v[i] += dv;
       w[i] += dw;
@@ -296,10 +305,12 @@ void Simulation::advance(std::uint64_t count, const std::function<void()>& after
     int need = dirty_ ? 1 : 0;
     for_ranges(n, [&](std::size_t a, std::size_t b) {
       return (pending ? kick_drift<true> : kick_drift<false>)(
-          a, b, half, dt, skin_half2, p_.velocity.data(), p_.angular_velocity.data(), p_.position.data(),
-          p_.force.data(), p_.torque.data(), p_.inv_mass.data(), p_.inv_inertia.data(), built_at_.data());
+          a, b, half, dt, skin_half2, params_.gravity, p_.velocity.data(), p_.angular_velocity.data(),
+          p_.position.data(), p_.force.data(), p_.torque.data(), p_.mass.data(), p_.inv_mass.data(),
+          p_.inv_inertia.data(), built_at_.data());
     }, need);
     pending = false;
+    forces_preset_ = true;  // until the force pass: the arrays hold the weights
     if (need) {
       check_health();
       rebuild();
@@ -509,10 +520,11 @@ void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEve
   const double pair_reach = pm.reach();
   const double wall_reach = wm.reach();
   const LinearSpringDashpot::Dashpots pdp = pm.dry.dashpots(), wdp = wm.dry.dashpots();
-  for (std::size_t i = i0; i < i1; ++i) {
-    p_.force[i] = p_.mass[i] * g;
-    p_.torque[i] = 0.0;
-  }
+  if (!preset_now_)  // else the kick-drift sweep has set them (same values)
+    for (std::size_t i = i0; i < i1; ++i) {
+      p_.force[i] = p_.mass[i] * g;
+      p_.torque[i] = 0.0;
+    }
   std::uint32_t c = cross_block_first_[b];  // the block's cross slots, in entry order
   // Row i's wall entries, added to its sums fi, ti.
   const auto add_walls = [&](std::size_t i, Vec& fi, double& ti) {
@@ -723,6 +735,9 @@ void Simulation::compute_forces_with(const ModelSet<M>& models) {
   std::size_t in_reach = 0;
   const bool screen = screen_next();
   const bool count = counts_in_reach();
+  // Taken at once, so that a pass cut short by an exception leaves the next
+  // one to set the weights itself.
+  preset_now_ = std::exchange(forces_preset_, false);
   const auto run_block = [&](const M& pm, const M& wm, std::size_t b, ContactEvents& e, double& mo, std::size_t& on) {
     if (screen)
       force_block<M, true, true>(pm, wm, b, e, mo, on);

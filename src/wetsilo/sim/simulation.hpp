@@ -248,6 +248,12 @@ class Simulation {
   // last force pass (compute_forces_with); for_ranges gives it their slots
   // again. 0: split the particles evenly.
   std::size_t split_block_ = 0;
+  // Set by the kick-drift sweep of advance(), which leaves every force at the
+  // particle's weight and every torque at 0 (the start of the sums), and
+  // cleared by the force pass that follows, which then need not set them
+  // (preset_now_: this pass's value, read by its blocks).
+  bool forces_preset_ = false;
+  bool preset_now_ = false;
 };
 
 template <class Pred>
