@@ -388,6 +388,43 @@ TEST(Screen, ClearsTheSpringsOfContactsThatOpened) {
   EXPECT_TRUE(same_bits(rows.pair_contacts().history, screened.pair_contacts().history));
 }
 
+// A row of more than eight entries (the screen writes eight owners a row
+// at once, the rest one by one): a disk of 10 mm, the owner of every pair
+// with its ring of 24 disks of 1 mm (id order), pressed onto it, moving
+// round it, in no gravity and no walls. The screened pass gives the row
+// loop's forces and springs bit for bit, for ten steps.
+TEST(Screen, RowsOfMoreThanEightEntriesGiveTheRowLoopsForces) {
+  SimulationParams sp;
+  sp.gravity = {0.0, 0.0};
+  sp.skin = 0.5e-3;
+  const double small_mass = 2000.0 * kPi * 1e-6 * 2e-3;  // a disc 2 mm thick
+  sp.dt = 0.02 * contact_period(small_mass / 2, ContactSpec{}.particle.normal_stiffness);
+  Simulation rows(sp, make_model_set(ContactSpec{}));
+  rows.add_particle({0.0, 0.0}, 10e-3, 2000.0 * kPi * 1e-4 * 2e-3, 0.5);
+  constexpr int kRing = 24;
+  for (int a = 0; a < kRing; ++a) {
+    const double phi = 2.0 * kPi * a / kRing;
+    const double d = 11e-3 - 0.02e-3;  // 0.02 mm into the big disk
+    rows.add_particle({d * std::cos(phi), d * std::sin(phi)}, 1e-3, small_mass, 0.5);
+    rows.particles().velocity.back() = {0.05 * std::sin(phi), -0.05 * std::cos(phi)};  // around the ring
+  }
+  rows.set_force_way(kScreenNever);
+  rows.initialize();
+  const ContactList& pl = rows.pair_contacts();
+  ASSERT_EQ(pl.first[1] - pl.first[0], static_cast<std::uint32_t>(kRing));
+  Simulation screened = rows;
+  screened.set_force_way(kScreenAlways);
+  for (int s = 0; s < 10; ++s) {  // a fifth of a contact period: the ring still pressed
+    rows.step();
+    screened.step();
+  }
+  EXPECT_EQ(screened.pairs_in_reach(), static_cast<std::size_t>(kRing));
+  EXPECT_TRUE(same_bits(rows.particles().force, screened.particles().force));
+  EXPECT_TRUE(same_bits(rows.particles().torque, screened.particles().torque));
+  EXPECT_TRUE(same_bits(rows.pair_contacts().history, screened.pair_contacts().history));
+  EXPECT_NE(screened.pair_contacts().history[0].shear, Tangent{});
+}
+
 // The count of entries in reach that the automatic choice reads (counted from
 // screen_entries entries on: here from 0): the dry entries whose disks
 // overlap (a row of disks on a floor, flying apart), either way and on any

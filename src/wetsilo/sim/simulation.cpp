@@ -574,25 +574,39 @@ void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEve
   }
   // Screen buffers, one per thread, grown to the largest chunk seen: the
   // entries in reach (index, owner's slot, cross slot or kSameBlock), and the
-  // row ends of the chunk. The AVX2 screen stores four lanes at a time, so
-  // the buffers have room for three more.
-  static thread_local std::vector<std::uint32_t> on_k, on_owner, on_slot;
-  static thread_local std::vector<std::uint32_t> ends;
+  // owner of each entry of the chunk. The AVX2 screen stores four lanes at a
+  // time, and each row writes eight owners, so the buffers have room for more.
+  static thread_local std::vector<std::uint32_t> on_k, on_owner, on_slot, owner_of;
   for (std::size_t r0 = i0; r0 < i1; r0 += kChunkRows) {
     const std::size_t r1 = std::min(i1, r0 + kChunkRows);
     const std::uint32_t k0 = pairs_.first[r0], k1 = pairs_.first[r1];
     const std::size_t m = k1 - k0;
-    if (on_k.size() < m + 4) {
-      on_k.resize(m + 4);
-      on_owner.resize(m + 4);
-      on_slot.resize(m + 4);
+    if (on_k.size() < m + 8) {
+      on_k.resize(m + 8);
+      on_owner.resize(m + 8);
+      on_slot.resize(m + 8);
+      owner_of.resize(m + 8);
     }
-    // The owner of each entry without a branch per row: ends[e] counts the
-    // rows that end at entry k0 + e, and an entry's owner is r0 + the number
-    // of rows ended at or before it.
-    ends.assign(m + 1, 0);
-    for (std::size_t i = r0; i < r1; ++i) ++ends[pairs_.first[i + 1] - k0];
-    auto owner = static_cast<std::uint32_t>(r0);
+    // Local pointers: the stores below cannot then be taken to move them.
+    std::uint32_t* const own_of = owner_of.data();
+    std::uint32_t* const ok = on_k.data();
+    std::uint32_t* const oo = on_owner.data();
+    std::uint32_t* const os = on_slot.data();
+    // The owner of each entry without a branch on the row lengths: each row,
+    // in order, writes its slot over the eight entries from its first (a
+    // shorter row's excess is then written over by the rows after it); a row
+    // of more than eight writes the rest one by one.
+    for (std::size_t i = r0; i < r1; ++i) {
+      const std::uint32_t f = pairs_.first[i] - k0, len = pairs_.first[i + 1] - pairs_.first[i];
+      const auto owner = static_cast<std::uint32_t>(i);
+#if defined(__AVX2__)
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(own_of + f), _mm256_set1_epi32(static_cast<int>(owner)));
+#else
+      for (std::uint32_t e = 0; e < 8; ++e) own_of[f + e] = owner;
+#endif
+      if (len > 8) [[unlikely]]
+        for (std::uint32_t e = f + 8; e < f + len; ++e) own_of[e] = owner;
+    }
     std::size_t n_on = 0;
     std::uint32_t k = k0;
 #if defined(__AVX2__)
@@ -620,12 +634,7 @@ void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEve
         y4 = _mm256_unpackhi_pd(t02, t13);
       };
       for (; k + 4 <= k1; k += 4) {
-        // The owners: an inclusive prefix of the four row-end counts.
-        __m128i own = _mm_loadu_si128(reinterpret_cast<const __m128i*>(ends.data() + (k - k0)));
-        own = _mm_add_epi32(own, _mm_slli_si128(own, 4));
-        own = _mm_add_epi32(own, _mm_slli_si128(own, 8));
-        own = _mm_add_epi32(own, _mm_set1_epi32(static_cast<int>(owner)));
-        owner = static_cast<std::uint32_t>(_mm_extract_epi32(own, 3));
+        const __m128i own = _mm_loadu_si128(reinterpret_cast<const __m128i*>(own_of + (k - k0)));
         alignas(16) std::uint32_t o[4], j[4];
         _mm_store_si128(reinterpret_cast<__m128i*>(o), own);
         const __m128i j4 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(pairs_.partner.data() + k));
@@ -666,17 +675,17 @@ void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEve
             }
         // The lanes in reach, packed to the front and stored.
         const __m128i perm = _mm_load_si128(reinterpret_cast<const __m128i*>(kPack4[hit]));
-        _mm_storeu_si128(reinterpret_cast<__m128i*>(on_k.data() + n_on),
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(ok + n_on),
                          pack4(_mm_add_epi32(_mm_set1_epi32(static_cast<int>(k)), lane4), perm));
-        _mm_storeu_si128(reinterpret_cast<__m128i*>(on_owner.data() + n_on), pack4(own, perm));
-        _mm_storeu_si128(reinterpret_cast<__m128i*>(on_slot.data() + n_on),
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(oo + n_on), pack4(own, perm));
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(os + n_on),
                          pack4(_mm_load_si128(reinterpret_cast<const __m128i*>(slot)), perm));
         n_on += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(hit)));
       }
     }
 #endif
     for (; k < k1; ++k) {
-      owner += ends[k - k0];
+      const std::uint32_t owner = own_of[k - k0];
       const std::uint32_t j = pairs_.partner[k];
       ContactHistory& h = pairs_.history[k];
       const Vec dx = p_.position[j] - p_.position[owner];
@@ -691,15 +700,15 @@ void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEve
         cross_t_[c] = 0.0;
         slot = c++;
       }
-      on_k[n_on] = k;
-      on_owner[n_on] = owner;
-      on_slot[n_on] = slot;
+      ok[n_on] = k;
+      oo[n_on] = owner;
+      os[n_on] = slot;
       n_on += hit ? 1 : 0;
     }
     in_reach += n_on;
     for (std::size_t e = 0; e < n_on; ++e) {
-      const std::size_t i = on_owner[e];
-      const std::uint32_t sk = on_k[e], slot = on_slot[e];
+      const std::size_t i = oo[e];
+      const std::uint32_t sk = ok[e], slot = os[e];
       // In reach by the same test as the screen's: r.on is true.
       const PairResult r = pair_entry(p_, pairs_, i, sk, pm, pdp, pair_reach, dt, ev, max_ov);
       p_.force[i] += r.f;
