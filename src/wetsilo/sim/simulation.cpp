@@ -264,7 +264,7 @@ void Simulation::for_ranges(std::size_t n, Fn&& fn, int& flag) const {
     const auto t = static_cast<std::size_t>(thread_num());
     const auto nt = static_cast<std::size_t>(team_size());
     if (nt == 2 && split_block_ > 0) {  // each thread the particles it took in the force pass
-      const std::size_t m = std::min(n, split_block_ * force_block_size());
+      const std::size_t m = block_start(split_block_);
       any |= t == 0 ? fn(std::size_t{0}, m) : fn(m, n);
     } else {
       any |= fn(n * t / nt, n * (t + 1) / nt);
@@ -798,7 +798,7 @@ void Simulation::compute_forces_with(const ModelSet<M>& models) {
         if (front) two = true;
 #pragma omp barrier
         const auto mid = std::partition_point(cross_receivers_.begin(), cross_receivers_.end(),
-                                              [m = std::min(n, ends.meet() * block)](std::uint32_t j) { return j < m; });
+                                              [m = block_start(ends.meet())](std::uint32_t j) { return j < m; });
         for (auto it = front ? cross_receivers_.begin() : mid; it != (front ? mid : cross_receivers_.end()); ++it)
           add_cross(*it);
       } else {

@@ -6,6 +6,8 @@
 // drift, forces, half kick; the contact forces see the half-step velocities.
 #pragma once
 
+#include <algorithm>
+
 #include <cstdint>
 #include <functional>
 #include <stdexcept>
@@ -163,6 +165,8 @@ class Simulation {
   /// Particles per force block for the current particle count:
   /// max(force_block, ceil(n / max_force_blocks)).
   [[nodiscard]] std::size_t force_block_size() const;
+  /// The first slot of force block b (the particle count past the last block).
+  [[nodiscard]] std::size_t block_start(std::size_t b) const { return std::min(p_.size(), b * force_block_size()); }
   /// Pair entries whose partner is in another force block than their owner.
   [[nodiscard]] std::size_t cross_block_entries() const { return cross_in_.size(); }
   /// Pair entries in reach in the last force evaluation (an integer count:
