@@ -197,6 +197,38 @@ SnapshotOptions movie_frame_options(const Frame& frame, const SnapshotLook& look
   return o;
 }
 
+// The movie of a run (mp4, gif or both): the writers open at the first
+// frame, and every frame is drawn with movie_frame_options (one colour scale,
+// which only grows). The run's pictures and `wetsilo render` both use it.
+struct MovieSink {
+  MovieSink() = default;
+  MovieSink(fs::path d, bool mp4_wanted, bool gif_wanted, double frames_per_s)
+      : dir(std::move(d)), want_mp4(mp4_wanted), want_gif(gif_wanted), fps(frames_per_s) {}
+
+  fs::path dir;
+  bool want_mp4 = false, want_gif = false;
+  double fps = 25.0;
+  std::unique_ptr<MovieWriter> mp4, gif;
+  double color_max = 0.0;
+
+  [[nodiscard]] bool open() const { return mp4 || gif; }
+  void add(const Frame& f, const SnapshotLook& look) {
+    if (!open()) {
+      if (want_mp4) mp4 = std::make_unique<MovieWriter>(dir / "movie.mp4", look.width_px, look.height_px, MovieOptions{fps});
+      if (want_gif)
+        gif = std::make_unique<MovieWriter>(dir / "movie.gif", look.width_px, look.height_px, gif_options(fps, look.width_px));
+    }
+    const Image img = render_snapshot_image(f, movie_frame_options(f, look, color_max));
+    if (mp4) mp4->add_frame(img);
+    if (gif) gif->add_frame(img);
+  }
+  [[nodiscard]] int frame_count() const { return mp4 ? mp4->frame_count() : gif ? gif->frame_count() : 0; }
+  void close() {
+    if (mp4) mp4->close();
+    if (gif) gif->close();
+  }
+};
+
 // ---------------------------------------------------------------- plots
 
 namespace {
@@ -511,8 +543,7 @@ struct RunPictures::State {
   std::atomic<bool> snapshots_ok = true, movie_ok = true, vtk_ok = true, frames_ok = true;
 
   // The worker's (and the simulation's thread's once drain() has returned).
-  double movie_color_max = 0.0;  ///< see movie_frame_options
-  std::unique_ptr<MovieWriter> mp4, gif;
+  MovieSink movie;
   std::optional<PvdWriter> pvd;
   int vtk_steps = 0;
   bool walls_closed = false, walls_open = false;
@@ -745,20 +776,7 @@ void RunPictures::State::draw(Job& job) {
   const Uses& uses = job.uses;
   try {
     for (const SnapshotRequest& r : uses.snapshots) write_snapshot(f, r);
-    if (uses.movie && (mp4 || gif || movie_ok)) {
-      guarded(movie_ok, "the movie", [&] {
-        if (!mp4 && !gif) {
-          const MovieOptions mo{o.movie_fps};
-          if (o.movie) mp4 = std::make_unique<MovieWriter>(out / "movie.mp4", look->width_px, look->height_px, mo);
-          if (o.gif)
-            gif = std::make_unique<MovieWriter>(out / "movie.gif", look->width_px, look->height_px,
-                                                gif_options(o.movie_fps, look->width_px));
-        }
-        const Image img = render_snapshot_image(f, movie_frame_options(f, *look, movie_color_max));
-        if (mp4) mp4->add_frame(img);
-        if (gif) gif->add_frame(img);
-      });
-    }
+    if (uses.movie && (movie.open() || movie_ok)) guarded(movie_ok, "the movie", [&] { movie.add(f, *look); });
     if (uses.vtk) write_vtk(f);
     if (o.frames) save(f, uses);
   } catch (...) {  // guarded() takes every std::exception; nothing else may end the worker
@@ -791,6 +809,7 @@ RunPictures::RunPictures(PictureOptions options, fs::path out_dir, std::function
   s_->out = std::move(out_dir);
   s_->warn = std::move(warning);
   const PictureOptions& o = s_->o;
+  s_->movie = MovieSink(s_->out, o.movie, o.gif, o.movie_fps);
   if ((o.movie || o.gif) && !on_path("ffmpeg"))
     throw std::runtime_error(fmt::format("output.{} = true needs ffmpeg (Debian package ffmpeg); it is not on PATH",
                                          o.movie ? "movie" : "gif"));
@@ -807,8 +826,7 @@ RunPictures::~RunPictures() = default;
 
 int RunPictures::movie_frames() const {
   s_->drain();
-  if (s_->mp4) return s_->mp4->frame_count();
-  return s_->gif ? s_->gif->frame_count() : 0;
+  return s_->movie.frame_count();
 }
 
 void RunPictures::on_row(const Simulation& sim, const TimeseriesRow& row) {
@@ -884,8 +902,7 @@ void RunPictures::on_finish(const Simulation& sim, const SiloResult& res) {
   s.capture(sim, "end", u, jam ? res.arch.particles : std::vector<ParticleId>{});
   s.drain();  // the worker is idle from here on
 
-  if (s.mp4) s.guarded(s.movie_ok, "the movie", [&] { s.mp4->close(); });
-  if (s.gif) s.guarded(s.movie_ok, "the movie", [&] { s.gif->close(); });
+  if (s.movie.open()) s.guarded(s.movie_ok, "the movie", [&] { s.movie.close(); });
   if (s.o.plots && !res.rows.empty()) {
     std::atomic<bool> plots_ok = true;
     s.guarded(plots_ok, "plots", [&] {
@@ -968,8 +985,7 @@ RenderReport render_run(const fs::path& run_dir, const fs::path& out_dir, const 
     throw std::invalid_argument("snapshot format must be png | svg | pdf, not '" + format + "'");
 
   fs::create_directories(out_dir / "snapshots");
-  std::unique_ptr<MovieWriter> mp4_writer, gif_writer;
-  double movie_color_max = 0.0;
+  MovieSink sink(out_dir, mp4, gif, fps);
   const bool movie = ov.movie && (mp4 || gif);
   std::ifstream index(frames / "index.jsonl");
   if (!index) throw std::runtime_error("cannot read " + (frames / "index.jsonl").string());
@@ -994,20 +1010,11 @@ RenderReport render_run(const fs::path& run_dir, const fs::path& out_dir, const 
       ++report.snapshots;
     }
     if (in_movie) {
-      if (!mp4_writer && !gif_writer) {
-        if (mp4) mp4_writer = std::make_unique<MovieWriter>(out_dir / "movie.mp4", look.width_px, look.height_px, MovieOptions{fps});
-        if (gif)
-          gif_writer = std::make_unique<MovieWriter>(out_dir / "movie.gif", look.width_px, look.height_px,
-                                                     gif_options(fps, look.width_px));
-      }
-      const Image img = render_snapshot_image(f, movie_frame_options(f, look, movie_color_max));
-      if (mp4_writer) mp4_writer->add_frame(img);
-      if (gif_writer) gif_writer->add_frame(img);
+      sink.add(f, look);
       ++report.movie_frames;
     }
   }
-  if (mp4_writer) mp4_writer->close();
-  if (gif_writer) gif_writer->close();
+  sink.close();
 
   if (ov.plots && pj.at("plots").at("enabled").get<bool>()) {
     const RunCurves c = curves_from_files(read_file(run_dir / "timeseries.csv"), read_file(run_dir / "summary.json"));
