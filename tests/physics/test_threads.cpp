@@ -425,6 +425,29 @@ TEST(Screen, RowsOfMoreThanEightEntriesGiveTheRowLoopsForces) {
   EXPECT_NE(screened.pair_contacts().history[0].shear, Tangent{});
 }
 
+// The kick-drift sweep of advance() leaves the forces at the weights for the
+// force pass that follows. When the step stops between the two (here a disk
+// gone NaN: check_health throws), a particle added afterwards must still get
+// its weight in the next pass.
+TEST(Forces, APassAfterAStepStoppedEarlyStartsFromTheWeights) {
+  DenseBoxSpec b;
+  b.count = 400;
+  Simulation sim = make_dense_box(b);
+  sim.initialize();
+  sim.advance(5, {});
+  sim.particles().position[17] = {std::nan(""), 0.0};
+  EXPECT_THROW(sim.advance(1, {}), SimulationError);
+  const ParticleId bad = sim.particles().id[17];
+  sim.remove_if([&](std::size_t i) { return sim.particles().id[i] == bad; });
+  const Vec far{1.0, 1.0};  // well away from the box and its walls
+  sim.add_particle(far, 1e-3, 1e-5, 0.5);
+  sim.evaluate_forces();
+  const Particles& p = sim.particles();
+  const Vec weight = p.mass.back() * sim.params().gravity;
+  EXPECT_EQ(p.force.back().x, weight.x);
+  EXPECT_EQ(p.force.back().y, weight.y);
+}
+
 // The count of entries in reach that the automatic choice reads (counted from
 // screen_entries entries on: here from 0): the dry entries whose disks
 // overlap (a row of disks on a floor, flying apart), either way and on any

@@ -106,6 +106,7 @@ ParticleId Simulation::add_particle(Vec position, double radius, double mass, do
   }
   built_at_.push_back(position);
   dirty_ = true;
+  forces_preset_ = false;  // its force is not its weight yet
   return id;
 }
 

@@ -254,7 +254,9 @@ class Simulation {
   std::size_t split_block_ = 0;
   // Set by the kick-drift sweep of advance(), which leaves every force at the
   // particle's weight and every torque at 0 (the start of the sums), and
-  // cleared by the force pass that follows, which then need not set them
+  // cleared by the force pass that follows, which then need not set them,
+  // or by what else would make a force other than the weight (a particle
+  // added, a state loaded, after an error between the sweep and the pass)
   // (preset_now_: this pass's value, read by its blocks).
   bool forces_preset_ = false;
   bool preset_now_ = false;
