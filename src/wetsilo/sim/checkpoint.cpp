@@ -90,7 +90,6 @@ void Simulation::save_state(BinaryWriter& w) const {
 }
 
 void Simulation::load_state(BinaryReader& r) {
-  forces_preset_ = false;  // the forces read are sums, not weights
   if (r.get<std::uint32_t>() != kSimMagic) throw std::runtime_error("checkpoint: not a simulation state");
   if (r.get<std::uint32_t>() != kSimVersion) throw std::runtime_error("checkpoint: unsupported simulation state version");
   if (r.get<std::uint64_t>() != models_.index())

@@ -106,7 +106,6 @@ ParticleId Simulation::add_particle(Vec position, double radius, double mass, do
   }
   built_at_.push_back(position);
   dirty_ = true;
-  forces_preset_ = false;  // its force is not its weight yet
   return id;
 }
 
@@ -311,12 +310,11 @@ void Simulation::advance(std::uint64_t count, const std::function<void()>& after
           p_.inv_inertia.data(), built_at_.data());
     }, need);
     pending = false;
-    forces_preset_ = true;  // until the force pass: the arrays hold the weights
     if (need) {
       check_health();
-      rebuild();
+      rebuild();  // the spatial sort moves the weights with their particles
     }
-    compute_forces();
+    compute_forces(true);  // the sweep has set the forces to the weights
     pending = true;
     time_ += dt;
     ++steps_;
@@ -341,8 +339,8 @@ void Simulation::advance(std::uint64_t count, const std::function<void()>& after
   if (after_step && count > 0) after_step();
 }
 
-void Simulation::compute_forces() {
-  std::visit([&](const auto& m) { compute_forces_with(m); }, models_);
+void Simulation::compute_forces(bool weights_set) {
+  std::visit([&](const auto& m) { compute_forces_with(m, weights_set); }, models_);
 }
 
 void Simulation::evaluate_forces() {
@@ -512,8 +510,8 @@ template <class M>
 // bit-identical for every thread count. With one block (n <= force_block)
 // step 2 is empty and this is the plain serial loop.
 template <class M, bool Screen, bool Count>
-void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEvents& ev, double& max_ov,
-                             std::size_t& in_reach) {
+void Simulation::force_block(const M& pm, const M& wm, std::size_t b, bool weights_set, ContactEvents& ev,
+                             double& max_ov, std::size_t& in_reach) {
   const std::size_t block = force_block_size();
   const std::size_t i0 = b * block, i1 = std::min(p_.size(), i0 + block);
   const Vec g = params_.gravity;
@@ -521,7 +519,7 @@ void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEve
   const double pair_reach = pm.reach();
   const double wall_reach = wm.reach();
   const LinearSpringDashpot::Dashpots pdp = pm.dry.dashpots(), wdp = wm.dry.dashpots();
-  if (!preset_now_)  // else the kick-drift sweep has set them (same values)
+  if (!weights_set)  // else the kick-drift sweep has set them (same values)
     for (std::size_t i = i0; i < i1; ++i) {
       p_.force[i] = p_.mass[i] * g;
       p_.torque[i] = 0.0;
@@ -736,7 +734,7 @@ void Simulation::force_block(const M& pm, const M& wm, std::size_t b, ContactEve
 }
 
 template <class M>
-void Simulation::compute_forces_with(const ModelSet<M>& models) {
+void Simulation::compute_forces_with(const ModelSet<M>& models, bool weights_set) {
   const std::size_t n = p_.size();
   const std::size_t block = force_block_size();
   const std::size_t blocks = (n + block - 1) / block;  // the cross index comes with every list build
@@ -745,16 +743,13 @@ void Simulation::compute_forces_with(const ModelSet<M>& models) {
   std::size_t in_reach = 0;
   const bool screen = screen_next();
   const bool count = counts_in_reach();
-  // Taken at once, so that a pass cut short by an exception leaves the next
-  // one to set the weights itself.
-  preset_now_ = std::exchange(forces_preset_, false);
   const auto run_block = [&](const M& pm, const M& wm, std::size_t b, ContactEvents& e, double& mo, std::size_t& on) {
     if (screen)
-      force_block<M, true, true>(pm, wm, b, e, mo, on);
+      force_block<M, true, true>(pm, wm, b, weights_set, e, mo, on);
     else if (count)
-      force_block<M, false, true>(pm, wm, b, e, mo, on);
+      force_block<M, false, true>(pm, wm, b, weights_set, e, mo, on);
     else
-      force_block<M, false, false>(pm, wm, b, e, mo, on);
+      force_block<M, false, false>(pm, wm, b, weights_set, e, mo, on);
   };
   if (params_.threads <= 1 || blocks <= 1) {
     // Local copies: the compiler then knows the stores leave them alone and

@@ -7,7 +7,6 @@
 #pragma once
 
 #include <algorithm>
-
 #include <cstdint>
 #include <functional>
 #include <stdexcept>
@@ -65,10 +64,11 @@ struct SimulationParams {
   /// in reach in the previous pass. Speed, not physics: the two ways differ
   /// only in the order in which a particle's wall forces join its pair
   /// forces (the last bits), and the choice depends only on the state, not
-  /// on the thread count. Measured (README, "Performance"; AVX2 screen,
-  /// time(rows) / time(screen)): dense boxes of 10^5 disks 1.25, 1.28, 0.85
-  /// with 20, 51, 95 % of the entries in reach, the 10^5-disk silo 1.10 at
-  /// 39 %; 10^4 disks 1.00 and 0.85 at 20 and 51 %, the 1000-disk silo 0.85.
+  /// on the thread count. Measured at 16e7904 (README, "Performance"; AVX2
+  /// screen, time(rows) / time(screen)): dense boxes of 10^5 disks 1.30,
+  /// 1.28, 0.87 with 20, 51, 95 % of the entries in reach, the 10^5-disk silo
+  /// 1.12 at 39 %; 10^4 disks 1.06 and 0.97 at 20 and 51 %, the 1000-disk
+  /// silo 0.86.
   ForceWay force_way = ForceWay::automatic;
   std::size_t screen_entries = 1u << 15;
   double screen_max_in_reach = 0.7;
@@ -187,12 +187,16 @@ class Simulation {
 
  private:
   void rebuild();
-  /// The forces of the current state.
-  void compute_forces();
+  /// The forces of the current state. weights_set: every force already
+  /// holds its particle's weight and every torque 0, the start of the sums
+  /// (advance's kick-drift sweep sets them, just before), so the pass need
+  /// not set them.
+  void compute_forces(bool weights_set = false);
   template <class M>
-  void compute_forces_with(const ModelSet<M>& m);
+  void compute_forces_with(const ModelSet<M>& m, bool weights_set);
   template <class M, bool Screen, bool Count>
-  void force_block(const M& pm, const M& wm, std::size_t b, ContactEvents& ev, double& max_ov, std::size_t& in_reach);
+  void force_block(const M& pm, const M& wm, std::size_t b, bool weights_set, ContactEvents& ev, double& max_ov,
+                   std::size_t& in_reach);
   /// Whether the next force pass screens its pair entries (screen_entries).
   [[nodiscard]] bool screen_next() const {
     if (params_.force_way != ForceWay::automatic) return params_.force_way == ForceWay::screen;
@@ -252,14 +256,6 @@ class Simulation {
   // last force pass (compute_forces_with); for_ranges gives it their slots
   // again. 0: split the particles evenly.
   std::size_t split_block_ = 0;
-  // Set by the kick-drift sweep of advance(), which leaves every force at the
-  // particle's weight and every torque at 0 (the start of the sums), and
-  // cleared by the force pass that follows, which then need not set them,
-  // or by what else would make a force other than the weight (a particle
-  // added, a state loaded, after an error between the sweep and the pass)
-  // (preset_now_: this pass's value, read by its blocks).
-  bool forces_preset_ = false;
-  bool preset_now_ = false;
 };
 
 template <class Pred>
