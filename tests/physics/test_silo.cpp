@@ -2,6 +2,8 @@
 // sample, and the two outcomes of a discharge.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "support/silo_fixture.hpp"
 #include "wetsilo/silo/experiment.hpp"
 #include "wetsilo/silo/geometry.hpp"
@@ -72,6 +74,20 @@ TEST(Silo, NarrowOutletJamsWithAnArch) {
   EXPECT_EQ(r.outcome, "jammed");
   EXPECT_LT(r.discharged, r.particles);
   EXPECT_GE(r.arch.particles.size(), 2u);  // at least two disks span a 2-diameter outlet
+  // The cost by stretch adds up to the run, and the jam's quiet window is the
+  // stretch after the last exit.
+  const RunCosts& c = r.costs;
+  const double t_end = r.rows.back().time;
+  EXPECT_DOUBLE_EQ(c.filling.particle_steps + c.settling.particle_steps + c.discharge.particle_steps +
+                       c.after_last_exit.particle_steps,
+                   r.particle_steps);
+  EXPECT_NEAR(c.filling.simulated_s, r.fill_end_time, 1e-12);
+  EXPECT_NEAR(c.settling.simulated_s, r.gate_open_time - r.fill_end_time, 1e-12);
+  ASSERT_FALSE(r.exits.empty());
+  EXPECT_NEAR(c.discharge.simulated_s, r.exits.back().first, 1e-12);
+  EXPECT_NEAR(c.after_last_exit.simulated_s, t_end - r.gate_open_time - r.exits.back().first, 1e-12);
+  EXPECT_GE(c.after_last_exit.simulated_s, 0.5);  // jam.quiet_time
+  for (const PhaseCost* p : {&c.filling, &c.settling, &c.after_last_exit}) EXPECT_GT(p->cpu_s, 0.0);
 }
 
 TEST(Silo, SameSeedSameResult) {
@@ -83,6 +99,48 @@ TEST(Silo, SameSeedSameResult) {
     EXPECT_EQ(a.rows[i].pressure, b.rows[i].pressure);
   }
   EXPECT_EQ(a.discharge_time, b.discharge_time);
+}
+
+// sample.generation = "expansion": the disks are placed at reduced radii in
+// the region they fill at expansion_porosity and grown in place without
+// gravity; they must end at their drawn radii (the mass is the drawn disk's
+// throughout) and never fall as the loose cloud of "fall" does.
+TEST(Silo, ExpansionGrowsTheSampleInPlace) {
+  const std::string common = "[discharge]\nmax_time = 0.01\n";
+  const SiloSpec fall = testing::spec_from_toml(testing::small_silo_toml(5.0, 3, common));
+  const SiloSpec grow = testing::spec_from_toml(
+      testing::small_silo_toml(5.0, 3, "generation = \"expansion\"\nexpansion_time = 0.1\n" + common));
+  ASSERT_EQ(grow.sample.generation, "expansion");
+  EXPECT_NEAR(expansion_scale(grow.sample), std::sqrt(0.35 / (1.0 - grow.sample.expansion_porosity)), 1e-15);
+  EXPECT_EQ(expansion_scale(fall.sample), 1.0);
+
+  bool checked = false;
+  SiloCallbacks cb;
+  cb.on_gate_open = [&](const Simulation& sim, const std::vector<Vec>&) {
+    const Particles& p = sim.particles();
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      EXPECT_EQ(p.radius[i], grow.sample.radius_min);
+      EXPECT_EQ(p.mass[i], particle_mass(grow.sample, grow.geometry.thickness, p.radius[i]));
+    }
+    checked = true;
+  };
+  const SiloResult g = run_silo(grow, cb), f = run_silo(fall);
+  ASSERT_TRUE(checked);
+  EXPECT_TRUE(g.settled);
+  // Filling ends at the first row at or after the growth.
+  EXPECT_GE(g.fill_end_time, 0.1);
+  EXPECT_LT(g.fill_end_time, 0.1 + 1.5 * grow.output_interval);
+  EXPECT_GE(g.gate_open_time, grow.settle.min_time);
+  const auto filling_peak = [](const SiloResult& r) {
+    double ke = 0.0;
+    for (const TimeseriesRow& row : r.rows)
+      if (row.phase == Phase::filling) ke = std::max(ke, row.kinetic_energy);
+    return ke;
+  };
+  // No fall: the growth stirs the disks far less than the drop of "fall".
+  EXPECT_LT(filling_peak(g), 0.05 * filling_peak(f)) << filling_peak(g) << " vs " << filling_peak(f);
+  EXPECT_GT(g.settled_porosity, 0.1);
+  EXPECT_LT(g.settled_porosity, 0.3);
 }
 
 }  // namespace

@@ -44,6 +44,8 @@ const std::string kBridge =
 const std::string kMigration =
     "[contact]\nmodel = \"willett\"\nbridge_volume = 1e-12\nliquid_per_particle = 4e-13\n"
     "wetting_start = \"generation\"\n";
+// Appended to the [sample] table: grown in place, the run stopped mid-growth.
+const std::string kExpansion = "generation = \"expansion\"\nexpansion_time = 0.2\n";
 const std::string kBond =
     "[contact]\nmodel = \"bond\"\nmax_bridge_force = 0.05\nwetting_start = \"discharge\"\n";
 
@@ -51,6 +53,7 @@ const std::string kBond =
 nlohmann::json summary_without_clock(const fs::path& out) {
   auto j = nlohmann::json::parse(read_text(out / "summary.json"));
   j.erase("wall_time_s");
+  j.erase("cost_by_phase");  // CPU seconds; a resumed run counts its own process only
   j.erase("particle_steps_per_s");
   return j;
 }
@@ -208,6 +211,9 @@ void expect_resume_equals_uninterrupted(const std::string& name, const std::stri
     EXPECT_GT(whole_summary["bridges"]["formed"].get<int>(), 0);
     EXPECT_GT(whole_summary["bridges"]["ruptured"].get<int>(), 0);  // liquid went back to the films
   }
+  if (extra == kExpansion) {
+    EXPECT_GT(whole_summary["fill_end_time_s"].get<double>(), t1);  // the first stop falls in the growth
+  }
   if (extra == kBond) {
     EXPECT_GT(whole_summary["bonds"]["intact_at_end"].get<int>() + whole_summary["bonds"]["broken"].get<int>(), 0);
   }
@@ -245,6 +251,10 @@ TEST(CliHardening, ResumeEqualsUninterruptedLinearBridge) {
 
 TEST(CliHardening, ResumeEqualsUninterruptedLiquidMigration) {
   expect_resume_equals_uninterrupted("resume_migration", kMigration);
+}
+
+TEST(CliHardening, ResumeEqualsUninterruptedExpansion) {
+  expect_resume_equals_uninterrupted("resume_expansion", kExpansion);
 }
 
 TEST(CliHardening, ResumeEqualsUninterruptedBond) { expect_resume_equals_uninterrupted("resume_bond", kBond); }

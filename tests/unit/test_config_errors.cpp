@@ -62,6 +62,20 @@ TEST(ConfigErrors, UnstableTimeStep) {
   EXPECT_EQ(testing::spec_from_toml("[time]\ndt = 1e-5\n").dt, 1e-5);
 }
 
+TEST(ConfigErrors, ExpansionKeys) {
+  EXPECT_EQ(error_of("[sample]\ngeneration = \"grow\"\n"),
+            "config error: sample.generation = \"grow\": expected one of \"fall\" | \"expansion\"");
+  EXPECT_EQ(error_of("[sample]\nexpansion_time = 0.1\n"),
+            "config error: sample.expansion_time is set but sample.generation = \"fall\" (it applies to "
+            "sample.generation = \"expansion\")");
+  EXPECT_EQ(error_of("[sample]\ngeneration = \"expansion\"\nexpansion_porosity = 0.5\n"),
+            "config error: sample.expansion_porosity = 0.5: expected a value in [0, 0.5) (porosity of the placement "
+            "region at the drawn radii)");
+  EXPECT_EQ(error_of("[sample]\ngeneration = \"expansion\"\nexpansion_time = 3.0\n"),
+            "config error: sample.expansion_time = 3: expected a time < settle.max_time = 2 s (the gate must not "
+            "open while the disks grow)");
+}
+
 TEST(ConfigErrors, KeysTheModelDoesNotUse) {
   EXPECT_EQ(error_of("[contact]\nmax_bridge_force = 1.0\n"),
             "config error: contact.max_bridge_force is set but contact.model = \"dry\" does not use it (only bond and "

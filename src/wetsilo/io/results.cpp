@@ -77,6 +77,20 @@ nlohmann::json summary_json(const SiloResult& r, const SiloSpec& spec) {
   j["particle_steps"] = r.particle_steps;
   j["wall_time_s"] = r.wall_seconds;
   j["particle_steps_per_s"] = r.particle_steps_per_s;
+  const auto cost = [](const PhaseCost& c) {
+    return nlohmann::json{{"cpu_s", c.cpu_s},
+                          {"simulated_s", c.simulated_s},
+                          {"particle_steps", c.particle_steps},
+                          {"particle_steps_per_cpu_s", c.cpu_s > 0.0 ? c.particle_steps / c.cpu_s : 0.0}};
+  };
+  j["cost_by_phase"] = {{"filling", cost(r.costs.filling)},
+                        {"settling", cost(r.costs.settling)},
+                        {"discharge", cost(r.costs.discharge)},
+                        {"after_last_exit", cost(r.costs.after_last_exit)},
+                        {"definition", "CPU seconds of the experiment's thread, simulated seconds and particle-steps "
+                                       "of each stretch: filling, settling, discharge (gate opening to the last exit), "
+                                       "after the last exit (a jam's quiet window); a resumed run counts only its own "
+                                       "process"}};
   return j;
 }
 

@@ -55,7 +55,8 @@ SiloSpec read_silo_spec(ConfigReader& r) {
   sa.source = r.get_choice("sample.source", "random", {"random", "file"});
   if (sa.source == "file") {
     for (const char* k : {"sample.count", "sample.radius_min", "sample.radius_max", "sample.generation_packing",
-                          "sample.generation_gap"})
+                          "sample.generation_gap", "sample.generation", "sample.expansion_porosity",
+                          "sample.expansion_time"})
       if (r.has(k))
         throw ConfigError(fmt::format("config error: {} is set but sample.source = \"file\" takes the disks from "
                                       "sample.file",
@@ -77,6 +78,18 @@ SiloSpec read_silo_spec(ConfigReader& r) {
                                          "area fraction (RSA jams near 0.547)");
     sa.generation_gap =
         r.get_double("sample.generation_gap", 0.05, Range::closed(0.0, 1.0), "fraction of radius_min");
+    sa.generation = r.get_choice("sample.generation", "fall", {"fall", "expansion"});
+    if (sa.generation == "expansion") {
+      sa.expansion_porosity = r.get_double("sample.expansion_porosity", 0.20, {0.0, 0.5, false, true},
+                                           "porosity of the placement region at the drawn radii");
+      sa.expansion_time = r.get_double("sample.expansion_time", 0.15, Range::positive(), "s");
+    } else {
+      for (const char* k : {"sample.expansion_porosity", "sample.expansion_time"})
+        if (r.has(k))
+          throw ConfigError(fmt::format("config error: {} is set but sample.generation = \"{}\" (it applies to "
+                                        "sample.generation = \"expansion\")",
+                                        k, sa.generation));
+    }
   }
   if (sa.source == "file") {
     const SiloGeometry geo(g);
@@ -253,6 +266,10 @@ SiloSpec read_silo_spec(ConfigReader& r) {
   st.max_time = r.get_double("settle.max_time", 2.0, Range::positive(), "s");
   st.ke_per_particle = r.get_double("settle.ke_per_particle", 1e-10, Range::positive(), "J");
   st.fill_end_ke_ratio = r.get_double("settle.fill_end_ke_ratio", 0.01, {0.0, 1.0, true, true}, "of the peak");
+  if (sa.generation == "expansion" && sa.expansion_time >= st.max_time)
+    ConfigReader::fail("sample.expansion_time", num(sa.expansion_time),
+                       fmt::format("a time < settle.max_time = {} s (the gate must not open while the disks grow)",
+                                   num(st.max_time)));
   if (st.max_time < st.min_time)
     ConfigReader::fail("settle.max_time", num(st.max_time),
                        fmt::format("a value >= settle.min_time = {} s", num(st.min_time)));

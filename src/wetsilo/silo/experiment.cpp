@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <deque>
 #include <limits>
 
@@ -104,6 +105,34 @@ ArchInfo find_arch(const Simulation& sim, double outlet_width) {
 
 namespace {
 
+/// CPU seconds of the calling thread.
+double thread_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+/// Marks of (cpu, simulated time, particle-steps) at which each stretch of
+/// RunCosts starts, closed into it when the next one starts.
+struct CostClock {
+  double cpu = 0.0, time = 0.0, steps = 0.0;
+  void start(double t, double ps) {
+    cpu = thread_cpu_seconds();
+    time = t;
+    steps = ps;
+  }
+  /// Adds [mark, now) to `into` and starts the next stretch now.
+  void close(PhaseCost& into, double t, double ps) {
+    const double c = thread_cpu_seconds();
+    into.cpu_s += c - cpu;
+    into.simulated_s += t - time;
+    into.particle_steps += ps - steps;
+    cpu = c;
+    time = t;
+    steps = ps;
+  }
+};
+
 std::size_t count_above(const Particles& p) {
   std::size_t c = 0;
   for (const Vec& x : p.position) c += x.y > 0.0 ? 1 : 0;
@@ -133,7 +162,7 @@ std::optional<double> steady_flow_rate(const std::vector<std::pair<double, doubl
 
 
 constexpr std::uint32_t kRunMagic = 0x4E555257;  // "WRUN"
-constexpr std::uint32_t kRunVersion = 2;  // 2: liquid totals in the rows
+constexpr std::uint32_t kRunVersion = 3;  // 2: liquid totals in the rows; 3: radius growth (expansion)
 
 void put_row(BinaryWriter& w, const TimeseriesRow& r) {
   w.put(r.time);
@@ -190,6 +219,14 @@ SiloResult run_silo_impl(const SiloSpec& spec, const SiloCallbacks& cb, std::str
   double discharged_mass = 0.0;
   double last_exit = 0.0;
   double next_checkpoint = cb.checkpoint_every;
+  // generation = expansion: the drawn radius of each particle (by id), grown
+  // to from scale x it over expansion_time, while `growing`, without gravity
+  // (as PFC grows a sample: the disks do not fall through the gaps of the
+  // placement), which is switched on once they have grown.
+  const bool expansion = spec.sample.source != "file" && spec.sample.generation == "expansion";
+  const double scale = expansion_scale(spec.sample);
+  std::vector<double> drawn_radius;
+  bool growing = false;
 
   // Everything the loop below reads or accumulates, bit exact.
   const auto save_state = [&] {
@@ -214,6 +251,8 @@ SiloResult run_silo_impl(const SiloSpec& spec, const SiloCallbacks& cb, std::str
     w.put(res.settled_porosity);
     w.put<std::uint8_t>(res.empty_time ? 1 : 0);
     w.put(res.empty_time.value_or(0.0));
+    w.put<std::uint8_t>(growing ? 1 : 0);
+    w.put_vector(drawn_radius);
     w.put<std::uint64_t>(res.rows.size());
     for (const TimeseriesRow& r : res.rows) put_row(w, r);
     w.put<std::uint64_t>(res.exits.size());
@@ -242,6 +281,12 @@ SiloResult run_silo_impl(const SiloSpec& spec, const SiloCallbacks& cb, std::str
     res.particles = disks.size();
     res.mean_radius = radius_sum / static_cast<double>(disks.size());
     res.xi = spec.geometry.outlet_width / (2.0 * res.mean_radius);
+    if (expansion) {  // placed at the reduced radii, with the drawn mass and inertia
+      growing = true;
+      for (const InitialDisk& d : disks) drawn_radius.push_back(d.radius);
+      for (std::size_t i = 0; i < disks.size(); ++i) sim.set_radius(i, scale * disks[i].radius);
+      sim.set_gravity({0.0, 0.0});
+    }
     sim.initialize();
     if (spec.wetting_start == "generation") sim.start_wetting();
   } else {
@@ -269,6 +314,10 @@ SiloResult run_silo_impl(const SiloSpec& spec, const SiloCallbacks& cb, std::str
     const bool has_empty = r.get<std::uint8_t>() != 0;
     const double empty = r.get<double>();
     if (has_empty) res.empty_time = empty;
+    growing = r.get<std::uint8_t>() != 0;
+    r.get_vector(drawn_radius);
+    if (growing && drawn_radius.size() != res.particles) throw std::runtime_error("checkpoint: corrupt radius growth");
+    if (growing) sim.set_gravity({0.0, 0.0});
     const auto nrows = r.get<std::uint64_t>();
     for (std::uint64_t k = 0; k < nrows; ++k) res.rows.push_back(get_row(r));
     const auto nexits = r.get<std::uint64_t>();
@@ -285,6 +334,18 @@ SiloResult run_silo_impl(const SiloSpec& spec, const SiloCallbacks& cb, std::str
   }
   res.dt = spec.dt;
   auto last_progress = clock::now();
+  // The cost of each stretch; the discharge stretch is closed at each exit,
+  // so that what follows the last one is the after-last-exit stretch.
+  CostClock cost;
+  cost.start(sim.time(), particle_steps);
+  const auto phase_cost = [&]() -> PhaseCost& {
+    switch (phase) {
+      case Phase::filling: return res.costs.filling;
+      case Phase::settling: return res.costs.settling;
+      case Phase::discharge: break;
+    }
+    return res.costs.discharge;
+  };
   std::vector<std::pair<ParticleId, double>> removed;
   const double removal_y = -spec.discharge.removal_depth;
 
@@ -335,6 +396,7 @@ SiloResult run_silo_impl(const SiloSpec& spec, const SiloCallbacks& cb, std::str
       cb.on_gate_open(sim, points);
     }
     sim.set_wall_active(SiloGeometry::kGate, false);
+    cost.close(phase_cost(), sim.time(), particle_steps);
     res.gate_open_time = sim.time();
     last_exit = sim.time();
     if (spec.wetting_start == "discharge") sim.start_wetting();
@@ -364,6 +426,17 @@ SiloResult run_silo_impl(const SiloSpec& spec, const SiloCallbacks& cb, std::str
     const auto accumulate = [&] {
       particle_steps += static_cast<double>(sim.particles().size());
       probes.accumulate(sim);
+      if (growing) {
+        // Linear growth from scale x R to R over expansion_time; then R exactly.
+        const double T = spec.sample.expansion_time;
+        const double tt = sim.time();
+        growing = tt < T;
+        const double f = scale + (1.0 - scale) * (tt / T);
+        const std::vector<ParticleId>& ids = sim.particles().id;
+        for (std::size_t i = 0; i < ids.size(); ++i)
+          sim.set_radius(i, growing ? f * drawn_radius[ids[i]] : drawn_radius[ids[i]]);
+        if (!growing) sim.set_gravity({0.0, -spec.gravity});
+      }
     };
     for (std::uint64_t s = 0; s < steps_per_row;) {
       std::uint64_t run = steps_per_row - s;
@@ -379,6 +452,7 @@ SiloResult run_silo_impl(const SiloSpec& spec, const SiloCallbacks& cb, std::str
           res.exits.emplace_back(sim.time() - res.gate_open_time, m);
           last_exit = sim.time();
         }
+        if (!removed.empty()) cost.close(res.costs.discharge, sim.time(), particle_steps);
       }
     }
     res.rows.push_back(make_row(probes.close_interval()));
@@ -393,9 +467,16 @@ SiloResult run_silo_impl(const SiloSpec& spec, const SiloCallbacks& cb, std::str
       cb.progress({phase, t, row.particles_in_silo, sim.particles().size(), (particle_steps - steps_before) / el});
     }
 
-    if (phase == Phase::filling) {
+    if (phase == Phase::filling && expansion) {
+      if (!growing) {  // grown: the overlaps relax and the pile settles
+        cost.close(res.costs.filling, t, particle_steps);
+        phase = Phase::settling;
+        res.fill_end_time = t;
+      }
+    } else if (phase == Phase::filling) {
       ke_peak = std::max(ke_peak, row.kinetic_energy);
       if (row.kinetic_energy < spec.settle.fill_end_ke_ratio * ke_peak) {
+        cost.close(res.costs.filling, t, particle_steps);
         phase = Phase::settling;
         res.fill_end_time = t;
       }
@@ -434,6 +515,7 @@ SiloResult run_silo_impl(const SiloSpec& spec, const SiloCallbacks& cb, std::str
     }
   }
 
+  cost.close(phase == Phase::discharge ? res.costs.after_last_exit : phase_cost(), sim.time(), particle_steps);
   res.discharged = res.exits.size();
   res.discharged_mass = discharged_mass;
   res.discharge_time = res.exits.empty() ? 0.0 : res.exits.back().first;

@@ -45,6 +45,22 @@ struct ArchInfo {
   std::vector<ParticleId> particles;  ///< the chain spanning the outlet, left to right
 };
 
+/// What one stretch of a run cost: CPU seconds of the thread that runs the
+/// experiment (with parallel.threads = 1, the whole cost of the physics),
+/// simulated seconds, particle-steps. A resumed run counts only this
+/// process's part.
+struct PhaseCost {
+  double cpu_s = 0.0;
+  double simulated_s = 0.0;
+  double particle_steps = 0.0;
+};
+
+/// The stretches of a run: filling, settling, discharge (gate opening to
+/// the last exit) and after the last exit (the jam window of a jam).
+struct RunCosts {
+  PhaseCost filling, settling, discharge, after_last_exit;
+};
+
 struct SiloResult {
   std::string outcome;  ///< discharged | jammed | timeout
   std::size_t particles = 0;
@@ -70,6 +86,7 @@ struct SiloResult {
   double wall_seconds = 0.0;          ///< of this process (a resumed run: since the resume)
   double particle_steps_per_s = 0.0;  ///< this process's particle-steps / wall_seconds
   std::uint64_t list_builds = 0;
+  RunCosts costs;
   ContactEvents events;
   std::size_t bridges_end = 0, bonds_end = 0;
   bool liquid_migration = false;  ///< the model moves liquid between films and bridges

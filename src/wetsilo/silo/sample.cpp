@@ -11,6 +11,11 @@
 
 namespace wetsilo {
 
+double expansion_scale(const SampleSpec& spec) {
+  if (spec.generation != "expansion") return 1.0;
+  return std::sqrt(spec.generation_packing / (1.0 - spec.expansion_porosity));
+}
+
 std::vector<Disk> generate_sample(const SiloGeometry& silo, const SampleSpec& spec, Rng& rng) {
   std::vector<double> radii(spec.count);
   double area = 0.0;
@@ -18,8 +23,10 @@ std::vector<Disk> generate_sample(const SiloGeometry& silo, const SampleSpec& sp
     r = spec.radius_min == spec.radius_max ? spec.radius_min : rng.uniform(spec.radius_min, spec.radius_max);
     area += kPi * r * r;
   }
+  // Placement radii: scale * r (1 for fall: the same operations as before).
+  const double scale = expansion_scale(spec);
   const double gap = spec.generation_gap * spec.radius_min;
-  double top = silo.height_for_area(area / spec.generation_packing);
+  double top = silo.height_for_area(area * (scale * scale) / spec.generation_packing);
 
   // Uniform grid for overlap checks; cell >= largest diameter + gap.
   const double cell = 2.0 * spec.radius_max + gap;
@@ -36,7 +43,8 @@ std::vector<Disk> generate_sample(const SiloGeometry& silo, const SampleSpec& sp
   std::vector<Disk> disks;
   disks.reserve(spec.count);
   constexpr int kTriesBeforeGrowing = 20000;
-  for (double r : radii) {
+  for (const double drawn : radii) {
+    const double r = drawn * scale;
     int tries = 0;
     for (;;) {
       if (++tries > kTriesBeforeGrowing) {
@@ -58,7 +66,7 @@ std::vector<Disk> generate_sample(const SiloGeometry& silo, const SampleSpec& sp
       for (long oy = std::max(cy - 1, 0L); free && oy <= std::min(cy + 1, ny - 1); ++oy)
         for (long ox = std::max(cx - 1, 0L); free && ox <= std::min(cx + 1, nx - 1); ++ox)
           for (std::uint32_t k : grid[static_cast<std::size_t>(oy * nx + ox)]) {
-            const double lim = r + disks[k].radius + gap;
+            const double lim = r + disks[k].radius * scale + gap;
             if (norm2(disks[k].position - p) < lim * lim) {
               free = false;
               break;
@@ -66,7 +74,7 @@ std::vector<Disk> generate_sample(const SiloGeometry& silo, const SampleSpec& sp
           }
       if (!free) continue;
       grid[static_cast<std::size_t>(cy * nx + cx)].push_back(static_cast<std::uint32_t>(disks.size()));
-      disks.push_back({p, r});
+      disks.push_back({p, drawn});
       break;
     }
   }

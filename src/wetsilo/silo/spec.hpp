@@ -35,6 +35,12 @@ struct SampleSpec {
   std::string mass_model = "disk";   ///< disk: rho pi R^2 t, I = m R^2/2; sphere: rho 4/3 pi R^3, I = 2/5 m R^2
   double generation_packing = 0.35;  ///< area fraction of the random loose placement
   double generation_gap = 0.05;      ///< minimum gap between placed disks, as a fraction of radius_min
+  /// How a random sample is made (silo/sample.hpp): fall (placed loose at
+  /// full size, falls under gravity) | expansion (placed at reduced radii in
+  /// the region the sample fills at expansion_porosity, grown in place).
+  std::string generation = "fall";
+  double expansion_porosity = 0.20;  ///< porosity of the placement region at full radii (docs/physics.md: not the paper's 0.10)
+  double expansion_time = 0.15;      ///< s over which the radii grow linearly to their drawn values
   std::string source = "random";     ///< random | file
   std::string file;                  ///< source = file: the state file
   bool file_settled = true;          ///< the file holds a settled packing: open the gate at t = 0

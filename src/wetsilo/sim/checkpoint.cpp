@@ -17,7 +17,9 @@ namespace {
 constexpr std::uint32_t kSimMagic = 0x4D495357;  // "WSIM"
 // 2: liquid films and budget; 3: 2D shear spring as its tangential component;
 // 4: no pair normal forces (computed on demand)
-constexpr std::uint32_t kSimVersion = 6;  // 5: removals keep the lists (no archived flag); 6: entries in reach
+// 5: removals keep the lists (no archived flag); 6: entries in reach;
+// 7: radius growth since the build (set_radius)
+constexpr std::uint32_t kSimVersion = 7;
 
 // The arrays of a list and of an archive, in file order: one place, so that
 // save and load cannot disagree.
@@ -87,6 +89,8 @@ void Simulation::save_state(BinaryWriter& w) const {
   w.put(events_);
   w.put(liquid_added_);
   w.put(liquid_removed_);
+  w.put(grown_);
+  w.put(step_grown_);
 }
 
 void Simulation::load_state(BinaryReader& r) {
@@ -129,6 +133,9 @@ void Simulation::load_state(BinaryReader& r) {
   r.get(events_);
   r.get(liquid_added_);
   r.get(liquid_removed_);
+  r.get(grown_);
+  r.get(step_grown_);
+  if (!(grown_ >= 0.0) || !(step_grown_ >= 0.0)) throw std::runtime_error("checkpoint: corrupt radius growth");
   if (built_at_.size() != n) throw std::runtime_error("checkpoint: inconsistent neighbour-list state");
   const auto check_list = [&](const ContactList& l, std::size_t partners, bool walls) {
     if (l.first.empty() && l.partner.empty()) return;  // never built, built at the next step

@@ -109,6 +109,13 @@ ParticleId Simulation::add_particle(Vec position, double radius, double mass, do
   return id;
 }
 
+void Simulation::set_radius(std::size_t slot, double radius) {
+  if (!(radius > 0.0) || !std::isfinite(radius))
+    throw std::invalid_argument("Simulation::set_radius: the radius must be positive and finite");
+  step_grown_ = std::max(step_grown_, radius - p_.radius.at(slot));
+  p_.radius[slot] = radius;
+}
+
 std::size_t Simulation::add_wall(Segment s) {
   walls_.push_back(std::move(s));
   dirty_ = true;
@@ -176,6 +183,7 @@ void Simulation::rebuild() {
   walls_prepared_.resize(walls_.size());
   for (std::size_t w = 0; w < walls_.size(); ++w) walls_prepared_[w] = prepare(walls_[w]);
   built_at_ = p_.position;
+  grown_ = 0.0;
   ++builds_;
   dirty_ = false;
   build_cross_index();
@@ -285,7 +293,6 @@ void Simulation::step() { advance(1, {}); }
 void Simulation::advance(std::uint64_t count, const std::function<void()>& after_step) {
   const double dt = params_.dt;
   const double half = 0.5 * dt;
-  const double skin_half2 = 0.25 * params_.skin * params_.skin;
   const auto closing_kick = [&] {
     int unused = 0;
     for_ranges(p_.size(), [&](std::size_t a, std::size_t b) {
@@ -302,7 +309,13 @@ void Simulation::advance(std::uint64_t count, const std::function<void()>& after
     // result. Each thread takes one contiguous range (the serial loop stays
     // outside OpenMP: an inactive parallel region still costs a library call).
     const std::size_t n = p_.size();
-    int need = dirty_ ? 1 : 0;
+    // Each particle may move (half the skin) - (the radius growth since the
+    // build) before a pair or wall out of the lists could touch.
+    grown_ += step_grown_;
+    step_grown_ = 0.0;
+    const double room = 0.5 * params_.skin - grown_;
+    const double skin_half2 = room * room;  // = 0.25 skin^2 without growth, bit for bit
+    int need = dirty_ || room <= 0.0 ? 1 : 0;
     for_ranges(n, [&](std::size_t a, std::size_t b) {
       return (pending ? kick_drift<true> : kick_drift<false>)(
           a, b, half, dt, skin_half2, params_.gravity, p_.velocity.data(), p_.angular_velocity.data(),

@@ -100,6 +100,11 @@ class Simulation {
   /// Adds a particle at rest; returns its stable id. Inertia = factor * m R^2.
   /// With liquid migration it carries the model's initial liquid film.
   ParticleId add_particle(Vec position, double radius, double mass, double inertia_factor);
+  /// Sets the radius of the particle in `slot`, its mass and inertia kept (a
+  /// sample grown in place: silo/experiment.cpp). A growth uses up the
+  /// neighbour skin as a displacement does, so the lists stay valid without a
+  /// rebuild: call it at most once per particle between two steps.
+  void set_radius(std::size_t slot, double radius);
   std::size_t add_wall(Segment s);
   /// Deactivating a wall ruptures its liquid-migration bridges (the liquid
   /// goes back to the particles).
@@ -107,6 +112,8 @@ class Simulation {
 
   /// Threads for the loops from now on (>= 1; the results do not depend on it).
   void set_threads(int threads);
+  /// Gravity from the next step on (a sample grown in place grows without it).
+  void set_gravity(Vec g) { params_.gravity = g; }
   /// SimulationParams::force_way, from the next force pass on.
   void set_force_way(ForceWay way) { params_.force_way = way; }
 
@@ -242,6 +249,10 @@ class Simulation {
   std::uint64_t steps_ = 0;
   std::uint64_t builds_ = 0;
   double max_overlap_ = 0.0;
+  // Radius growth (set_radius): the most any particle's radius can have grown
+  // since the last build, and the largest growth since the last step, added
+  // to it when the next step starts; a step's skin test leaves it room.
+  double grown_ = 0.0, step_grown_ = 0.0;
   std::size_t pairs_in_reach_ = 0;
   ContactEvents events_;
   // Pair entries whose partner lies in another force block (compute_forces_with):
