@@ -48,13 +48,19 @@ wetsilo::Simulation state_after_gate(const wetsilo::SiloSpec& spec, double after
   return *std::move(state);
 }
 
-const wetsilo::Simulation& discharging_silo() {
-  static std::optional<wetsilo::Simulation> state;
-  if (state) return *state;
+// examples/paper/dry.toml's silo.
+wetsilo::SiloSpec paper_dry_spec() {
   wetsilo::ConfigReader r(wetsilo::parse_config_file(WETSILO_SOURCE_DIR "/examples/paper/dry.toml"));
   const wetsilo::SiloSpec spec = wetsilo::read_silo_spec(r);
   (void)wetsilo::io::read_picture_options(r);
   r.finish();
+  return spec;
+}
+
+const wetsilo::Simulation& discharging_silo() {
+  static std::optional<wetsilo::Simulation> state;
+  if (state) return *state;
+  const wetsilo::SiloSpec spec = paper_dry_spec();
   removal_y = -spec.discharge.removal_depth;
   state.emplace(state_after_gate(spec, 0.3));
   return *state;
@@ -77,6 +83,59 @@ void BM_SiloForces(benchmark::State& state) {
   counters(state, sim);
 }
 BENCHMARK(BM_SiloForces)->Unit(benchmark::kMicrosecond);
+
+// The settled pile just before the gate opens (the same run): every contact
+// of the packing in reach, as in a trial's settling and jam window.
+const wetsilo::Simulation& settled_silo() {
+  static std::optional<wetsilo::Simulation> state;
+  if (state) return *state;
+  const wetsilo::SiloSpec spec = paper_dry_spec();
+  wetsilo::SiloCallbacks cb;
+  cb.on_gate_open = [&](const wetsilo::Simulation& sim, const std::vector<wetsilo::Vec>&) { state.emplace(sim); };
+  cb.stop = [&](double) { return state.has_value(); };
+  try {
+    (void)wetsilo::run_silo(spec, cb);
+  } catch (const wetsilo::RunStopped&) {
+  }
+  if (!state) throw std::runtime_error("bench: the silo never opened its gate");
+  return *state;
+}
+
+/// The share of the pair entries whose disks overlap.
+double touching_share(const wetsilo::Simulation& sim) {
+  const wetsilo::Particles& p = sim.particles();
+  const wetsilo::ContactList& l = sim.pair_contacts();
+  std::size_t on = 0;
+  for (std::size_t i = 0; i + 1 < l.first.size(); ++i)
+    for (std::uint32_t k = l.first[i]; k < l.first[i + 1]; ++k) {
+      const std::uint32_t j = l.partner[k];
+      on += wetsilo::norm(p.position[j] - p.position[i]) < p.radius[i] + p.radius[j] ? 1 : 0;
+    }
+  return l.size() > 0 ? static_cast<double>(on) / static_cast<double>(l.size()) : 0.0;
+}
+
+void BM_SettledSiloForces(benchmark::State& state) {
+  wetsilo::Simulation sim = settled_silo();
+  for (auto _ : state) {
+    sim.evaluate_forces();
+    benchmark::DoNotOptimize(sim.particles().force.data());
+  }
+  counters(state, sim);
+  state.counters["touching_share"] = touching_share(sim);
+}
+BENCHMARK(BM_SettledSiloForces)->Unit(benchmark::kMicrosecond);
+
+// Whole steps of the settled pile, the gate closed (a trial's settling).
+void BM_SettledSiloStep(benchmark::State& state) {
+  wetsilo::Simulation sim = settled_silo();
+  for (auto _ : state) sim.advance(20, {});
+  counters(state, sim);
+  state.counters["particle_steps_per_s"] = benchmark::Counter(
+      20.0 * static_cast<double>(sim.particles().size()) * static_cast<double>(state.iterations()),
+      benchmark::Counter::kIsRate);
+  state.counters["touching_share"] = touching_share(sim);
+}
+BENCHMARK(BM_SettledSiloStep)->Unit(benchmark::kMicrosecond);
 
 void BM_SiloStep(benchmark::State& state) {
   wetsilo::Simulation sim = discharging_silo();

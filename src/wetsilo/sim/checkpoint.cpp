@@ -130,6 +130,7 @@ void Simulation::load_state(BinaryReader& r) {
   r.get(builds_);
   r.get(max_overlap_);
   pairs_in_reach_ = r.get<std::uint64_t>();
+  pair_root_.clear();  // derived from the lists: refilled by the next pass
   r.get(events_);
   r.get(liquid_added_);
   r.get(liquid_removed_);

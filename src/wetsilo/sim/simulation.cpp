@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -11,6 +12,7 @@
 
 #include "wetsilo/core/constants.hpp"
 #include "wetsilo/neighbor/compressed_rows.hpp"
+#include "wetsilo/sim/lanes.hpp"
 
 #ifdef WETSILO_HAVE_OPENMP
 #include <omp.h>
@@ -184,6 +186,7 @@ void Simulation::rebuild() {
   for (std::size_t w = 0; w < walls_.size(); ++w) walls_prepared_[w] = prepare(walls_[w]);
   built_at_ = p_.position;
   grown_ = 0.0;
+  pair_root_.clear();
   ++builds_;
   dirty_ = false;
   build_cross_index();
@@ -489,6 +492,131 @@ template <class M>
   return {f, ri * cf.tangential, true};
 }
 
+/// Models whose pair law the force pass evaluates four entries at a time (lanes.hpp).
+template <class M>
+constexpr bool kBatchLaw = std::is_same_v<M, DryModel>;
+
+/// One chunk of rows' pair entries, evaluated (dense_chunk), by entry - first.
+struct DenseChunk {
+  std::vector<double> fx, fy, t, overlap, rmin;
+  std::vector<std::uint32_t> owner;
+  std::vector<std::uint8_t> on;
+  void reserve(std::size_t n) {
+    if (fx.size() >= n) return;
+    for (auto* v : {&fx, &fy, &t, &overlap, &rmin}) v->resize(n);
+    owner.resize(n);
+    on.resize(n);
+  }
+};
+
+/// The dry law of every pair entry of rows [r0, r1), in entry order: for an
+/// entry in reach (the rows way's test, !(d^2 >= cut^2)) what pair_entry
+/// gives, bit for bit, and its spring stored; for one out of reach the spring
+/// cleared, as pair_entry does, and a force and torque factor of -0, which
+/// leave every sum they join unchanged (x + -0 = x; and x - -0 = x + 0 = x
+/// for every sum here, as none is ever -0: they start at +0 or a weight, and
+/// a sum of IEEE round-to-nearest is -0 only if both terms are), an overlap of
+/// -inf (never the largest). Returns the count in reach.
+std::size_t dense_chunk(const Particles& p, ContactList& pairs, const double* roots, std::size_t r0, std::size_t r1,
+                        double reach, const lanes::DryConstants& kc, DenseChunk& ch) {
+  const std::uint32_t k0 = pairs.first[r0], k1 = pairs.first[r1];
+  ch.reserve(k1 - k0 + 8);
+  for (std::size_t i = r0; i < r1; ++i)
+    for (std::uint32_t k = pairs.first[i]; k < pairs.first[i + 1]; ++k) ch.owner[k - k0] = static_cast<std::uint32_t>(i);
+  const Vec* x = p.position.data();
+  const Vec* v = p.velocity.data();
+  const double* r = p.radius.data();
+  const double* w = p.angular_velocity.data();
+  ContactHistory* h = pairs.history.data();
+  const std::uint32_t* partner = pairs.partner.data();
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  std::size_t on = 0;
+  std::uint32_t k = k0;
+#if defined(__AVX2__)
+  {
+    using lanes::Lanes4;
+    // x and y of four Vecs, from their (x, y) pairs.
+    const auto load_xy = [](const Vec* a, const std::uint32_t (&q)[4], Lanes4& x4, Lanes4& y4) {
+      const __m256d t02 =
+          _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(&a[q[0]].x)), _mm_loadu_pd(&a[q[2]].x), 1);
+      const __m256d t13 =
+          _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(&a[q[1]].x)), _mm_loadu_pd(&a[q[3]].x), 1);
+      x4 = {_mm256_unpacklo_pd(t02, t13)};
+      y4 = {_mm256_unpackhi_pd(t02, t13)};
+    };
+    const auto get = [](const double* a, const std::uint32_t (&q)[4]) {
+      return Lanes4{_mm256_setr_pd(a[q[0]], a[q[1]], a[q[2]], a[q[3]])};
+    };
+    const Lanes4 reach4{_mm256_set1_pd(reach)};
+    for (; k + 4 <= k1; k += 4) {
+      const std::size_t e = k - k0;
+      alignas(16) std::uint32_t o[4], j[4];
+      _mm_store_si128(reinterpret_cast<__m128i*>(o), _mm_loadu_si128(reinterpret_cast<const __m128i*>(&ch.owner[e])));
+      _mm_store_si128(reinterpret_cast<__m128i*>(j), _mm_loadu_si128(reinterpret_cast<const __m128i*>(partner + k)));
+      Lanes4 xo, yo, xj, yj, vxo, vyo, vxj, vyj;
+      load_xy(x, o, xo, yo);
+      load_xy(x, j, xj, yj);
+      load_xy(v, o, vxo, vyo);
+      load_xy(v, j, vxj, vyj);
+      lanes::DryIn<Lanes4> in;
+      in.dx = xj - xo;
+      in.dy = yj - yo;
+      in.ri = get(r, o);
+      in.rj = get(r, j);
+      in.dvx = vxo - vxj;
+      in.dvy = vyo - vyj;
+      in.spin = get(w, o) * in.ri + get(w, j) * in.rj;
+      in.root = {_mm256_loadu_pd(roots + k)};
+      in.shear = {_mm256_setr_pd(h[k].shear, h[k + 1].shear, h[k + 2].shear, h[k + 3].shear)};
+      const Lanes4 cut = (in.ri + in.rj) + reach4;
+      const Lanes4 d2 = in.dx * in.dx + in.dy * in.dy;
+      const lanes::Mask4 hit{_mm256_cmp_pd(d2.v, (cut * cut).v, _CMP_NGE_UQ)};
+      const lanes::DryOut<Lanes4> out = lanes::dry_contact(in, kc);
+      const Lanes4 neg0{_mm256_set1_pd(-0.0)}, zero{_mm256_setzero_pd()};
+      _mm256_storeu_pd(&ch.fx[e], select(hit, out.fx, neg0).v);
+      _mm256_storeu_pd(&ch.fy[e], select(hit, out.fy, neg0).v);
+      _mm256_storeu_pd(&ch.t[e], select(hit, out.t, neg0).v);
+      _mm256_storeu_pd(&ch.overlap[e], select(hit, out.overlap, Lanes4{_mm256_set1_pd(-kInf)}).v);
+      _mm256_storeu_pd(&ch.rmin[e], out.rmin.v);
+      alignas(32) double sh[4];
+      _mm256_store_pd(sh, select(hit, out.shear, zero).v);
+      const int bits = _mm256_movemask_pd(hit.m);
+      for (int l = 0; l < 4; ++l) {
+        h[k + static_cast<std::uint32_t>(l)].shear = sh[l];
+        ch.on[e + static_cast<std::size_t>(l)] = static_cast<std::uint8_t>(bits >> l & 1);
+      }
+      on += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(bits)));
+    }
+  }
+#endif
+  for (; k < k1; ++k) {
+    const std::size_t e = k - k0;
+    const std::uint32_t i = ch.owner[e], j = partner[k];
+    lanes::DryIn<double> in;
+    in.dx = x[j].x - x[i].x;
+    in.dy = x[j].y - x[i].y;
+    in.ri = r[i];
+    in.rj = r[j];
+    in.dvx = v[i].x - v[j].x;
+    in.dvy = v[i].y - v[j].y;
+    in.spin = w[i] * in.ri + w[j] * in.rj;
+    in.root = roots[k];
+    in.shear = h[k].shear;
+    const double cut = (in.ri + in.rj) + reach;
+    const bool hit = !(in.dx * in.dx + in.dy * in.dy >= cut * cut);
+    const lanes::DryOut<double> out = lanes::dry_contact(in, kc);
+    ch.fx[e] = hit ? out.fx : -0.0;
+    ch.fy[e] = hit ? out.fy : -0.0;
+    ch.t[e] = hit ? out.t : -0.0;
+    ch.overlap[e] = hit ? out.overlap : -kInf;
+    ch.rmin[e] = out.rmin;
+    h[k].shear = hit ? out.shear : 0.0;
+    ch.on[e] = hit ? 1 : 0;
+    on += hit ? 1 : 0;
+  }
+  return on;
+}
+
 }  // namespace
 
 // The force evaluation, in blocks of force_block_size() consecutive slots
@@ -547,7 +675,7 @@ void Simulation::force_block(const M& pm, const M& wm, std::size_t b, bool weigh
       ti += r.torque;
     }
   };
-  if constexpr (!Screen) {
+  if constexpr (!Screen && !kBatchLaw<M>) {
     std::size_t on = 0;
     for (std::size_t i = i0; i < i1; ++i) {
       Vec fi = p_.force[i];
@@ -582,6 +710,51 @@ void Simulation::force_block(const M& pm, const M& wm, std::size_t b, bool weigh
       p_.torque[i] = ti;
     }
     in_reach += on;
+    return;
+  }
+  if constexpr (!Screen && kBatchLaw<M>) {
+    // The rows way for a law of lanes.hpp: every entry of a chunk of rows
+    // evaluated four at a time in entry order, those out of reach with the
+    // spring cleared and a force that changes no sum, then the sums row by
+    // row as the rows way has them (see dense_rows_chunk); the same bits.
+    static thread_local DenseChunk chunk;
+    const LinearSpringDashpot& lin = pm.dry;
+    const lanes::DryConstants kc{lin.normal_stiffness, lin.tangential_stiffness * dt, lin.friction, pdp.normal,
+                                 pdp.tangential};
+    std::size_t on = 0;
+    for (std::size_t r0 = i0; r0 < i1; r0 += kChunkRows) {
+      const std::size_t r1 = std::min(i1, r0 + kChunkRows);
+      on += dense_chunk(p_, pairs_, pair_root_.data(), r0, r1, pair_reach, kc, chunk);
+      std::uint32_t k = pairs_.first[r0];
+      const std::uint32_t k0 = k;
+      for (std::size_t i = r0; i < r1; ++i) {
+        Vec fi = p_.force[i];
+        double ti = p_.torque[i];
+        const double ri = p_.radius[i];
+        for (const std::uint32_t end = pairs_.first[i + 1]; k < end; ++k) {
+          const std::size_t e = k - k0;
+          if (chunk.overlap[e] > max_ov * chunk.rmin[e]) max_ov = chunk.overlap[e] / chunk.rmin[e];
+          const Vec f{chunk.fx[e], chunk.fy[e]};
+          const double t = chunk.t[e];
+          fi += f;
+          ti += ri * t;
+          const std::uint32_t j = pairs_.partner[k];
+          if (j < i0 || j >= i1) [[unlikely]] {  // the partner's block adds it in step 2
+            const bool hit = chunk.on[e] != 0;
+            cross_f_[c] = hit ? f : Vec{};
+            cross_t_[c] = hit ? t : 0.0;
+            ++c;
+            continue;
+          }
+          p_.force[j] -= f;
+          p_.torque[j] += p_.radius[j] * t;
+        }
+        add_walls(i, fi, ti);
+        p_.force[i] = fi;
+        p_.torque[i] = ti;
+      }
+    }
+    if constexpr (Count) in_reach += on;
     return;
   }
   // Screen buffers, one per thread, grown to the largest chunk seen: the
@@ -756,6 +929,8 @@ void Simulation::compute_forces_with(const ModelSet<M>& models, bool weights_set
   std::size_t in_reach = 0;
   const bool screen = screen_next();
   const bool count = counts_in_reach();
+  if constexpr (kBatchLaw<M>)
+    if (!screen && pair_root_.size() != pairs_.size()) refresh_pair_roots();
   const auto run_block = [&](const M& pm, const M& wm, std::size_t b, ContactEvents& e, double& mo, std::size_t& on) {
     if (screen)
       force_block<M, true, true>(pm, wm, b, weights_set, e, mo, on);
@@ -830,6 +1005,15 @@ void Simulation::compute_forces_with(const ModelSet<M>& models, bool weights_set
 
 // Step 2 of the force evaluation for particle j: the cross-block entries
 // whose partner it is, by ascending k (= ascending slot c).
+void Simulation::refresh_pair_roots() {
+  pair_root_.resize(pairs_.size());
+  for (std::size_t i = 0; i + 1 < pairs_.first.size(); ++i)
+    for (std::uint32_t k = pairs_.first[i]; k < pairs_.first[i + 1]; ++k) {
+      const std::uint32_t j = pairs_.partner[k];
+      pair_root_[k] = lanes::pair_mass_root(p_.mass[i], p_.mass[j], p_.sqrt_mass[i]);
+    }
+}
+
 void Simulation::add_cross(std::size_t j) {
   Vec f = p_.force[j];
   double t = p_.torque[j];
@@ -1088,6 +1272,7 @@ void Simulation::compact_removed() {
       particles_part();
   }
   if (lists_match) build_cross_index();
+  pair_root_.clear();
 }
 
 LiquidTotals Simulation::liquid_totals() const {

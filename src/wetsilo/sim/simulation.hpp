@@ -64,7 +64,7 @@ struct SimulationParams {
   /// in reach in the previous pass. Speed, not physics: the two ways differ
   /// only in the order in which a particle's wall forces join its pair
   /// forces (the last bits), and the choice depends only on the state, not
-  /// on the thread count. Measured at 16e7904 (README, "Performance"; AVX2
+  /// on the thread count. Measured at 16e7904 (docs/performance.md; AVX2
   /// screen, time(rows) / time(screen)): dense boxes of 10^5 disks 1.30,
   /// 1.28, 0.87 with 20, 51, 95 % of the entries in reach, the 10^5-disk silo
   /// 1.12 at 39 %; 10^4 disks 1.06 and 0.97 at 20 and 51 %, the 1000-disk
@@ -220,6 +220,8 @@ class Simulation {
     return n <= static_cast<std::size_t>(params_.force_block) ? 1 : params_.threads;
   }
   void add_cross(std::size_t j);
+  /// pair_root_ for the current lists.
+  void refresh_pair_roots();
   template <class Fn>
   void for_ranges(std::size_t n, Fn&& fn, int& flag) const;
   template <class M>
@@ -253,6 +255,10 @@ class Simulation {
   // since the last build, and the largest growth since the last step, added
   // to it when the next step starts; a step's skin test leaves it room.
   double grown_ = 0.0, step_grown_ = 0.0;
+  // sqrt(m_eff) of each pair entry (lanes::pair_mass_root), for the batch
+  // way of the force pass; cleared whenever the lists change, refilled by the
+  // next pass that needs it (a size that differs from the lists': stale).
+  std::vector<double> pair_root_;
   std::size_t pairs_in_reach_ = 0;
   ContactEvents events_;
   // Pair entries whose partner lies in another force block (compute_forces_with):

@@ -1,0 +1,124 @@
+// The dry contact law on several contacts at once (the force pass's batch
+// way, simulation.cpp): the operations of pair_entry with ContactModel<
+// NoCohesion> (contact/pipeline.hpp, contact/laws/linear.hpp), written once
+// over a lane type, so that the same source gives the scalar version (one
+// contact, D = double) and the AVX2 version (four contacts, D = Lanes4).
+// Every operation is an IEEE add, sub, mul, div or sqrt, a compare or a
+// select, in the scalar code's order (the library is built without FMA and
+// without contraction), so the four lanes give the scalar bits exactly; min
+// and max are written as the selects std::min and std::max are, signed
+// zeros included (the _mm256_min_pd / max_pd instructions differ from them
+// on those).
+#pragma once
+
+#include <cmath>
+
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
+
+namespace wetsilo::lanes {
+
+// One lane: the scalar code.
+inline double select(bool m, double a, double b) { return m ? a : b; }
+inline double vsqrt(double a) { return std::sqrt(a); }
+inline double vmin(double a, double b) { return b < a ? b : a; }  // std::min
+inline double vmax(double a, double b) { return a < b ? b : a; }  // std::max
+inline double vabs(double a) { return std::abs(a); }
+inline double splat(double a, double) { return a; }
+
+#if defined(__AVX2__)
+struct Lanes4 {
+  __m256d v;
+};
+struct Mask4 {
+  __m256d m;
+};
+inline Lanes4 operator+(Lanes4 a, Lanes4 b) { return {_mm256_add_pd(a.v, b.v)}; }
+inline Lanes4 operator-(Lanes4 a, Lanes4 b) { return {_mm256_sub_pd(a.v, b.v)}; }
+inline Lanes4 operator*(Lanes4 a, Lanes4 b) { return {_mm256_mul_pd(a.v, b.v)}; }
+inline Lanes4 operator/(Lanes4 a, Lanes4 b) { return {_mm256_div_pd(a.v, b.v)}; }
+/// Exact negation (the sign bit), as the scalar unary minus.
+inline Lanes4 operator-(Lanes4 a) { return {_mm256_xor_pd(a.v, _mm256_set1_pd(-0.0))}; }
+inline Mask4 operator<(Lanes4 a, Lanes4 b) { return {_mm256_cmp_pd(a.v, b.v, _CMP_LT_OQ)}; }
+inline Mask4 operator>(Lanes4 a, Lanes4 b) { return {_mm256_cmp_pd(a.v, b.v, _CMP_GT_OQ)}; }
+inline Mask4 operator==(Lanes4 a, Lanes4 b) { return {_mm256_cmp_pd(a.v, b.v, _CMP_EQ_OQ)}; }
+inline Lanes4 select(Mask4 m, Lanes4 a, Lanes4 b) { return {_mm256_blendv_pd(b.v, a.v, m.m)}; }
+inline Lanes4 vsqrt(Lanes4 a) { return {_mm256_sqrt_pd(a.v)}; }
+inline Lanes4 vmin(Lanes4 a, Lanes4 b) { return select(b < a, b, a); }
+inline Lanes4 vmax(Lanes4 a, Lanes4 b) { return select(a < b, b, a); }
+inline Lanes4 vabs(Lanes4 a) { return {_mm256_andnot_pd(_mm256_set1_pd(-0.0), a.v)}; }
+inline Lanes4 splat(double a, Lanes4) { return {_mm256_set1_pd(a)}; }
+#endif
+
+/// sqrt(m_eff) of a pair, as pair_entry has it: (1/sqrt 2) sqrt(m_i) for
+/// equal masses, else sqrt(m_i m_j / (m_i + m_j)). It depends on the pair
+/// alone, so the force pass keeps it per list entry.
+inline double pair_mass_root(double mi, double mj, double sqrt_mi) {
+  return mi == mj ? 0.70710678118654752440 * sqrt_mi : std::sqrt(mi * mj / (mi + mj));
+}
+
+/// The per-pass constants of the dry law.
+struct DryConstants {
+  double kn, ks_dt, friction;
+  double dash_n, dash_t;  ///< 2 beta sqrt(k) (LinearSpringDashpot::Dashpots)
+};
+
+/// What the engine reads of one contact (a lane each).
+template <class D>
+struct DryIn {
+  D dx, dy;      ///< x_j - x_i
+  D ri, rj;      ///< radii
+  D dvx, dvy;    ///< v_i - v_j
+  D spin;        ///< w_i R_i + w_j R_j
+  D root;        ///< sqrt(m_eff) as pair_entry has it (pair_mass_root)
+  D shear;       ///< the stored tangential spring
+};
+
+template <class D>
+struct DryOut {
+  D fx, fy;   ///< force on i (the partner gets -f)
+  D t;        ///< torque factor (torque R_i t on i, R_j t on j)
+  D shear;    ///< the spring to store
+  D overlap;  ///< -gap, for the largest-overlap check
+  D rmin;     ///< min(R_i, R_j)
+};
+
+/// pair_entry with the dry model for a contact in reach (d^2 < (R_i + R_j)^2
+/// decided by the screen): the same operations in the same order.
+template <class D>
+inline DryOut<D> dry_contact(const DryIn<D>& in, const DryConstants& k) {
+  const D zero = splat(0.0, in.dx);
+  const D d2 = in.dx * in.dx + in.dy * in.dy;
+  const D sum_r = in.ri + in.rj;
+  const D d = vsqrt(d2);
+  const D inv = splat(1.0, in.dx) / d;
+  const D nx = inv * in.dx, ny = inv * in.dy;
+  const D gap = d - sum_r;
+  const D root = in.root;
+  const D approach = in.dvx * nx + in.dvy * ny;
+  const D slip = (in.dvx * -ny + in.dvy * nx) + in.spin;
+  // In contact: normal spring and dashpot, clipped at 0; the spring's trial
+  // and the Coulomb clamp (LinearSpringDashpot::coulomb).
+  const D fn_touch = vmax(splat(k.kn, in.dx) * -gap + (splat(k.dash_n, in.dx) * root) * approach, zero);
+  const D s = in.shear - splat(k.ks_dt, in.dx) * slip;
+  const D trial = s - (splat(k.dash_t, in.dx) * root) * slip;
+  const D limit = splat(k.friction, in.dx) * vmax(fn_touch + zero, zero);
+  const auto slide = vabs(trial) > limit;
+  const D ft_touch = vmin(vmax(trial, -limit), limit);
+  // Apart (gap > 0 though in reach by the screen's test): no force, the
+  // spring cleared; ContactModel::force returns {-adhesion, {}} = {-0, 0}.
+  const auto apart = gap > zero;
+  DryOut<D> out;
+  const D fn = select(apart, splat(-0.0, in.dx), fn_touch - zero);
+  const D ft = select(apart, zero, ft_touch);
+  out.shear = select(apart, zero, select(slide, ft_touch, s));
+  out.fx = ft * -ny - fn * nx;
+  out.fy = ft * nx - fn * ny;
+  out.t = ft;
+  out.overlap = -gap;
+  out.rmin = vmin(in.ri, in.rj);
+  return out;
+}
+
+}  // namespace wetsilo::lanes
