@@ -114,8 +114,15 @@ double touching_share(const wetsilo::Simulation& sim) {
   return l.size() > 0 ? static_cast<double>(on) / static_cast<double>(l.size()) : 0.0;
 }
 
-void BM_SettledSiloForces(benchmark::State& state) {
-  wetsilo::Simulation sim = settled_silo();
+// way 0: rows (an entry at a time), 1: lanes (the law four at a time).
+wetsilo::ForceWay way_of(const benchmark::State& state) {
+  return state.range(0) != 0 ? wetsilo::ForceWay::lanes : wetsilo::ForceWay::rows;
+}
+
+// The force pass of a copy of `state0`, the way the benchmark's argument names.
+void forces_by_way(benchmark::State& state, const wetsilo::Simulation& state0) {
+  wetsilo::Simulation sim = state0;
+  sim.set_force_way(way_of(state));
   for (auto _ : state) {
     sim.evaluate_forces();
     benchmark::DoNotOptimize(sim.particles().force.data());
@@ -123,7 +130,13 @@ void BM_SettledSiloForces(benchmark::State& state) {
   counters(state, sim);
   state.counters["touching_share"] = touching_share(sim);
 }
-BENCHMARK(BM_SettledSiloForces)->Unit(benchmark::kMicrosecond);
+
+void BM_SettledSiloForces(benchmark::State& state) { forces_by_way(state, settled_silo()); }
+BENCHMARK(BM_SettledSiloForces)->ArgName("lanes")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
+// The discharging silo's force pass by way (BM_SiloForces takes the automatic choice).
+void BM_SiloForcesWays(benchmark::State& state) { forces_by_way(state, discharging_silo()); }
+BENCHMARK(BM_SiloForcesWays)->ArgName("lanes")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 // Whole steps of the settled pile, the gate closed (a trial's settling).
 void BM_SettledSiloStep(benchmark::State& state) {

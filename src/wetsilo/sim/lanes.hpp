@@ -26,6 +26,9 @@ inline double vmin(double a, double b) { return b < a ? b : a; }  // std::min
 inline double vmax(double a, double b) { return a < b ? b : a; }  // std::max
 inline double vabs(double a) { return std::abs(a); }
 inline double splat(double a, double) { return a; }
+inline bool mand(bool a, bool b) { return a && b; }
+inline bool mor(bool a, bool b) { return a || b; }
+inline bool mnot(bool a) { return !a; }
 
 #if defined(__AVX2__)
 struct Lanes4 {
@@ -49,6 +52,9 @@ inline Lanes4 vmin(Lanes4 a, Lanes4 b) { return select(b < a, b, a); }
 inline Lanes4 vmax(Lanes4 a, Lanes4 b) { return select(a < b, b, a); }
 inline Lanes4 vabs(Lanes4 a) { return {_mm256_andnot_pd(_mm256_set1_pd(-0.0), a.v)}; }
 inline Lanes4 splat(double a, Lanes4) { return {_mm256_set1_pd(a)}; }
+inline Mask4 mand(Mask4 a, Mask4 b) { return {_mm256_and_pd(a.m, b.m)}; }
+inline Mask4 mor(Mask4 a, Mask4 b) { return {_mm256_or_pd(a.m, b.m)}; }
+inline Mask4 mnot(Mask4 a) { return {_mm256_xor_pd(a.m, _mm256_castsi256_pd(_mm256_set1_epi64x(-1)))}; }
 #endif
 
 /// sqrt(m_eff) of a pair, as pair_entry has it: (1/sqrt 2) sqrt(m_i) for
@@ -84,20 +90,30 @@ struct DryOut {
   D rmin;     ///< min(R_i, R_j)
 };
 
-/// pair_entry with the dry model for a contact in reach (d^2 < (R_i + R_j)^2
-/// decided by the screen): the same operations in the same order.
+/// The contact's frame as pair_entry fills ContactGeometry: the unit normal
+/// from i to j, the gap, the approach speed and the slip.
 template <class D>
-inline DryOut<D> dry_contact(const DryIn<D>& in, const DryConstants& k) {
-  const D zero = splat(0.0, in.dx);
+struct Frame {
+  D nx, ny, gap, approach, slip;
+};
+
+template <class D>
+inline Frame<D> frame_of(const DryIn<D>& in) {
   const D d2 = in.dx * in.dx + in.dy * in.dy;
   const D sum_r = in.ri + in.rj;
   const D d = vsqrt(d2);
   const D inv = splat(1.0, in.dx) / d;
   const D nx = inv * in.dx, ny = inv * in.dy;
-  const D gap = d - sum_r;
+  return {nx, ny, d - sum_r, in.dvx * nx + in.dvy * ny, (in.dvx * -ny + in.dvy * nx) + in.spin};
+}
+
+/// pair_entry with the dry model for a contact in reach (d^2 < (R_i + R_j)^2
+/// decided by the screen): the same operations in the same order.
+template <class D>
+inline DryOut<D> dry_contact(const DryIn<D>& in, const DryConstants& k) {
+  const D zero = splat(0.0, in.dx);
+  const auto [nx, ny, gap, approach, slip] = frame_of(in);
   const D root = in.root;
-  const D approach = in.dvx * nx + in.dvy * ny;
-  const D slip = (in.dvx * -ny + in.dvy * nx) + in.spin;
   // In contact: normal spring and dashpot, clipped at 0; the spring's trial
   // and the Coulomb clamp (LinearSpringDashpot::coulomb).
   const D fn_touch = vmax(splat(k.kn, in.dx) * -gap + (splat(k.dash_n, in.dx) * root) * approach, zero);
@@ -118,6 +134,63 @@ inline DryOut<D> dry_contact(const DryIn<D>& in, const DryConstants& k) {
   out.t = ft;
   out.overlap = -gap;
   out.rmin = vmin(in.ri, in.rj);
+  return out;
+}
+
+/// The contact bond's strengths (ContactBond).
+struct BondStrengths {
+  double normal, shear;
+};
+
+/// What the bond law adds to DryOut: the lanes whose bond broke this step.
+template <class D, class Mask>
+struct BondOut {
+  DryOut<D> dry;
+  Mask broke;
+};
+
+/// pair_entry with ContactModel<ContactBond> (bond_new_contacts off: no new
+/// bond is made here) for an entry in reach, `bonded` its intact-bond flag:
+/// the pipeline's operations in its order. A broken bond's flags and count
+/// are the caller's to set (broke).
+template <class D, class Mask>
+inline BondOut<D, Mask> bond_contact(const DryIn<D>& in, Mask bonded, const DryConstants& k, const BondStrengths& b) {
+  const D zero = splat(0.0, in.dx);
+  const auto [nx, ny, gap, approach, slip] = frame_of(in);
+  const D root = in.root;
+  const auto apart = gap > zero;
+  // Normal force, clipped at 0 unless bonded; the spring's trial (stored).
+  const D fn0 = splat(k.kn, in.dx) * -gap + (splat(k.dash_n, in.dx) * root) * approach;
+  const D fn1 = select(bonded, fn0, vmax(fn0, zero));
+  const D s = in.shear - splat(k.ks_dt, in.dx) * slip;
+  const D trial = s - (splat(k.dash_t, in.dx) * root) * slip;
+  // ContactBond::breaks(fn, |spring|): tension or shear over the strength.
+  const auto broke = mand(bonded, mor(-fn1 > splat(b.normal, in.dx), vabs(s) > splat(b.shear, in.dx)));
+  const auto holds = mand(bonded, mnot(broke));
+  // Not bonded, or just broken: clipped, Coulomb (a bond broken apart: nothing left).
+  const D fn2 = select(broke, vmax(fn1, zero), fn1);
+  const D limit = splat(k.friction, in.dx) * vmax(fn2 + zero, zero);
+  const auto slide = vabs(trial) > limit;
+  const D ft_c = vmin(vmax(trial, -limit), limit);
+  const auto dry_apart = mand(apart, mnot(bonded));     // {-0, 0}, spring cleared
+  const auto broke_apart = mand(broke, apart);          // {0, 0}, spring cleared
+  D fn = select(holds, fn1, fn2 - zero);
+  D ft = select(holds, trial, ft_c);
+  D spring = select(holds, s, select(slide, ft_c, s));
+  fn = select(broke_apart, zero, fn);
+  ft = select(broke_apart, zero, ft);
+  spring = select(broke_apart, zero, spring);
+  fn = select(dry_apart, splat(-0.0, in.dx), fn);
+  ft = select(dry_apart, zero, ft);
+  spring = select(dry_apart, zero, spring);
+  BondOut<D, Mask> out;
+  out.broke = mand(broke, mnot(dry_apart));  // a bonded lane is never dry_apart: broke as computed
+  out.dry.shear = spring;
+  out.dry.fx = ft * -ny - fn * nx;
+  out.dry.fy = ft * nx - fn * ny;
+  out.dry.t = ft;
+  out.dry.overlap = -gap;
+  out.dry.rmin = vmin(in.ri, in.rj);
   return out;
 }
 

@@ -494,7 +494,16 @@ template <class M>
 
 /// Models whose pair law the force pass evaluates four entries at a time (lanes.hpp).
 template <class M>
-constexpr bool kBatchLaw = std::is_same_v<M, DryModel>;
+constexpr bool kBatchLaw = std::is_same_v<M, DryModel> || std::is_same_v<M, BondModel>;
+/// Whether this instance of such a model can take the batch way: the lanes
+/// make no new bond (ContactBond::bond_new_contacts off, the paper's way).
+template <class M>
+bool batch_way(const M& m) {
+  if constexpr (std::is_same_v<M, BondModel>)
+    return !m.cohesion.bond_new_contacts;
+  else
+    return kBatchLaw<M>;
+}
 
 /// One chunk of rows' pair entries, evaluated (dense_chunk), by entry - first.
 struct DenseChunk {
@@ -517,8 +526,13 @@ struct DenseChunk {
 /// for every sum here, as none is ever -0: they start at +0 or a weight, and
 /// a sum of IEEE round-to-nearest is -0 only if both terms are), an overlap of
 /// -inf (never the largest). Returns the count in reach.
+template <class M>
 std::size_t dense_chunk(const Particles& p, ContactList& pairs, const double* roots, std::size_t r0, std::size_t r1,
-                        double reach, const lanes::DryConstants& kc, DenseChunk& ch) {
+                        const M& model, const lanes::DryConstants& kc, ContactEvents& ev, DenseChunk& ch) {
+  constexpr bool kBond = std::is_same_v<M, BondModel>;
+  const double reach = model.reach();
+  lanes::BondStrengths strengths{0.0, 0.0};
+  if constexpr (kBond) strengths = {model.cohesion.normal_strength, model.cohesion.shear_strength};
   const std::uint32_t k0 = pairs.first[r0], k1 = pairs.first[r1];
   ch.reserve(k1 - k0 + 8);
   for (std::size_t i = r0; i < r1; ++i)
@@ -570,8 +584,28 @@ std::size_t dense_chunk(const Particles& p, ContactList& pairs, const double* ro
       in.shear = {_mm256_setr_pd(h[k].shear, h[k + 1].shear, h[k + 2].shear, h[k + 3].shear)};
       const Lanes4 cut = (in.ri + in.rj) + reach4;
       const Lanes4 d2 = in.dx * in.dx + in.dy * in.dy;
-      const lanes::Mask4 hit{_mm256_cmp_pd(d2.v, (cut * cut).v, _CMP_NGE_UQ)};
-      const lanes::DryOut<Lanes4> out = lanes::dry_contact(in, kc);
+      lanes::Mask4 hit{_mm256_cmp_pd(d2.v, (cut * cut).v, _CMP_NGE_UQ)};
+      lanes::DryOut<Lanes4> out;
+      if constexpr (kBond) {
+        // An intact bond is in reach at any distance (ContactBond::live_flags).
+        const __m128i f4 = _mm_setr_epi32(static_cast<int>(h[k].flags), static_cast<int>(h[k + 1].flags),
+                                          static_cast<int>(h[k + 2].flags), static_cast<int>(h[k + 3].flags));
+        const __m128i b4 = _mm_cmpeq_epi32(_mm_and_si128(f4, _mm_set1_epi32(static_cast<int>(ContactHistory::kBonded))),
+                                           _mm_set1_epi32(static_cast<int>(ContactHistory::kBonded)));
+        const lanes::Mask4 bonded{_mm256_castsi256_pd(_mm256_cvtepi32_epi64(b4))};
+        hit = mor(hit, bonded);
+        const auto bo = lanes::bond_contact(in, bonded, kc, strengths);
+        out = bo.dry;
+        if (const int broke = _mm256_movemask_pd(mand(bo.broke, hit).m); broke != 0) [[unlikely]]
+          for (std::uint32_t l = 0; l < 4; ++l)
+            if (broke >> l & 1) {
+              h[k + l].clear(ContactHistory::kBonded);
+              h[k + l].set(ContactHistory::kBondBroken);
+              ++ev.bonds_broken;
+            }
+      } else {
+        out = lanes::dry_contact(in, kc);
+      }
       const Lanes4 neg0{_mm256_set1_pd(-0.0)}, zero{_mm256_setzero_pd()};
       _mm256_storeu_pd(&ch.fx[e], select(hit, out.fx, neg0).v);
       _mm256_storeu_pd(&ch.fy[e], select(hit, out.fy, neg0).v);
@@ -603,8 +637,21 @@ std::size_t dense_chunk(const Particles& p, ContactList& pairs, const double* ro
     in.root = roots[k];
     in.shear = h[k].shear;
     const double cut = (in.ri + in.rj) + reach;
-    const bool hit = !(in.dx * in.dx + in.dy * in.dy >= cut * cut);
-    const lanes::DryOut<double> out = lanes::dry_contact(in, kc);
+    bool hit = !(in.dx * in.dx + in.dy * in.dy >= cut * cut);
+    lanes::DryOut<double> out;
+    if constexpr (kBond) {
+      const bool bonded = h[k].has(ContactHistory::kBonded);
+      hit = hit || bonded;
+      const auto bo = lanes::bond_contact(in, bonded, kc, strengths);
+      out = bo.dry;
+      if (bo.broke && hit) {
+        h[k].clear(ContactHistory::kBonded);
+        h[k].set(ContactHistory::kBondBroken);
+        ++ev.bonds_broken;
+      }
+    } else {
+      out = lanes::dry_contact(in, kc);
+    }
     ch.fx[e] = hit ? out.fx : -0.0;
     ch.fy[e] = hit ? out.fy : -0.0;
     ch.t[e] = hit ? out.t : -0.0;
@@ -651,8 +698,8 @@ std::size_t dense_chunk(const Particles& p, ContactList& pairs, const double* ro
 // bit-identical for every thread count. With one block (n <= force_block)
 // step 2 is empty and this is the plain serial loop.
 template <class M, bool Screen, bool Count>
-void Simulation::force_block(const M& pm, const M& wm, std::size_t b, bool weights_set, ContactEvents& ev,
-                             double& max_ov, std::size_t& in_reach) {
+void Simulation::force_block(const M& pm, const M& wm, std::size_t b, bool weights_set, bool lanes,
+                             ContactEvents& ev, double& max_ov, std::size_t& in_reach) {
   const std::size_t block = force_block_size();
   const std::size_t i0 = b * block, i1 = std::min(p_.size(), i0 + block);
   const Vec g = params_.gravity;
@@ -675,7 +722,7 @@ void Simulation::force_block(const M& pm, const M& wm, std::size_t b, bool weigh
       ti += r.torque;
     }
   };
-  if constexpr (!Screen && !kBatchLaw<M>) {
+  if (!Screen && !lanes) {
     std::size_t on = 0;
     for (std::size_t i = i0; i < i1; ++i) {
       Vec fi = p_.force[i];
@@ -724,7 +771,7 @@ void Simulation::force_block(const M& pm, const M& wm, std::size_t b, bool weigh
     std::size_t on = 0;
     for (std::size_t r0 = i0; r0 < i1; r0 += kChunkRows) {
       const std::size_t r1 = std::min(i1, r0 + kChunkRows);
-      on += dense_chunk(p_, pairs_, pair_root_.data(), r0, r1, pair_reach, kc, chunk);
+      on += dense_chunk(p_, pairs_, pair_root_.data(), r0, r1, pm, kc, ev, chunk);
       std::uint32_t k = pairs_.first[r0];
       const std::uint32_t k0 = k;
       for (std::size_t i = r0; i < r1; ++i) {
@@ -928,16 +975,20 @@ void Simulation::compute_forces_with(const ModelSet<M>& models, bool weights_set
   ContactEvents ev;
   std::size_t in_reach = 0;
   const bool screen = screen_next();
-  const bool count = counts_in_reach();
-  if constexpr (kBatchLaw<M>)
-    if (!screen && pair_root_.size() != pairs_.size()) refresh_pair_roots();
+  // A law with lanes counts its entries in reach on every pass (lanes_next()).
+  const bool count = counts_in_reach() || kBatchLaw<M>;
+  bool lanes = false;
+  if constexpr (kBatchLaw<M>) {
+    lanes = !screen && batch_way(models.particle) && lanes_next();
+    if (lanes && pair_root_.size() != pairs_.size()) refresh_pair_roots();
+  }
   const auto run_block = [&](const M& pm, const M& wm, std::size_t b, ContactEvents& e, double& mo, std::size_t& on) {
     if (screen)
-      force_block<M, true, true>(pm, wm, b, weights_set, e, mo, on);
+      force_block<M, true, true>(pm, wm, b, weights_set, false, e, mo, on);
     else if (count)
-      force_block<M, false, true>(pm, wm, b, weights_set, e, mo, on);
+      force_block<M, false, true>(pm, wm, b, weights_set, lanes, e, mo, on);
     else
-      force_block<M, false, false>(pm, wm, b, weights_set, e, mo, on);
+      force_block<M, false, false>(pm, wm, b, weights_set, false, e, mo, on);
   };
   if (params_.threads <= 1 || blocks <= 1) {
     // Local copies: the compiler then knows the stores leave them alone and
@@ -997,7 +1048,8 @@ void Simulation::compute_forces_with(const ModelSet<M>& models, bool weights_set
     split_block_ = two ? ends.meet() : 0;
   }
   max_overlap_ = max_ov;
-  pairs_in_reach_ = in_reach;
+  pairs_in_reach_ = screen || counts_in_reach() ? in_reach : 0;
+  lanes_in_reach_ = in_reach;
   events_ += ev;
   if constexpr (M::migrates_liquid)
     if (ev.bridges_formed + ev.bridges_ruptured > 0) move_liquid(models);

@@ -29,9 +29,12 @@ class SimulationError : public std::runtime_error {
 
 /// How the force pass takes the pair entries (simulation.cpp, force_block).
 enum class ForceWay {
-  automatic,  ///< screen when SimulationParams::screen_entries and screen_max_in_reach say so
-  rows,       ///< always row by row
+  automatic,  ///< screen when SimulationParams::screen_entries and screen_max_in_reach say so, else
+              ///< lanes when lanes_min_in_reach says so and the law has lanes, else rows
+  rows,       ///< always row by row, an entry at a time
   screen,     ///< always screened
+  lanes,      ///< row by row, the law four entries at a time (sim/lanes.hpp), for the laws that have it;
+              ///< the same bits as rows
 };
 
 struct SimulationParams {
@@ -72,6 +75,10 @@ struct SimulationParams {
   ForceWay force_way = ForceWay::automatic;
   std::size_t screen_entries = 1u << 15;
   double screen_max_in_reach = 0.7;
+  /// The rows way evaluates the law of every entry four at a time (lanes)
+  /// when at least this share of the entries was in reach in the previous
+  /// pass (sim/lanes.hpp's laws only). Speed, not physics: the same bits.
+  double lanes_min_in_reach = 0.5;
 };
 
 /// Where the liquid is (m^3), for models with liquid migration
@@ -202,8 +209,13 @@ class Simulation {
   template <class M>
   void compute_forces_with(const ModelSet<M>& m, bool weights_set);
   template <class M, bool Screen, bool Count>
-  void force_block(const M& pm, const M& wm, std::size_t b, bool weights_set, ContactEvents& ev, double& max_ov,
-                   std::size_t& in_reach);
+  void force_block(const M& pm, const M& wm, std::size_t b, bool weights_set, bool lanes, ContactEvents& ev,
+                   double& max_ov, std::size_t& in_reach);
+  /// Whether the next rows-way pass takes lanes (ForceWay::lanes).
+  [[nodiscard]] bool lanes_next() const {
+    if (params_.force_way != ForceWay::automatic) return params_.force_way == ForceWay::lanes;
+    return static_cast<double>(lanes_in_reach_) >= params_.lanes_min_in_reach * static_cast<double>(pairs_.size());
+  }
   /// Whether the next force pass screens its pair entries (screen_entries).
   [[nodiscard]] bool screen_next() const {
     if (params_.force_way != ForceWay::automatic) return params_.force_way == ForceWay::screen;
@@ -259,6 +271,9 @@ class Simulation {
   // way of the force pass; cleared whenever the lists change, refilled by the
   // next pass that needs it (a size that differs from the lists': stale).
   std::vector<double> pair_root_;
+  // Entries in reach in the last pass of a law with lanes (lanes_next()).
+  // Not state: it picks a way, and both ways give the same bits.
+  std::size_t lanes_in_reach_ = 0;
   std::size_t pairs_in_reach_ = 0;
   ContactEvents events_;
   // Pair entries whose partner lies in another force block (compute_forces_with):
