@@ -19,7 +19,7 @@ namespace {
 
 std::uint64_t bits(double v) { return std::bit_cast<std::uint64_t>(v); }
 
-Simulation run_silo_way(const SiloSpec& spec, ForceWay way, bool bond) {
+Simulation run_silo_way(const SiloSpec& spec, ForceWay way, bool wet_at_gate) {
   Simulation sim = make_silo_simulation(spec);
   sim.set_force_way(way);
   Rng rng(spec.seed);
@@ -29,7 +29,7 @@ Simulation run_silo_way(const SiloSpec& spec, ForceWay way, bool bond) {
   sim.initialize();
   const auto steps = [&](double t) { return static_cast<std::uint64_t>(t / spec.dt); };
   sim.advance(steps(0.25), {});  // filled and settled with the gate closed
-  if (bond) sim.start_wetting();
+  if (wet_at_gate) sim.start_wetting();
   sim.set_wall_active(SiloGeometry::kGate, false);
   const double below = -spec.discharge.removal_depth;
   for (std::uint64_t n = 0; n < steps(0.1) / 20; ++n) {
@@ -40,14 +40,14 @@ Simulation run_silo_way(const SiloSpec& spec, ForceWay way, bool bond) {
   return sim;
 }
 
-void expect_same_bits(const std::string& extra, bool bond) {
+void expect_same_bits(const std::string& extra, bool bond, bool bridge = false) {
   // Polydisperse (unequal masses: the other sqrt(m_eff) branch).
   std::string toml = testing::small_silo_toml(4.0, 9, extra);
   const std::string mono = "radius_max = 0.001\n";
   toml.replace(toml.find(mono), mono.size(), "radius_max = 0.00125\n");
   const SiloSpec spec = testing::spec_from_toml(toml);
-  const Simulation rows = run_silo_way(spec, ForceWay::rows, bond);
-  const Simulation lanes = run_silo_way(spec, ForceWay::lanes, bond);
+  const Simulation rows = run_silo_way(spec, ForceWay::rows, bond || bridge);
+  const Simulation lanes = run_silo_way(spec, ForceWay::lanes, bond || bridge);
   const Particles &a = rows.particles(), &b = lanes.particles();
   ASSERT_EQ(a.size(), b.size());
   ASSERT_LT(a.size(), 150u);  // some left through the outlet
@@ -62,8 +62,14 @@ void expect_same_bits(const std::string& extra, bool bond) {
     ASSERT_EQ(bits(a.torque[i]), bits(b.torque[i])) << "particle " << a.id[i];
   }
   EXPECT_EQ(rows.events().bonds_broken, lanes.events().bonds_broken);
+  EXPECT_EQ(rows.events().bridges_formed, lanes.events().bridges_formed);
+  EXPECT_EQ(rows.events().bridges_ruptured, lanes.events().bridges_ruptured);
   if (bond) {
     EXPECT_GT(lanes.events().bonds_broken, 0u);
+  }
+  if (bridge) {  // bridges formed at touch and ruptured in the flow
+    EXPECT_GT(lanes.events().bridges_formed, 0u);
+    EXPECT_GT(lanes.events().bridges_ruptured, 0u);
   }
   EXPECT_EQ(bits(rows.max_overlap_fraction()), bits(lanes.max_overlap_fraction()));
 }
@@ -72,6 +78,13 @@ TEST(LanesWay, DrySiloGivesTheRowsWaysBits) { expect_same_bits("", false); }
 
 TEST(LanesWay, BondedSiloGivesTheRowsWaysBits) {
   expect_same_bits("[contact]\nmodel = \"bond\"\nmax_bridge_force = 0.002\nwetting_start = \"discharge\"\n", true);
+}
+
+TEST(LanesWay, LiquidBridgeSiloGivesTheRowsWaysBits) {
+  expect_same_bits(
+      "[contact]\nmodel = \"bridge_linear\"\nmax_bridge_force = 0.002\nrupture_distance = 2.0e-5\n"
+      "wetting_start = \"discharge\"\n",
+      false, true);
 }
 
 }  // namespace

@@ -45,6 +45,7 @@ inline Lanes4 operator/(Lanes4 a, Lanes4 b) { return {_mm256_div_pd(a.v, b.v)}; 
 inline Lanes4 operator-(Lanes4 a) { return {_mm256_xor_pd(a.v, _mm256_set1_pd(-0.0))}; }
 inline Mask4 operator<(Lanes4 a, Lanes4 b) { return {_mm256_cmp_pd(a.v, b.v, _CMP_LT_OQ)}; }
 inline Mask4 operator>(Lanes4 a, Lanes4 b) { return {_mm256_cmp_pd(a.v, b.v, _CMP_GT_OQ)}; }
+inline Mask4 operator<=(Lanes4 a, Lanes4 b) { return {_mm256_cmp_pd(a.v, b.v, _CMP_LE_OQ)}; }
 inline Mask4 operator==(Lanes4 a, Lanes4 b) { return {_mm256_cmp_pd(a.v, b.v, _CMP_EQ_OQ)}; }
 inline Lanes4 select(Mask4 m, Lanes4 a, Lanes4 b) { return {_mm256_blendv_pd(b.v, a.v, m.m)}; }
 inline Lanes4 vsqrt(Lanes4 a) { return {_mm256_sqrt_pd(a.v)}; }
@@ -107,6 +108,20 @@ inline Frame<D> frame_of(const DryIn<D>& in) {
   return {nx, ny, d - sum_r, in.dvx * nx + in.dvy * ny, (in.dvx * -ny + in.dvy * nx) + in.spin};
 }
 
+/// The force on i, the torque factor and the rest of DryOut from the law's
+/// normal (+ repulsive) and tangential forces: f = F_t perp(n) - F_n n.
+template <class D>
+inline DryOut<D> out_of(const DryIn<D>& in, D nx, D ny, D gap, D fn, D ft, D spring) {
+  DryOut<D> out;
+  out.shear = spring;
+  out.fx = ft * -ny - fn * nx;
+  out.fy = ft * nx - fn * ny;
+  out.t = ft;
+  out.overlap = -gap;
+  out.rmin = vmin(in.ri, in.rj);
+  return out;
+}
+
 /// pair_entry with the dry model for a contact in reach (d^2 < (R_i + R_j)^2
 /// decided by the screen): the same operations in the same order.
 template <class D>
@@ -125,16 +140,9 @@ inline DryOut<D> dry_contact(const DryIn<D>& in, const DryConstants& k) {
   // Apart (gap > 0 though in reach by the screen's test): no force, the
   // spring cleared; ContactModel::force returns {-adhesion, {}} = {-0, 0}.
   const auto apart = gap > zero;
-  DryOut<D> out;
   const D fn = select(apart, splat(-0.0, in.dx), fn_touch - zero);
   const D ft = select(apart, zero, ft_touch);
-  out.shear = select(apart, zero, select(slide, ft_touch, s));
-  out.fx = ft * -ny - fn * nx;
-  out.fy = ft * nx - fn * ny;
-  out.t = ft;
-  out.overlap = -gap;
-  out.rmin = vmin(in.ri, in.rj);
-  return out;
+  return out_of(in, nx, ny, gap, fn, ft, select(apart, zero, select(slide, ft_touch, s)));
 }
 
 /// The contact bond's strengths (ContactBond).
@@ -183,15 +191,55 @@ inline BondOut<D, Mask> bond_contact(const DryIn<D>& in, Mask bonded, const DryC
   fn = select(dry_apart, splat(-0.0, in.dx), fn);
   ft = select(dry_apart, zero, ft);
   spring = select(dry_apart, zero, spring);
-  BondOut<D, Mask> out;
-  out.broke = mand(broke, mnot(dry_apart));  // a bonded lane is never dry_apart: broke as computed
-  out.dry.shear = spring;
-  out.dry.fx = ft * -ny - fn * nx;
-  out.dry.fy = ft * nx - fn * ny;
-  out.dry.t = ft;
-  out.dry.overlap = -gap;
-  out.dry.rmin = vmin(in.ri, in.rj);
-  return out;
+  return {out_of(in, nx, ny, gap, fn, ft, spring), broke};
+}
+
+/// The paper's user-defined bridge (LinearBridge): F_cmax, delta_n, the
+/// fraction left at delta_n, whether wetting has started.
+struct BridgeLaw {
+  double max_force, rupture_distance, rupture_fraction;
+  bool active;
+};
+
+/// What the bridge law adds to DryOut: the lanes whose bridge formed or
+/// ruptured this step (the caller sets their flags and counts).
+template <class D, class Mask>
+struct BridgeOut {
+  DryOut<D> dry;
+  Mask formed, ruptured;
+};
+
+/// pair_entry with ContactModel<LinearBridge> for an entry in reach, `bridge`
+/// its living-bridge flag: LinearBridge::update, then the pipeline, in their
+/// order of operations.
+template <class D, class Mask>
+inline BridgeOut<D, Mask> bridge_contact(const DryIn<D>& in, Mask bridge, const DryConstants& k, const BridgeLaw& b) {
+  const D zero = splat(0.0, in.dx);
+  const auto [nx, ny, gap, approach, slip] = frame_of(in);
+  const D root = in.root;
+  const D fmax = splat(b.max_force, in.dx);
+  // LinearBridge::update: a living bridge ruptures past delta_n, else pulls
+  // with attraction(gap); none forms at touch.
+  const auto active = splat(b.active ? 1.0 : 0.0, in.dx) > zero;
+  const auto touching = gap <= zero;  // the law's test (false for NaN, as there)
+  const auto ruptured = mand(mand(active, bridge), gap > splat(b.rupture_distance, in.dx));
+  const auto formed = mand(mand(active, mnot(bridge)), touching);
+  const D pull = fmax * (splat(1.0, in.dx) -
+                         (splat(1.0 - b.rupture_fraction, in.dx) * gap) / splat(b.rupture_distance, in.dx));
+  const D attraction = select(touching, fmax, pull);
+  const D living = select(ruptured, zero, attraction);
+  const D adhesion = select(active, select(bridge, living, select(formed, fmax, zero)), zero);
+  // The pipeline, not bonded.
+  const D fn0 = vmax(splat(k.kn, in.dx) * -gap + (splat(k.dash_n, in.dx) * root) * approach, zero);
+  const D s = in.shear - splat(k.ks_dt, in.dx) * slip;
+  const D trial = s - (splat(k.dash_t, in.dx) * root) * slip;
+  const D limit = splat(k.friction, in.dx) * vmax(fn0 + adhesion, zero);
+  const auto slide = vabs(trial) > limit;
+  const D ft_c = vmin(vmax(trial, -limit), limit);
+  const auto apart = gap > zero;  // {-adhesion, 0}, spring cleared
+  const D fn = select(apart, -adhesion, fn0 - adhesion);
+  const D ft = select(apart, zero, ft_c);
+  return {out_of(in, nx, ny, gap, fn, ft, select(apart, zero, select(slide, ft_c, s))), formed, ruptured};
 }
 
 }  // namespace wetsilo::lanes

@@ -494,7 +494,8 @@ template <class M>
 
 /// Models whose pair law the force pass evaluates four entries at a time (lanes.hpp).
 template <class M>
-constexpr bool kBatchLaw = std::is_same_v<M, DryModel> || std::is_same_v<M, BondModel>;
+constexpr bool kBatchLaw =
+    std::is_same_v<M, DryModel> || std::is_same_v<M, BondModel> || std::is_same_v<M, LinearBridgeModel>;
 /// Whether this instance of such a model can take the batch way: the lanes
 /// make no new bond (ContactBond::bond_new_contacts off, the paper's way).
 template <class M>
@@ -530,9 +531,14 @@ template <class M>
 std::size_t dense_chunk(const Particles& p, ContactList& pairs, const double* roots, std::size_t r0, std::size_t r1,
                         const M& model, const lanes::DryConstants& kc, ContactEvents& ev, DenseChunk& ch) {
   constexpr bool kBond = std::is_same_v<M, BondModel>;
+  constexpr bool kBridge = std::is_same_v<M, LinearBridgeModel>;
   const double reach = model.reach();
   lanes::BondStrengths strengths{0.0, 0.0};
   if constexpr (kBond) strengths = {model.cohesion.normal_strength, model.cohesion.shear_strength};
+  lanes::BridgeLaw bridge_law{0.0, 1.0, 0.0, false};
+  if constexpr (kBridge)
+    bridge_law = {model.cohesion.max_force, model.cohesion.rupture_distance, model.cohesion.rupture_fraction,
+                  model.cohesion.active};
   const std::uint32_t k0 = pairs.first[r0], k1 = pairs.first[r1];
   ch.reserve(k1 - k0 + 8);
   for (std::size_t i = r0; i < r1; ++i)
@@ -549,6 +555,14 @@ std::size_t dense_chunk(const Particles& p, ContactList& pairs, const double* ro
 #if defined(__AVX2__)
   {
     using lanes::Lanes4;
+    // The flag of each of four entries as a lane mask.
+    [[maybe_unused]] const auto flag4 = [h](std::uint32_t k4, std::uint32_t flag) {
+      const __m128i f4 = _mm_setr_epi32(static_cast<int>(h[k4].flags), static_cast<int>(h[k4 + 1].flags),
+                                        static_cast<int>(h[k4 + 2].flags), static_cast<int>(h[k4 + 3].flags));
+      const __m128i b4 = _mm_cmpeq_epi32(_mm_and_si128(f4, _mm_set1_epi32(static_cast<int>(flag))),
+                                         _mm_set1_epi32(static_cast<int>(flag)));
+      return lanes::Mask4{_mm256_castsi256_pd(_mm256_cvtepi32_epi64(b4))};
+    };
     // x and y of four Vecs, from their (x, y) pairs.
     const auto load_xy = [](const Vec* a, const std::uint32_t (&q)[4], Lanes4& x4, Lanes4& y4) {
       const __m256d t02 =
@@ -588,11 +602,7 @@ std::size_t dense_chunk(const Particles& p, ContactList& pairs, const double* ro
       lanes::DryOut<Lanes4> out;
       if constexpr (kBond) {
         // An intact bond is in reach at any distance (ContactBond::live_flags).
-        const __m128i f4 = _mm_setr_epi32(static_cast<int>(h[k].flags), static_cast<int>(h[k + 1].flags),
-                                          static_cast<int>(h[k + 2].flags), static_cast<int>(h[k + 3].flags));
-        const __m128i b4 = _mm_cmpeq_epi32(_mm_and_si128(f4, _mm_set1_epi32(static_cast<int>(ContactHistory::kBonded))),
-                                           _mm_set1_epi32(static_cast<int>(ContactHistory::kBonded)));
-        const lanes::Mask4 bonded{_mm256_castsi256_pd(_mm256_cvtepi32_epi64(b4))};
+        const lanes::Mask4 bonded = flag4(k, ContactHistory::kBonded);
         hit = mor(hit, bonded);
         const auto bo = lanes::bond_contact(in, bonded, kc, strengths);
         out = bo.dry;
@@ -603,6 +613,25 @@ std::size_t dense_chunk(const Particles& p, ContactList& pairs, const double* ro
               h[k + l].set(ContactHistory::kBondBroken);
               ++ev.bonds_broken;
             }
+      } else if constexpr (kBridge) {
+        // A living bridge is in reach at any distance, to rupture it (LinearBridge::live_flags).
+        const lanes::Mask4 bridge = flag4(k, ContactHistory::kBridge);
+        hit = mor(hit, bridge);
+        const auto bo = lanes::bridge_contact(in, bridge, kc, bridge_law);
+        out = bo.dry;
+        const int formed = _mm256_movemask_pd(mand(bo.formed, hit).m);
+        const int ruptured = _mm256_movemask_pd(mand(bo.ruptured, hit).m);
+        if ((formed | ruptured) != 0) [[unlikely]]
+          for (std::uint32_t l = 0; l < 4; ++l) {
+            if (formed >> l & 1) {
+              h[k + l].set(ContactHistory::kBridge);
+              ++ev.bridges_formed;
+            }
+            if (ruptured >> l & 1) {
+              h[k + l].clear(ContactHistory::kBridge);
+              ++ev.bridges_ruptured;
+            }
+          }
       } else {
         out = lanes::dry_contact(in, kc);
       }
@@ -648,6 +677,19 @@ std::size_t dense_chunk(const Particles& p, ContactList& pairs, const double* ro
         h[k].clear(ContactHistory::kBonded);
         h[k].set(ContactHistory::kBondBroken);
         ++ev.bonds_broken;
+      }
+    } else if constexpr (kBridge) {
+      const bool bridge = h[k].has(ContactHistory::kBridge);
+      hit = hit || bridge;
+      const auto bo = lanes::bridge_contact(in, bridge, kc, bridge_law);
+      out = bo.dry;
+      if (bo.formed && hit) {
+        h[k].set(ContactHistory::kBridge);
+        ++ev.bridges_formed;
+      }
+      if (bo.ruptured && hit) {
+        h[k].clear(ContactHistory::kBridge);
+        ++ev.bridges_ruptured;
       }
     } else {
       out = lanes::dry_contact(in, kc);
