@@ -16,9 +16,10 @@ include(cmake/warnings.cmake)
 include(cmake/dependencies.cmake)
 include(cmake/arch.cmake)
 
-# One library holds every layer (core .. io); the include rules between layers
-# are kept by review and by scripts/check_layers.sh, not by separate targets,
-# so that adding a file never means editing this list.
+# One library holds every room (core .. study); the include rules between
+# rooms are kept by scripts/check_layers.sh (the ctest tests layers_hold and
+# layers_refuse_a_planted_include), not by separate targets, so that adding a
+# file never means editing this list.
 file(GLOB_RECURSE WETSILO_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/wetsilo/*.cpp)
 add_library(wetsilo_lib STATIC ${WETSILO_SOURCES})
 target_include_directories(wetsilo_lib PUBLIC ${CMAKE_SOURCE_DIR}/src)

@@ -3,9 +3,9 @@
 //   build/release/bench/wetsilo_bench --benchmark_filter=DefaultDischarge
 #include <benchmark/benchmark.h>
 
-#include "wetsilo/io/config_reader.hpp"
-#include "wetsilo/io/run_pictures.hpp"
-#include "wetsilo/io/silo_config.hpp"
+#include "wetsilo/config/config_reader.hpp"
+#include "wetsilo/pictures/run_pictures.hpp"
+#include "wetsilo/config/silo_config.hpp"
 #include "wetsilo/silo/experiment.hpp"
 
 #ifndef WETSILO_SOURCE_DIR

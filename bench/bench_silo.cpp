@@ -15,9 +15,9 @@
 #include <vector>
 
 #include "wetsilo/core/rng.hpp"
-#include "wetsilo/io/config_reader.hpp"
-#include "wetsilo/io/run_pictures.hpp"
-#include "wetsilo/io/silo_config.hpp"
+#include "wetsilo/config/config_reader.hpp"
+#include "wetsilo/pictures/run_pictures.hpp"
+#include "wetsilo/config/silo_config.hpp"
 #include "wetsilo/silo/experiment.hpp"
 #include "wetsilo/silo/geometry.hpp"
 

@@ -18,3 +18,9 @@ if(MPI_C_FOUND AND MPIEXEC_EXECUTABLE)
   # test_study_cli.cpp also runs `mpirun -np 2 wetsilo study` against --jobs 1.
   target_compile_definitions(wetsilo_tests PRIVATE WETSILO_MPIEXEC="${MPIEXEC_EXECUTABLE}")
 endif()
+
+# The layering of src/wetsilo/ and apps/ (scripts/check_layers.sh), and that
+# the check fails on a planted forbidden include.
+add_test(NAME layers_hold COMMAND ${CMAKE_SOURCE_DIR}/scripts/check_layers.sh ${CMAKE_SOURCE_DIR})
+add_test(NAME layers_refuse_a_planted_include
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/planted_include.sh ${CMAKE_SOURCE_DIR})

@@ -9,7 +9,7 @@
 #include <fmt/format.h>
 
 #include "commands.hpp"
-#include "wetsilo/io/run_pictures.hpp"
+#include "wetsilo/pictures/run_pictures.hpp"
 
 namespace wetsilo::app {
 

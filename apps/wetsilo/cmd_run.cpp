@@ -15,12 +15,12 @@
 #include "cmd_study.hpp"
 #include "commands.hpp"
 #include "wetsilo/core/stop_flag.hpp"
-#include "wetsilo/io/atomic_file.hpp"
-#include "wetsilo/io/checkpoint_file.hpp"
-#include "wetsilo/io/config_reader.hpp"
-#include "wetsilo/io/results.hpp"
-#include "wetsilo/io/run_pictures.hpp"
-#include "wetsilo/io/silo_config.hpp"
+#include "wetsilo/files/atomic_file.hpp"
+#include "wetsilo/files/checkpoint_file.hpp"
+#include "wetsilo/config/config_reader.hpp"
+#include "wetsilo/files/results.hpp"
+#include "wetsilo/pictures/run_pictures.hpp"
+#include "wetsilo/config/silo_config.hpp"
 #include "wetsilo/silo/experiment.hpp"
 
 namespace wetsilo::app {

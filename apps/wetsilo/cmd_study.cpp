@@ -22,10 +22,10 @@
 #include <fmt/format.h>
 
 #include "commands.hpp"
-#include "wetsilo/io/atomic_file.hpp"
-#include "wetsilo/io/config_reader.hpp"
-#include "wetsilo/io/study_config.hpp"
-#include "wetsilo/io/study_report.hpp"
+#include "wetsilo/files/atomic_file.hpp"
+#include "wetsilo/config/config_reader.hpp"
+#include "wetsilo/study/study_config.hpp"
+#include "wetsilo/study/study_report.hpp"
 #include "wetsilo/study/mpi_runner.hpp"
 #include "wetsilo/study/runner.hpp"
 #include "wetsilo/study/silo_trial.hpp"

@@ -18,8 +18,8 @@
 #include <vector>
 
 #include "wetsilo/contact/models.hpp"
-#include "wetsilo/io/config_reader.hpp"
-#include "wetsilo/io/silo_config.hpp"
+#include "wetsilo/config/config_reader.hpp"
+#include "wetsilo/config/silo_config.hpp"
 #include "wetsilo/silo/experiment.hpp"
 #include "wetsilo/silo/geometry.hpp"
 #include "wetsilo/sim/simulation.hpp"

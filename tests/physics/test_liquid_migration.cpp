@@ -12,7 +12,7 @@
 #include "support/silo_fixture.hpp"
 #include "wetsilo/contact/models.hpp"
 #include "wetsilo/core/constants.hpp"
-#include "wetsilo/io/results.hpp"
+#include "wetsilo/files/results.hpp"
 #include "wetsilo/sim/dense_box.hpp"
 #include "wetsilo/sim/simulation.hpp"
 

@@ -19,10 +19,10 @@
 #include "support/media.hpp"
 #include "support/png.hpp"
 #include "support/silo_fixture.hpp"
-#include "wetsilo/io/config_reader.hpp"
-#include "wetsilo/io/frame_builder.hpp"
-#include "wetsilo/io/run_pictures.hpp"
-#include "wetsilo/io/silo_config.hpp"
+#include "wetsilo/config/config_reader.hpp"
+#include "wetsilo/pictures/frame_builder.hpp"
+#include "wetsilo/pictures/run_pictures.hpp"
+#include "wetsilo/config/silo_config.hpp"
 #include "wetsilo/sim/dense_box.hpp"
 
 namespace wetsilo {

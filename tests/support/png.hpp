@@ -9,7 +9,7 @@
 #include <iterator>
 #include <string>
 
-#include "wetsilo/io/snapshot.hpp"
+#include "wetsilo/pictures/snapshot.hpp"
 
 namespace wetsilo::testing {
 

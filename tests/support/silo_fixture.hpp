@@ -3,8 +3,8 @@
 
 #include <string>
 
-#include "wetsilo/io/config_reader.hpp"
-#include "wetsilo/io/silo_config.hpp"
+#include "wetsilo/config/config_reader.hpp"
+#include "wetsilo/config/silo_config.hpp"
 
 namespace wetsilo::testing {
 

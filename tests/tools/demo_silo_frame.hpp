@@ -10,7 +10,7 @@
 #include <cstdint>
 #include <string>
 
-#include "wetsilo/io/frame.hpp"
+#include "wetsilo/pictures/frame.hpp"
 
 namespace wetsilo::testing {
 

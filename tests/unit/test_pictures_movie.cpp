@@ -9,7 +9,7 @@
 
 #include "../tools/demo_silo_frame.hpp"
 #include "support/media.hpp"
-#include "wetsilo/io/movie.hpp"
+#include "wetsilo/pictures/movie.hpp"
 
 namespace fs = std::filesystem;
 using namespace wetsilo::io;

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "wetsilo/io/plot.hpp"
+#include "wetsilo/pictures/plot.hpp"
 
 namespace fs = std::filesystem;
 using namespace wetsilo::io;

@@ -11,8 +11,8 @@
 
 #include "../tools/demo_silo_frame.hpp"
 #include "support/png.hpp"
-#include "wetsilo/io/frame.hpp"
-#include "wetsilo/io/snapshot.hpp"
+#include "wetsilo/pictures/frame.hpp"
+#include "wetsilo/pictures/snapshot.hpp"
 
 namespace fs = std::filesystem;
 using namespace wetsilo::io;

@@ -13,7 +13,7 @@
 
 #include "../tools/demo_silo_frame.hpp"
 #include "support/media.hpp"
-#include "wetsilo/io/vtk.hpp"
+#include "wetsilo/pictures/vtk.hpp"
 
 namespace fs = std::filesystem;
 using namespace wetsilo::io;

@@ -9,9 +9,9 @@
 #include <limits>
 #include <string>
 
-#include "wetsilo/io/config_reader.hpp"
-#include "wetsilo/io/study_config.hpp"
-#include "wetsilo/io/study_report.hpp"
+#include "wetsilo/config/config_reader.hpp"
+#include "wetsilo/study/study_config.hpp"
+#include "wetsilo/study/study_report.hpp"
 #include "wetsilo/study/seeds.hpp"
 #include "wetsilo/study/silo_trial.hpp"
 

@@ -39,7 +39,7 @@ using AnyModelSet = std::variant<ModelSet<DryModel>, ModelSet<BondModel>, ModelS
                                  ModelSet<WillettMigrationModel>, ModelSet<RabinovichMigrationModel>,
                                  ModelSet<SoulieMigrationModel>>;
 
-/// Everything needed to build a model set, as plain values (filled by io/config).
+/// Everything needed to build a model set, as plain values (filled by config/silo_config.cpp).
 struct ContactSpec {
   std::string model = "dry";
   LinearSpringDashpot particle;

@@ -1,5 +1,5 @@
 // Everything one silo discharge needs, as plain values (SPEC section 4-5).
-// Filled and validated by io/silo_config.cpp; the engine never sees TOML.
+// Filled and validated by config/silo_config.cpp; the engine never sees TOML.
 #pragma once
 
 #include <cstdint>

@@ -14,8 +14,8 @@
 
 #include <fmt/format.h>
 
-#include "wetsilo/io/config_reader.hpp"
-#include "wetsilo/io/silo_config.hpp"
+#include "wetsilo/config/config_reader.hpp"
+#include "wetsilo/config/silo_config.hpp"
 #include "wetsilo/study/seeds.hpp"
 #include "wetsilo/study/statistics.hpp"
 

@@ -20,7 +20,7 @@
 #include <string_view>
 #include <vector>
 
-#include "wetsilo/io/study_config.hpp"
+#include "wetsilo/study/study_config.hpp"
 #include "wetsilo/silo/experiment.hpp"
 #include "wetsilo/study/trial.hpp"
 

@@ -21,7 +21,7 @@
 #include <string>
 #include <vector>
 
-#include "wetsilo/io/frame.hpp"
+#include "wetsilo/pictures/frame.hpp"
 
 namespace wetsilo::io {
 

@@ -1,4 +1,4 @@
-#include "wetsilo/io/snapshot.hpp"
+#include "wetsilo/pictures/snapshot.hpp"
 
 #include <cairo-pdf.h>
 #include <cairo-svg.h>
@@ -18,7 +18,7 @@
 
 #include <fmt/format.h>
 
-#include "wetsilo/io/plot.hpp"
+#include "wetsilo/pictures/plot.hpp"
 
 namespace wetsilo::io {
 

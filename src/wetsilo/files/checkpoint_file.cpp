@@ -1,4 +1,4 @@
-#include "wetsilo/io/checkpoint_file.hpp"
+#include "wetsilo/files/checkpoint_file.hpp"
 
 #include <fstream>
 #include <iterator>
@@ -7,7 +7,7 @@
 #include <fmt/format.h>
 
 #include "wetsilo/core/binary_io.hpp"
-#include "wetsilo/io/atomic_file.hpp"
+#include "wetsilo/files/atomic_file.hpp"
 
 namespace wetsilo {
 namespace {

@@ -1,4 +1,4 @@
-#include "wetsilo/io/frame_builder.hpp"
+#include "wetsilo/pictures/frame_builder.hpp"
 
 #include <bit>
 #include <cmath>

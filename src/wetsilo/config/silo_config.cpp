@@ -1,4 +1,4 @@
-#include "wetsilo/io/silo_config.hpp"
+#include "wetsilo/config/silo_config.hpp"
 
 #include <algorithm>
 
@@ -10,7 +10,7 @@
 #include "wetsilo/contact/bridge/toroidal.hpp"
 #include "wetsilo/contact/models.hpp"
 #include "wetsilo/core/constants.hpp"
-#include "wetsilo/io/state_file.hpp"
+#include "wetsilo/config/state_file.hpp"
 #include "wetsilo/silo/experiment.hpp"
 #include "wetsilo/silo/geometry.hpp"
 

@@ -2,7 +2,7 @@
 // a SiloSpec (SPEC 7: every error names the key, the value and what is allowed).
 #pragma once
 
-#include "wetsilo/io/config_reader.hpp"
+#include "wetsilo/config/config_reader.hpp"
 #include "wetsilo/silo/spec.hpp"
 
 namespace wetsilo {

@@ -1,4 +1,4 @@
-#include "wetsilo/io/run_pictures.hpp"
+#include "wetsilo/pictures/run_pictures.hpp"
 
 #include <pthread.h>
 #include <sched.h>
@@ -22,12 +22,12 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "wetsilo/io/atomic_file.hpp"
-#include "wetsilo/io/frame_builder.hpp"
-#include "wetsilo/io/movie.hpp"
-#include "wetsilo/io/plot.hpp"
-#include "wetsilo/io/results.hpp"
-#include "wetsilo/io/vtk.hpp"
+#include "wetsilo/files/atomic_file.hpp"
+#include "wetsilo/pictures/frame_builder.hpp"
+#include "wetsilo/pictures/movie.hpp"
+#include "wetsilo/pictures/plot.hpp"
+#include "wetsilo/files/results.hpp"
+#include "wetsilo/pictures/vtk.hpp"
 
 namespace wetsilo::io {
 

@@ -1,4 +1,4 @@
-#include "wetsilo/io/study_config.hpp"
+#include "wetsilo/study/study_config.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -10,8 +10,8 @@
 
 #include <fmt/format.h>
 
-#include "wetsilo/io/config_reader.hpp"
-#include "wetsilo/io/silo_config.hpp"
+#include "wetsilo/config/config_reader.hpp"
+#include "wetsilo/config/silo_config.hpp"
 
 namespace wetsilo {
 namespace {

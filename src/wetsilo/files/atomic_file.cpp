@@ -1,4 +1,4 @@
-#include "wetsilo/io/atomic_file.hpp"
+#include "wetsilo/files/atomic_file.hpp"
 
 #include <fcntl.h>
 #include <unistd.h>

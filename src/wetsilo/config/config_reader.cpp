@@ -1,4 +1,4 @@
-#include "wetsilo/io/config_reader.hpp"
+#include "wetsilo/config/config_reader.hpp"
 
 #include <algorithm>
 #include <cmath>

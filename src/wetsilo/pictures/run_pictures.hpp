@@ -38,9 +38,9 @@
 #include <string>
 #include <vector>
 
-#include "wetsilo/io/config_reader.hpp"
-#include "wetsilo/io/frame.hpp"
-#include "wetsilo/io/snapshot.hpp"
+#include "wetsilo/config/config_reader.hpp"
+#include "wetsilo/pictures/frame.hpp"
+#include "wetsilo/pictures/snapshot.hpp"
 #include "wetsilo/silo/experiment.hpp"
 
 namespace wetsilo::io {

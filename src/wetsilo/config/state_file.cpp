@@ -1,4 +1,4 @@
-#include "wetsilo/io/state_file.hpp"
+#include "wetsilo/config/state_file.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 
 #include <fmt/format.h>
 
-#include "wetsilo/io/config_reader.hpp"
+#include "wetsilo/config/config_reader.hpp"
 
 namespace wetsilo {
 

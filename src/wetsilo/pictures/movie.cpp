@@ -1,4 +1,4 @@
-#include "wetsilo/io/movie.hpp"
+#include "wetsilo/pictures/movie.hpp"
 
 #include <fcntl.h>
 #include <signal.h>

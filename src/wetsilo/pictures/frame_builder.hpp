@@ -24,7 +24,7 @@
 #include <string>
 #include <vector>
 
-#include "wetsilo/io/frame.hpp"
+#include "wetsilo/pictures/frame.hpp"
 #include "wetsilo/sim/simulation.hpp"
 
 namespace wetsilo::io {

@@ -1,4 +1,4 @@
-#include "wetsilo/io/results.hpp"
+#include "wetsilo/files/results.hpp"
 
 #include <fmt/format.h>
 

@@ -22,7 +22,7 @@
 #include <string>
 #include <vector>
 
-#include "wetsilo/io/study_config.hpp"
+#include "wetsilo/study/study_config.hpp"
 #include "wetsilo/study/silo_trial.hpp"
 #include "wetsilo/study/statistics.hpp"
 

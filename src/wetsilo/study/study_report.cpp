@@ -1,4 +1,4 @@
-#include "wetsilo/io/study_report.hpp"
+#include "wetsilo/study/study_report.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -9,9 +9,9 @@
 #include <fmt/format.h>
 
 #include "wetsilo/contact/models.hpp"
-#include "wetsilo/io/config_reader.hpp"
-#include "wetsilo/io/plot.hpp"
-#include "wetsilo/io/silo_config.hpp"
+#include "wetsilo/config/config_reader.hpp"
+#include "wetsilo/pictures/plot.hpp"
+#include "wetsilo/config/silo_config.hpp"
 #include "wetsilo/study/seeds.hpp"
 
 namespace wetsilo {

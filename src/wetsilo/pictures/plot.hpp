@@ -17,7 +17,7 @@
 #include <string>
 #include <vector>
 
-#include "wetsilo/io/snapshot.hpp"
+#include "wetsilo/pictures/snapshot.hpp"
 
 namespace wetsilo::io {
 

@@ -14,8 +14,8 @@
 #include <filesystem>
 #include <string>
 
-#include "wetsilo/io/frame.hpp"
-#include "wetsilo/io/snapshot.hpp"
+#include "wetsilo/pictures/frame.hpp"
+#include "wetsilo/pictures/snapshot.hpp"
 
 namespace wetsilo::io {
 

@@ -1,4 +1,4 @@
-#include "wetsilo/io/vtk.hpp"
+#include "wetsilo/pictures/vtk.hpp"
 
 #include <cmath>
 #include <fstream>

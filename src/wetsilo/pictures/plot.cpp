@@ -1,4 +1,4 @@
-#include "wetsilo/io/plot.hpp"
+#include "wetsilo/pictures/plot.hpp"
 
 #include <cairo.h>
 
