@@ -3,7 +3,7 @@
 // Runs every (condition, xi, trial) of a jamming study on threads, or over
 // MPI ranks when started by mpirun; appends each finished trial to
 // trials.csv; skips the trials a previous run of the same command finished;
-// writes jamming.csv, the P_J plots and report.md (SPEC 6).
+// writes jamming.csv, the P_J plots and report.md (docs/physics.md §6).
 #include "cmd_study.hpp"
 
 #include <unistd.h>

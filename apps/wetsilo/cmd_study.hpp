@@ -1,5 +1,5 @@
 // wetsilo study CONFIG [--out DIR] [--jobs N] [--set key=value ...]: a
-// jamming-probability study (SPEC 6), and the --trial resolution that lets
+// jamming-probability study (docs/physics.md §6), and the --trial resolution that lets
 // `wetsilo run` re-run one of its trials alone.
 #pragma once
 

@@ -1,4 +1,4 @@
-// wetsilo: the one command line (DESIGN layout: apps/wetsilo).
+// wetsilo: the one command line (docs/architecture.md: apps/wetsilo).
 // Each command lives in its own cmd_*.cpp and registers itself here in one line.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>

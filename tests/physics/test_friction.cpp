@@ -1,4 +1,4 @@
-// A disk on an inclined wall (SPEC 2): static below the friction angle,
+// A disk on an inclined wall (docs/physics.md §2): static below the friction angle,
 // sliding with a = g (sin t - mu cos t) above it; and a free disk rolling
 // without slip with a = 2/3 g sin t, both analytic.
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// Cohesion at the scale of a pile and of a discharge (SPEC 3.3, paper 3.2).
+// Cohesion at the scale of a pile and of a discharge (docs/physics.md §3.3, paper 3.2).
 #include <gtest/gtest.h>
 
 #include <algorithm>

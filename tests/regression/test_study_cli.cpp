@@ -1,4 +1,4 @@
-// wetsilo study end to end (SPEC 6): the same trials.csv whatever the job
+// wetsilo study end to end (docs/physics.md §6): the same trials.csv whatever the job
 // count or the number of MPI ranks, a killed study resumed with every trial
 // exactly once and as an uninterrupted run has it, a trial re-run alone with
 // `wetsilo run --trial` giving its row, the report's outputs, and the

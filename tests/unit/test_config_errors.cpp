@@ -1,5 +1,5 @@
 // Bad input stops before the run with a message naming key, value and what
-// is allowed (SPEC 7). Each message is checked by its text.
+// is allowed (docs/physics.md §7). Each message is checked by its text.
 #include <gtest/gtest.h>
 
 #include <string>
@@ -124,7 +124,7 @@ TEST(ConfigErrors, ResolvedConfigHoldsDefaultsAndDerivedValues) {
   EXPECT_EQ(res["silo"]["outlet_width"].value<double>(), 0.01);
   EXPECT_EQ(res["contact"]["model"].value<std::string>(), "dry");
   EXPECT_EQ(res["time"]["dt"].value<double>(), s.dt);
-  EXPECT_NEAR(s.dt, 0.02 * 1.7609e-4, 1e-9);  // SPEC 1: dt = t_c / 50
+  EXPECT_NEAR(s.dt, 0.02 * 1.7609e-4, 1e-9);  // docs/physics.md §1: dt = t_c / 50
 }
 
 }  // namespace

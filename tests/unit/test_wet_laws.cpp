@@ -1,5 +1,5 @@
 // The wet contact laws through the contact pipeline: force-gap curves,
-// formation only at touch, hysteresis, bond strengths (SPEC 3.2-3.4).
+// formation only at touch, hysteresis, bond strengths (docs/physics.md §3.2-3.4).
 #include <gtest/gtest.h>
 
 #include <cmath>

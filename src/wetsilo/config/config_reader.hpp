@@ -1,4 +1,4 @@
-// Typed, validated access to a TOML config (DESIGN lesson 8).
+// Typed, validated access to a TOML config (docs/architecture.md).
 //
 // Every value is read through one of the get_* calls, which names its key,
 // its default, its allowed range and its unit. Reading marks the key used

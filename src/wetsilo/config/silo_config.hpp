@@ -1,5 +1,5 @@
 // The silo experiment's config keys: reads, validates and resolves them into
-// a SiloSpec (SPEC 7: every error names the key, the value and what is allowed).
+// a SiloSpec (docs/physics.md §7: every error names the key, the value and what is allowed).
 #pragma once
 
 #include "wetsilo/config/config_reader.hpp"

@@ -1,5 +1,5 @@
 // Reading disks from a state file, to start from a packing made elsewhere
-// (e.g. the LAMMPS reference in ../shared/peers/init).
+// (e.g. the LAMMPS reference in bench/peers/reference/init).
 //
 // Formats: a LAMMPS text dump ("ITEM: TIMESTEP" ... "ITEM: ATOMS id x y
 // radius vx vy omegaz", columns found by name; id, x, y, radius needed), or

@@ -1,5 +1,5 @@
 // What a contact law is told about one contact. The engine fills it; laws read
-// it and nothing else (DESIGN lesson 1: geometry goes in explicitly).
+// it and nothing else (docs/architecture.md: geometry goes in explicitly).
 #pragma once
 
 #include "wetsilo/core/vec.hpp"

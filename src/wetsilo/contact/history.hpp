@@ -1,6 +1,6 @@
 // Per-contact state kept by the engine between steps, one plain value per
 // neighbour-list entry, keyed by the stable ids of the pair (or particle and
-// wall). No heap object per contact (DESIGN lesson 4).
+// wall). No heap object per contact (docs/architecture.md).
 //
 // The fields are the union of what the laws need; each law documents which it
 // uses. Keeping one layout for all laws keeps the storage flat and lets one

@@ -1,6 +1,6 @@
 // The closed set of contact models the engine is compiled for. The run-time
 // choice (config keyword -> model) is made once, in registry.cpp, and the
-// engine loop is instantiated per alternative (DESIGN lesson 3).
+// engine loop is instantiated per alternative (docs/architecture.md).
 #pragma once
 
 #include <string>

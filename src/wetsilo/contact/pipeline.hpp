@@ -1,4 +1,4 @@
-// The one contact pipeline every law goes through (DESIGN lessons 1-3):
+// The one contact pipeline every law goes through (docs/architecture.md):
 //
 //   cohesion.update   -> bridge forms/ruptures, bond state, attraction
 //   apart & unbonded  -> only the attraction acts; tangential spring cleared

@@ -1,4 +1,4 @@
-// The one keyword -> contact model table (DESIGN lesson 3). Adding a law: add
+// The one keyword -> contact model table (docs/architecture.md). Adding a law: add
 // its alternative to AnyModelSet in models.hpp and one row here.
 #include <functional>
 #include <stdexcept>
@@ -43,7 +43,7 @@ struct Row {
 
 const std::vector<Row>& table() {
   static const std::vector<Row> rows = {
-      {{"dry", "linear spring-dashpot with Coulomb friction (SPEC 2)"}, false,
+      {{"dry", "linear spring-dashpot with Coulomb friction (docs/physics.md §2)"}, false,
        [](const ContactSpec& s) -> AnyModelSet { return with_dry(s, DryModel{}, DryModel{}); }},
       {{"bond", "contact bond at every contact when wetting starts (paper 2.1)"}, true,
        [](const ContactSpec& s) -> AnyModelSet {

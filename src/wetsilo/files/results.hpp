@@ -1,4 +1,4 @@
-// The files of one silo run: timeseries.csv, summary.json (SPEC 5).
+// The files of one silo run: timeseries.csv, summary.json (docs/physics.md §5).
 #pragma once
 
 #include <string>

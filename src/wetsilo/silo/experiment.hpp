@@ -1,4 +1,4 @@
-// The silo experiment (paper section 3; SPEC 4-5): generate, fill (the loose
+// The silo experiment (paper section 3; docs/physics.md §4-5): generate, fill (the loose
 // sample falls under gravity), settle with the gate closed until still, open
 // the gate, discharge with removal below the outlet, record the wall
 // pressure at the probes, detect a jam.

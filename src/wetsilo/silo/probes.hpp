@@ -1,4 +1,4 @@
-// Wall-pressure probes on the right wall (paper 3.1, Fig. 5; SPEC 5).
+// Wall-pressure probes on the right wall (paper 3.1, Fig. 5; docs/physics.md §5).
 //
 // The normal forces of the right wall's contacts are summed every step into
 // fine bins along the wall (arc length from the outlet edge). The probes --

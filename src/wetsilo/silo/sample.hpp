@@ -1,4 +1,4 @@
-// Sample generation (SPEC section 4): N disks with radii uniform in
+// Sample generation (docs/physics.md §4): N disks with radii uniform in
 // [radius_min, radius_max] (equal bounds: monodisperse), placed at random
 // without overlap in the silo interior above the gate, filling from the
 // bottom a region tall enough to hold them at `generation_packing` area

@@ -1,4 +1,4 @@
-// Everything one silo discharge needs, as plain values (SPEC section 4-5).
+// Everything one silo discharge needs, as plain values (docs/physics.md §4-5).
 // Filled and validated by config/silo_config.cpp; the engine never sees TOML.
 #pragma once
 

@@ -1,6 +1,6 @@
 // A Simulation owns all the state of one DEM run: particles, walls, contact
 // model, neighbour lists with contact histories, time. No globals: a study
-// runs many side by side (DESIGN lesson 6).
+// runs many side by side (docs/architecture.md).
 //
 // Time integration is velocity Verlet (as LAMMPS nve/sphere): half kick,
 // drift, forces, half kick; the contact forces see the half-step velocities.
@@ -96,7 +96,7 @@ struct LiquidTotals {
 double contact_period(double mass_eff, double stiffness);
 /// Largest stable step of the explicit integrator for the stiffest contact
 /// mode (normal, or tangential with rotation), with a factor 2 margin for
-/// several simultaneous contacts. See SPEC section 1.
+/// several simultaneous contacts. See docs/physics.md §1.
 double stable_time_step(double min_mass, double min_radius_inertia_factor, const LinearSpringDashpot& pp,
                         const LinearSpringDashpot& pw);
 

@@ -1,4 +1,4 @@
-// Runs the trials of a study on a pool of threads (SPEC §6).
+// Runs the trials of a study on a pool of threads (docs/physics.md §6).
 //
 // Trials differ in length (a jam ends one early), so threads take the next
 // unstarted trial when they come free rather than a fixed share. Each result

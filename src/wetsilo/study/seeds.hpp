@@ -1,4 +1,4 @@
-// Per-trial seeds (SPEC §6): derived from (base seed, condition, xi, trial)
+// Per-trial seeds (docs/physics.md §6): derived from (base seed, condition, xi, trial)
 // alone, so any single trial can be re-run by itself and gives the same run,
 // whatever the order, job count or rank count of the study that first ran it.
 //

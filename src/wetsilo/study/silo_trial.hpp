@@ -1,9 +1,9 @@
-// The silo trial of a jamming study (SPEC 6): builds one trial's silo from
+// The silo trial of a jamming study (docs/physics.md §6): builds one trial's silo from
 // the study config (condition overrides, outlet width from xi, derived seed),
 // runs fill -> settle -> discharge with run_silo, and reports the outcome.
 //
 // Besides the TrialResult columns of trials.csv, each trial measures a few
-// things the paper's conclusions (a)-(b) and SPEC 4 need: the realised mean
+// things the paper's conclusions (a)-(b) and docs/physics.md §4 need: the realised mean
 // radius, the settled state and the bottom probe's peak pressure before and
 // after the gate opens (TrialDetails). They travel back in
 // TrialResult::message (the one field that both runners, threads and MPI,

@@ -1,4 +1,4 @@
-// Jamming statistics (SPEC §6): P_J = N_J / N with a 95 % Wilson score
+// Jamming statistics (docs/physics.md §6): P_J = N_J / N with a 95 % Wilson score
 // interval (Wilson 1927; Newcombe 1998, Stat. Med. 17:857, method 3):
 //   p = k/n,  c = (p + z^2/2n) / (1 + z^2/n),
 //   h = z sqrt(p(1-p)/n + z^2/4n^2) / (1 + z^2/n),   interval = [c-h, c+h].

@@ -1,4 +1,4 @@
-// A jamming-probability study's config (SPEC 6; paper 3.2, Figs. 7-8).
+// A jamming-probability study's config (docs/physics.md §6; paper 3.2, Figs. 7-8).
 //
 // A study config is a silo config (the base: every key `wetsilo run` takes)
 // plus a [study] table naming the conditions and the xi grid:
@@ -25,7 +25,7 @@
 // is derived from the base `seed`, the condition name, xi and the trial
 // index) or `silo.outlet_width` (it is xi x 2 R_ave). R_ave is the mean of
 // the condition's radius range, (radius_min + radius_max) / 2: for the
-// paper's polydisperse sample, 1.025 mm, not its stated 1.00 mm (SPEC 4).
+// paper's polydisperse sample, 1.025 mm, not its stated 1.00 mm (docs/physics.md §4).
 //
 // A trial's config is: the file, then the command line's --set overrides,
 // then the condition's `set`, then silo.outlet_width and seed. Every

@@ -315,7 +315,7 @@ std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::pa
 
   md << "\n## Conditions\n\n"
         "xi = D / (2 R_ave) with R_ave = (radius_min + radius_max) / 2 of the condition's radius range (for the "
-        "paper's [0.80, 1.25] mm sample 1.025 mm, not the paper's stated 1.00 mm: SPEC 4); the realised mean is the "
+        "paper's [0.80, 1.25] mm sample 1.025 mm, not the paper's stated 1.00 mm: docs/physics.md §4); the realised mean is the "
         "mean radius of the generated samples, averaged over the trials.\n\n"
         "| condition | radii (mm) | R_ave (mm) | realised mean (mm) | model | F_cmax (N) | particles | xi |\n"
         "|---|---|---|---|---|---|---|---|\n";
@@ -340,7 +340,7 @@ std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::pa
                       r.xi, r.xi * 2.0 * st.conditions[r.condition].mean_radius * 1e3, r.n_trials, r.n_jammed, r.p_jam,
                       r.wilson_lo, r.wilson_hi, r.n_timeout, r.n_error);
 
-  md << "\n## The paper's conclusions (SPEC 6 a-d)\n\n"
+  md << "\n## The paper's conclusions (docs/physics.md §6 a-d)\n\n"
         "Tests at 95 %: differences in P_J by a Cochran-Mantel-Haenszel test stratified by xi (pooled over the shared "
         "xi grid), one-sided in the paper's direction; per xi, whether the two 95 % Wilson intervals separate. "
         "Pressures: the bottom probe (point 1, the lowest tenth of the right hopper wall) of every trial, its peak "

@@ -1,4 +1,4 @@
-// A jamming study's results (SPEC 6; paper 3.2, Figs. 7-8): jamming.csv,
+// A jamming study's results (docs/physics.md §6; paper 3.2, Figs. 7-8): jamming.csv,
 // the P_J vs xi plots with Wilson bars, and report.md, which states each of
 // the paper's conclusions (a)-(d) with the measured numbers and whether the
 // data support it at 95 %.

@@ -1,4 +1,4 @@
-// Contact bond (paper section 2.1; PFC contact bond; SPEC 3.2).
+// Contact bond (paper section 2.1; PFC contact bond; docs/physics.md §3.2).
 //
 // Installed at every particle-particle contact when wetting starts. While
 // intact the contact carries tension (the normal spring acts across a gap)

@@ -1,5 +1,5 @@
 // The paper's user-defined liquid-bridge law (Zhou & Du 2020, section 2.2,
-// eqs. 5-7, Fig. 3; SPEC 3.3).
+// eqs. 5-7, Fig. 3; docs/physics.md §3.3).
 //
 //   in contact:  F_n = k_n u_n - F_cmax                        (eq. 5)
 //                dF_s = k_s du_s                               (eq. 6)

@@ -1,4 +1,4 @@
-// Literature capillary laws as cohesion in the contact pipeline (SPEC 3.4).
+// Literature capillary laws as cohesion in the contact pipeline (docs/physics.md §3.4).
 //
 // The force-gap law is one of contact/bridge/capillary.hpp (Willett et al.
 // 2000, Rabinovich et al. 2005, Soulie et al. 2006: formulas and sources

@@ -1,5 +1,5 @@
 // Linear spring-dashpot contact with an incremental Coulomb tangential spring
-// (PFC "linear" model; SPEC section 2; Cundall & Strack 1979).
+// (PFC "linear" model; docs/physics.md §2; Cundall & Strack 1979).
 //
 //   normal:     F_n = k_n u_n + c_n v_n,  c_n = 2 beta_n sqrt(m_eff k_n)
 //               (u_n overlap, v_n approach speed; no total tension when dry)

@@ -1,5 +1,5 @@
 // Liquid migration: a liquid film volume per particle, shared among its
-// bridges and returned on rupture (SPEC 3.4), as in MercuryDPM's
+// bridges and returned on rupture (docs/physics.md §3.4), as in MercuryDPM's
 // LiquidMigrationWilletInteraction (Kernel/Interactions/AdhesiveForceInteractions/,
 // form() and rupture(); after Mani, Kadau & Herrmann 2012, "Liquid migration
 // in sheared unsaturated granular media", Granular Matter 15:447-454).
