@@ -467,15 +467,12 @@ SiloResult run_silo_impl(const SiloSpec& spec, const SiloCallbacks& cb, std::str
       cb.progress({phase, t, row.particles_in_silo, sim.particles().size(), (particle_steps - steps_before) / el});
     }
 
-    if (phase == Phase::filling && expansion) {
-      if (!growing) {  // grown: the overlaps relax and the pile settles
-        cost.close(res.costs.filling, t, particle_steps);
-        phase = Phase::settling;
-        res.fill_end_time = t;
-      }
-    } else if (phase == Phase::filling) {
-      ke_peak = std::max(ke_peak, row.kinetic_energy);
-      if (row.kinetic_energy < spec.settle.fill_end_ke_ratio * ke_peak) {
+    if (phase == Phase::filling) {
+      // Filling ends when the disks have grown (expansion: the overlaps then
+      // relax and the pile settles), or when the fall's kinetic energy has
+      // dropped below a fraction of its peak.
+      if (!expansion) ke_peak = std::max(ke_peak, row.kinetic_energy);
+      if (expansion ? !growing : row.kinetic_energy < spec.settle.fill_end_ke_ratio * ke_peak) {
         cost.close(res.costs.filling, t, particle_steps);
         phase = Phase::settling;
         res.fill_end_time = t;

@@ -519,6 +519,24 @@ struct DenseChunk {
   }
 };
 
+/// What a law of lanes.hpp changed in one entry's state this step: a bond
+/// broken, a bridge formed or ruptured; its flags and the counts follow.
+void record_events(ContactHistory& h, bool broke, bool formed, bool ruptured, ContactEvents& ev) {
+  if (broke) {
+    h.clear(ContactHistory::kBonded);
+    h.set(ContactHistory::kBondBroken);
+    ++ev.bonds_broken;
+  }
+  if (formed) {
+    h.set(ContactHistory::kBridge);
+    ++ev.bridges_formed;
+  }
+  if (ruptured) {
+    h.clear(ContactHistory::kBridge);
+    ++ev.bridges_ruptured;
+  }
+}
+
 /// The dry law of every pair entry of rows [r0, r1), in entry order: for an
 /// entry in reach (the rows way's test, !(d^2 >= cut^2)) what pair_entry
 /// gives, bit for bit, and its spring stored; for one out of reach the spring
@@ -607,12 +625,7 @@ std::size_t dense_chunk(const Particles& p, ContactList& pairs, const double* ro
         const auto bo = lanes::bond_contact(in, bonded, kc, strengths);
         out = bo.dry;
         if (const int broke = _mm256_movemask_pd(mand(bo.broke, hit).m); broke != 0) [[unlikely]]
-          for (std::uint32_t l = 0; l < 4; ++l)
-            if (broke >> l & 1) {
-              h[k + l].clear(ContactHistory::kBonded);
-              h[k + l].set(ContactHistory::kBondBroken);
-              ++ev.bonds_broken;
-            }
+          for (std::uint32_t l = 0; l < 4; ++l) record_events(h[k + l], (broke >> l & 1) != 0, false, false, ev);
       } else if constexpr (kBridge) {
         // A living bridge is in reach at any distance, to rupture it (LinearBridge::live_flags).
         const lanes::Mask4 bridge = flag4(k, ContactHistory::kBridge);
@@ -622,16 +635,8 @@ std::size_t dense_chunk(const Particles& p, ContactList& pairs, const double* ro
         const int formed = _mm256_movemask_pd(mand(bo.formed, hit).m);
         const int ruptured = _mm256_movemask_pd(mand(bo.ruptured, hit).m);
         if ((formed | ruptured) != 0) [[unlikely]]
-          for (std::uint32_t l = 0; l < 4; ++l) {
-            if (formed >> l & 1) {
-              h[k + l].set(ContactHistory::kBridge);
-              ++ev.bridges_formed;
-            }
-            if (ruptured >> l & 1) {
-              h[k + l].clear(ContactHistory::kBridge);
-              ++ev.bridges_ruptured;
-            }
-          }
+          for (std::uint32_t l = 0; l < 4; ++l)
+            record_events(h[k + l], false, (formed >> l & 1) != 0, (ruptured >> l & 1) != 0, ev);
       } else {
         out = lanes::dry_contact(in, kc);
       }
@@ -673,24 +678,13 @@ std::size_t dense_chunk(const Particles& p, ContactList& pairs, const double* ro
       hit = hit || bonded;
       const auto bo = lanes::bond_contact(in, bonded, kc, strengths);
       out = bo.dry;
-      if (bo.broke && hit) {
-        h[k].clear(ContactHistory::kBonded);
-        h[k].set(ContactHistory::kBondBroken);
-        ++ev.bonds_broken;
-      }
+      record_events(h[k], bo.broke && hit, false, false, ev);
     } else if constexpr (kBridge) {
       const bool bridge = h[k].has(ContactHistory::kBridge);
       hit = hit || bridge;
       const auto bo = lanes::bridge_contact(in, bridge, kc, bridge_law);
       out = bo.dry;
-      if (bo.formed && hit) {
-        h[k].set(ContactHistory::kBridge);
-        ++ev.bridges_formed;
-      }
-      if (bo.ruptured && hit) {
-        h[k].clear(ContactHistory::kBridge);
-        ++ev.bridges_ruptured;
-      }
+      record_events(h[k], false, bo.formed && hit, bo.ruptured && hit, ev);
     } else {
       out = lanes::dry_contact(in, kc);
     }
