@@ -13,6 +13,19 @@ add_dependencies(wetsilo_tests wetsilo)
 wetsilo_set_warnings(wetsilo_tests)
 include(GoogleTest)
 gtest_discover_tests(wetsilo_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+
+# A test program of its own: for code that changes the program's tables (a
+# contact law registered by a test must not change the laws the other tests
+# see).
+function(wetsilo_own_test_program name source)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE wetsilo_lib GTest::gtest GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  wetsilo_set_warnings(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+endfunction()
+# A contact law added in the test tree alone: its file, and this line.
+wetsilo_own_test_program(wetsilo_own_law_tests law/test_own_law.cpp)
 add_subdirectory(mpi)
 if(MPI_C_FOUND AND MPIEXEC_EXECUTABLE)
   # test_study_cli.cpp also runs `mpirun -np 2 wetsilo study` against --jobs 1.

@@ -135,6 +135,225 @@ void print_bar(const StudyProgress& p, bool tty) {
   }
 }
 
+/// An MpiSession when mpirun started this process. False (after saying why)
+/// when it did but wetsilo was built without MPI.
+bool start_mpi(std::optional<MpiSession>& mpi) {
+  if (!under_mpi()) return true;
+  if (!mpi_available()) {
+    fmt::print(stderr, "wetsilo study: started by mpirun, but wetsilo was built without MPI; run it with --jobs\n");
+    return false;
+  }
+  int argc = 0;
+  char** argv = nullptr;
+  mpi.emplace(argc, argv);
+  return true;
+}
+
+/// The study of opt.config after its --set overrides; nullopt for a config
+/// error, which rank 0 alone prints (every rank reads the same file).
+std::optional<StudyConfig> read_study(const StudyOptions& opt, bool root) {
+  try {
+    toml::table cfg = parse_config_file(opt.config);
+    for (const auto& s : opt.set) apply_override(cfg, s);
+    return read_study_config(std::move(cfg), opt.config);
+  } catch (const ConfigError& e) {
+    if (root) fmt::print(stderr, "wetsilo study: {}\n", e.what());
+    return std::nullopt;
+  }
+}
+
+/// Rank 0's check of the output folder: a folder that holds trials of another
+/// study is refused; otherwise study-key.toml and config.toml are written.
+/// Returns the refusal ("" to go on).
+std::string prepare_output_folder(const std::filesystem::path& out, const StudyConfig& st, const std::string& command) {
+  try {
+    ensure_writable_dir(out);
+    const std::string key = study_key(st);
+    const auto key_path = out / "study-key.toml";
+    if (std::filesystem::exists(out / "trials.csv") && std::filesystem::exists(key_path)) {
+      std::ifstream f(key_path);
+      std::stringstream ss;
+      ss << f.rdbuf();
+      if (ss.str() != key)
+        return fmt::format(
+            "{} holds trials of a study with another base config or other conditions ({} differs); give another "
+            "--out, or delete the folder to start again",
+            out.string(), key_path.string());
+    }
+    write_file_atomic(key_path, key);
+    std::ostringstream os;
+    os << "# wetsilo study: the config as read, after --set; command: " << command << "\n"
+       << st.base << "\n\n# [study]: trials = " << st.trials << ", base seed " << st.base_seed << "\n";
+    write_file_atomic(out / "config.toml", os.str());
+    return "";
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+}
+
+/// The progress callback (rank 0): each finished trial's details go to
+/// trial_details.csv, a failed trial is reported with the command that re-runs
+/// it, and the bar is printed (every trial on a terminal, else every tenth of
+/// the study or 30 s).
+ProgressFn progress_printer(const StudyOptions& opt, bool tty, TrialDetailsLog* details,
+                            const std::string& rerun_prefix) {
+  return [&opt, tty, details, rerun_prefix, last_line = std::chrono::steady_clock::now(),
+          last_done = std::size_t{0}](const StudyProgress& p) mutable {
+    if (p.last) {
+      if (p.last->result.details) details->append(p.last->spec, *p.last->result.details);
+      if (p.last->result.outcome == trial_outcome::error)
+        fmt::print(stderr, "{}wetsilo study: trial {} failed: {}\n  re-run it alone: {} --trial {}\n", tty ? "\n" : "",
+                   format_trial_ref(p.last->spec.condition_name, p.last->spec.xi_index, p.last->spec.trial),
+                   p.last->result.message, rerun_prefix,
+                   format_trial_ref(p.last->spec.condition_name, p.last->spec.xi_index, p.last->spec.trial));
+    }
+    if (opt.quiet) return;
+    const auto now = std::chrono::steady_clock::now();
+    const bool due = tty || p.done == p.total || now - last_line >= std::chrono::seconds(30) ||
+                     (p.done - last_done) * 10 >= p.total;
+    if (!due) return;
+    last_line = now;
+    last_done = p.done;
+    print_bar(p, tty);
+  };
+}
+
+/// Where a study writes, and the commands that resume it or re-run one trial.
+struct StudyPaths {
+  std::filesystem::path out;
+  std::string command;       ///< the command line that resumes / reproduces the study
+  std::string rerun_prefix;  ///< "wetsilo run CONFIG [--set ...]" for single trials
+};
+
+StudyPaths study_paths(const StudyOptions& opt) {
+  StudyPaths p;
+  p.out = opt.out.empty() ? std::filesystem::path("out") / std::filesystem::path(opt.config).stem()
+                          : std::filesystem::path(opt.out);
+  p.command =
+      fmt::format("wetsilo study {}{} --out {}", shell_quote(opt.config), set_args(opt.set), shell_quote(p.out.string()));
+  p.rerun_prefix = fmt::format("wetsilo run {}{}", shell_quote(opt.config), set_args(opt.set));
+  return p;
+}
+
+/// Runs the trials over MPI ranks or on threads, SIGINT/SIGTERM stopping it
+/// between trials; nullopt after an error, which it prints (with the rank).
+std::optional<StudyRun> run_study_trials(const std::vector<TrialSpec>& specs, const TrialFn& fn,
+                                         const std::filesystem::path& out, const wetsilo::RunOptions& ro, bool mpi,
+                                         int rank, bool end_bar_line) {
+  const SignalGuard signals;
+  try {
+    if (mpi) return run_trials_mpi(specs, fn, out / "trials.csv", ro);
+    TrialLog log(out / "trials.csv");
+    for (const auto& d : log.dropped()) fmt::print(stderr, "wetsilo study: trials.csv: dropped {} (redone)\n", d);
+    return run_trials(specs, fn, log, ro);
+  } catch (const std::exception& e) {
+    if (end_bar_line) fmt::print(stderr, "\n");
+    fmt::print(stderr, "wetsilo study: {}error: {}\n", rank == 0 ? "" : fmt::format("rank {}: ", rank), e.what());
+    return std::nullopt;
+  }
+}
+
+/// Every run of the study on this folder, this one appended: runs.csv holds
+/// one line per invocation (trials run, wall time, workers), so that a
+/// resumed study's report still gives the cost of the whole study. An I/O
+/// error is a warning: the results matter more than their cost.
+std::vector<StudyReportInput::Invocation> record_invocation(const std::filesystem::path& out, std::size_t ran,
+                                                            double wall, std::size_t workers, const std::string& how) {
+  std::vector<StudyReportInput::Invocation> history;
+  try {
+    const auto runs = out / "runs.csv";
+    std::string text;
+    if (std::ifstream f(runs); f) {
+      std::stringstream ss;
+      ss << f.rdbuf();
+      text = ss.str();
+    }
+    if (text.rfind("trials_run,wall_s,workers,how\n", 0) != 0) text = "trials_run,wall_s,workers,how\n";
+    text += fmt::format("{},{},{},{}\n", ran, wall, workers, how);
+    write_file_atomic(runs, text);
+    std::istringstream lines(text);
+    std::string line;
+    std::getline(lines, line);  // header
+    while (std::getline(lines, line)) {
+      std::istringstream f(line);
+      std::string ran_s, wall_s, workers_s, how_s;
+      if (!std::getline(f, ran_s, ',') || !std::getline(f, wall_s, ',') || !std::getline(f, workers_s, ',') ||
+          !std::getline(f, how_s))
+        continue;
+      try {
+        history.push_back({static_cast<std::size_t>(std::stoull(ran_s)), std::stod(wall_s),
+                           static_cast<std::size_t>(std::stoull(workers_s)), how_s});
+      } catch (const std::exception&) {
+        // a hand-edited line: left out of the report
+      }
+    }
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "wetsilo study: warning: runs.csv: {}\n", e.what());
+  }
+  return history;
+}
+
+/// This invocation's cost, for the report.
+struct InvocationCost {
+  double wall_s = 0.0;
+  std::size_t workers = 1;
+  std::vector<StudyReportInput::Invocation> history;  ///< runs.csv, this one last
+};
+
+/// Rank 0's files after the trials: trial_details.csv sorted, then
+/// jamming.csv, the plots and report.md. False after an error (printed).
+bool write_results(const StudyConfig& st, const StudyRun& run, const std::vector<TrialSpec>& specs,
+                   TrialDetailsLog& details, const StudyPaths& paths, InvocationCost cost) {
+  StudyReportInput in;
+  in.study = &st;
+  in.records = run.records;
+  for (const auto& r : run.records)
+    if (auto d = details.find(r.spec)) in.details[key_of(r.spec)] = *d;
+  in.total_trials = specs.size();
+  in.command = paths.command;
+  in.rerun_prefix = paths.rerun_prefix;
+  in.wall_s = cost.wall_s;
+  in.ran = run.ran;
+  in.workers = cost.workers;
+  in.history = std::move(cost.history);
+  try {
+    details.rewrite(specs);
+    write_study_outputs(paths.out, in);
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "wetsilo study: error writing the results: {}\n", e.what());
+    return false;
+  }
+  return true;
+}
+
+/// The closing lines on stdout (counts, P_J per point, how to re-run a trial)
+/// and the exit code: interrupted, some trials failed, or ok.
+int print_summary(const StudyRun& run, std::size_t total, const StudyPaths& paths, double wall) {
+  const std::filesystem::path& out = paths.out;
+  std::size_t errors = 0;
+  for (const auto& r : run.records)
+    if (r.result.outcome == trial_outcome::error) ++errors;
+  fmt::print("{} trials ({} resumed, {} run now in {:.0f} s{}), {} errors; results in {}\n", run.records.size(),
+             run.resumed, run.ran, wall, run.ran ? fmt::format(", {:.0f} trials/hour", 3600.0 * static_cast<double>(run.ran) / wall) : "",
+             errors, out.string());
+  for (const auto& row : jamming_table(run.records))
+    fmt::print("  {:<20} xi = {:<6} N = {:<4} N_J = {:<4} P_J = {:.3f} [{:.3f}, {:.3f}]\n", row.condition_name, row.xi,
+               row.n_trials, row.n_jammed, row.p_jam, row.wilson_lo, row.wilson_hi);
+  fmt::print("re-run one trial alone: {} --trial CONDITION/XI_INDEX/TRIAL\n", paths.rerun_prefix);
+  if (run.stopped) {
+    fmt::print(stderr,
+               "wetsilo study: interrupted: {} of {} trials done and saved in {}; resume with:\n  {}\n",
+               run.records.size(), total, (out / "trials.csv").string(), paths.command);
+    return kExitInterrupted;
+  }
+  if (errors > 0) {
+    fmt::print(stderr, "wetsilo study: {} trials failed (outcome error, left out of N); see the messages above\n",
+               errors);
+    return kExitSimulation;
+  }
+  return kExitOk;
+}
+
 }  // namespace
 
 CLI::App* add_study_command(CLI::App& app, StudyOptions& opt) {
@@ -160,80 +379,36 @@ toml::table study_trial_config(toml::table cfg, const std::string& source, const
   ResolvedTrial r = resolve_trial(st, parse_trial_ref(trial));
   if (what)
     *what = fmt::format("trial {} of study '{}': condition {}, xi = {}, D = {} m, seed {}", trial, st.title,
-                        r.spec.condition_name, r.spec.xi,
-                        r.spec.xi * 2.0 * st.conditions[r.spec.condition].mean_radius, r.spec.seed);
+                        r.spec.condition_name, r.spec.xi, outlet_width(st.conditions[r.spec.condition], r.spec.xi),
+                        r.spec.seed);
   return std::move(r.table);
 }
 
 int study_command(const StudyOptions& opt) {
   // MPI first: every rank reads the same config and builds the same trials.
   std::optional<MpiSession> mpi;
-  if (under_mpi()) {
-    if (!mpi_available()) {
-      fmt::print(stderr, "wetsilo study: started by mpirun, but wetsilo was built without MPI; run it with --jobs\n");
-      return kExitFailure;
-    }
-    int argc = 0;
-    char** argv = nullptr;
-    mpi.emplace(argc, argv);
-  }
+  if (!start_mpi(mpi)) return kExitFailure;
   const int rank = mpi ? mpi->rank() : 0;
   const int ranks = mpi ? mpi->size() : 1;
   const bool root = rank == 0;
+  const bool mpi_workers = mpi && ranks > 1;
 
-  StudyConfig st;
-  try {
-    toml::table cfg = parse_config_file(opt.config);
-    for (const auto& s : opt.set) apply_override(cfg, s);
-    st = read_study_config(std::move(cfg), opt.config);
-  } catch (const ConfigError& e) {
-    if (root) fmt::print(stderr, "wetsilo study: {}\n", e.what());
-    return kExitConfig;
-  }
+  const std::optional<StudyConfig> study = read_study(opt, root);
+  if (!study) return kExitConfig;
+  const StudyConfig& st = *study;
   const std::vector<TrialSpec> specs = make_trial_specs(st);
   const TrialFn fn = make_silo_trial_fn(st);
-  const std::filesystem::path out = opt.out.empty()
-                                        ? std::filesystem::path("out") / std::filesystem::path(opt.config).stem()
-                                        : std::filesystem::path(opt.out);
-  const std::string command =
-      fmt::format("wetsilo study {}{} --out {}", shell_quote(opt.config), set_args(opt.set), shell_quote(out.string()));
-  const std::string rerun_prefix = fmt::format("wetsilo run {}{}", shell_quote(opt.config), set_args(opt.set));
+  const StudyPaths paths = study_paths(opt);
 
   // Rank 0 checks the folder; on a refusal it still takes part in one
   // collective call (with no trials, so that every rank throws) to release
   // the workers.
-  std::string refusal;
-  if (root) {
-    try {
-      ensure_writable_dir(out);
-      const std::string key = study_key(st);
-      const auto key_path = out / "study-key.toml";
-      if (std::filesystem::exists(out / "trials.csv") && std::filesystem::exists(key_path)) {
-        std::ifstream f(key_path);
-        std::stringstream ss;
-        ss << f.rdbuf();
-        if (ss.str() != key)
-          refusal = fmt::format(
-              "{} holds trials of a study with another base config or other conditions ({} differs); give another "
-              "--out, or delete the folder to start again",
-              out.string(), key_path.string());
-      }
-      if (refusal.empty()) {
-        write_file_atomic(key_path, key);
-        std::ostringstream os;
-        os << "# wetsilo study: the config as read, after --set; command: " << command << "\n"
-           << st.base << "\n\n# [study]: trials = " << st.trials << ", base seed " << st.base_seed << "\n";
-        write_file_atomic(out / "config.toml", os.str());
-      }
-    } catch (const std::exception& e) {
-      refusal = e.what();
-    }
-  }
+  const std::string refusal = root ? prepare_output_folder(paths.out, st, paths.command) : "";
   if (!refusal.empty()) {
     fmt::print(stderr, "wetsilo study: {}\n", refusal);
-    if (mpi && ranks > 1) {
+    if (mpi_workers) {
       try {
-        (void)run_trials_mpi({}, fn, out / "trials.csv");
+        (void)run_trials_mpi({}, fn, paths.out / "trials.csv");
       } catch (const std::exception&) {
       }
     }
@@ -242,136 +417,31 @@ int study_command(const StudyOptions& opt) {
 
   const bool tty = ::isatty(STDERR_FILENO) != 0;
   const std::size_t jobs = opt.jobs == 0 ? std::max(1U, std::thread::hardware_concurrency()) : opt.jobs;
-  const std::size_t workers = mpi && ranks > 1 ? static_cast<std::size_t>(ranks - 1) : jobs;
+  const std::size_t workers = mpi_workers ? static_cast<std::size_t>(ranks - 1) : jobs;
+  const std::string how = mpi_workers ? "MPI worker ranks" : "threads";
   if (root && !opt.quiet)
     fmt::print(stderr, "wetsilo study '{}': {} conditions, {} (condition, xi) points x {} trials = {} trials on {} {}; "
                "results in {}\n",
-               st.title, st.conditions.size(), specs.size() / st.trials, st.trials, specs.size(), workers,
-               mpi && ranks > 1 ? "MPI worker ranks" : "threads", out.string());
+               st.title, st.conditions.size(), specs.size() / st.trials, st.trials, specs.size(), workers, how,
+               paths.out.string());
 
   std::optional<TrialDetailsLog> details;
-  if (root) details.emplace(out / "trial_details.csv");
-  auto last_line = std::chrono::steady_clock::now();
-  std::size_t last_done = 0;
+  if (root) details.emplace(paths.out / "trial_details.csv");
   const auto start = std::chrono::steady_clock::now();
-
   wetsilo::RunOptions ro;
   ro.jobs = jobs;
   ro.stop = &g_stop;
-  ro.progress = [&](const StudyProgress& p) {
-    if (p.last) {
-      if (auto d = decode_details(p.last->result.message)) details->append(p.last->spec, *d);
-      if (p.last->result.outcome == trial_outcome::error)
-        fmt::print(stderr, "{}wetsilo study: trial {} failed: {}\n  re-run it alone: {} --trial {}\n", tty ? "\n" : "",
-                   format_trial_ref(p.last->spec.condition_name, p.last->spec.xi_index, p.last->spec.trial),
-                   p.last->result.message, rerun_prefix,
-                   format_trial_ref(p.last->spec.condition_name, p.last->spec.xi_index, p.last->spec.trial));
-    }
-    if (opt.quiet) return;
-    const auto now = std::chrono::steady_clock::now();
-    const bool due = tty || p.done == p.total || now - last_line >= std::chrono::seconds(30) ||
-                     (p.done - last_done) * 10 >= p.total;
-    if (!due) return;
-    last_line = now;
-    last_done = p.done;
-    print_bar(p, tty);
-  };
-
-  StudyRun run;
-  {
-    const SignalGuard signals;
-    try {
-      if (mpi)
-        run = run_trials_mpi(specs, fn, out / "trials.csv", ro);
-      else {
-        TrialLog log(out / "trials.csv");
-        for (const auto& d : log.dropped()) fmt::print(stderr, "wetsilo study: trials.csv: dropped {} (redone)\n", d);
-        run = run_trials(specs, fn, log, ro);
-      }
-    } catch (const std::exception& e) {
-      if (tty && !opt.quiet) fmt::print(stderr, "\n");
-      fmt::print(stderr, "wetsilo study: {}error: {}\n", root ? "" : fmt::format("rank {}: ", rank), e.what());
-      return kExitFailure;
-    }
-  }
+  ro.progress = progress_printer(opt, tty, details ? &*details : nullptr, paths.rerun_prefix);
+  const std::optional<StudyRun> run =
+      run_study_trials(specs, fn, paths.out, ro, mpi.has_value(), rank, tty && !opt.quiet);
+  if (!run) return kExitFailure;
   if (!root) return kExitOk;
   if (tty && !opt.quiet) fmt::print(stderr, "\n");
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
-  StudyReportInput in;
-  in.study = &st;
-  in.records = run.records;
-  for (const auto& r : run.records)
-    if (auto d = details->find(r.spec)) in.details[key_of(r.spec)] = *d;
-  in.total_trials = specs.size();
-  in.command = command;
-  in.rerun_prefix = rerun_prefix;
-  in.wall_s = wall;
-  in.ran = run.ran;
-  in.workers = workers;
-  // runs.csv: one line per invocation (trials run, wall time, workers), so
-  // that a resumed study's report still gives the cost of the whole study.
-  try {
-    const auto runs = out / "runs.csv";
-    std::string text;
-    if (std::ifstream f(runs); f) {
-      std::stringstream ss;
-      ss << f.rdbuf();
-      text = ss.str();
-    }
-    if (text.rfind("trials_run,wall_s,workers,how\n", 0) != 0) text = "trials_run,wall_s,workers,how\n";
-    const std::string how = mpi && ranks > 1 ? "MPI worker ranks" : "threads";
-    text += fmt::format("{},{},{},{}\n", run.ran, wall, workers, how);
-    write_file_atomic(runs, text);
-    std::istringstream lines(text);
-    std::string line;
-    std::getline(lines, line);  // header
-    while (std::getline(lines, line)) {
-      std::istringstream f(line);
-      std::string ran_s, wall_s, workers_s, how_s;
-      if (!std::getline(f, ran_s, ',') || !std::getline(f, wall_s, ',') || !std::getline(f, workers_s, ',') ||
-          !std::getline(f, how_s))
-        continue;
-      try {
-        in.history.push_back({static_cast<std::size_t>(std::stoull(ran_s)), std::stod(wall_s),
-                              static_cast<std::size_t>(std::stoull(workers_s)), how_s});
-      } catch (const std::exception&) {
-        // a hand-edited line: left out of the report
-      }
-    }
-  } catch (const std::exception& e) {
-    fmt::print(stderr, "wetsilo study: warning: runs.csv: {}\n", e.what());
-  }
-  try {
-    details->rewrite(specs);
-    write_study_outputs(out, in);
-  } catch (const std::exception& e) {
-    fmt::print(stderr, "wetsilo study: error writing the results: {}\n", e.what());
-    return kExitFailure;
-  }
-
-  std::size_t errors = 0;
-  for (const auto& r : run.records)
-    if (r.result.outcome == trial_outcome::error) ++errors;
-  fmt::print("{} trials ({} resumed, {} run now in {:.0f} s{}), {} errors; results in {}\n", run.records.size(),
-             run.resumed, run.ran, wall, run.ran ? fmt::format(", {:.0f} trials/hour", 3600.0 * static_cast<double>(run.ran) / wall) : "",
-             errors, out.string());
-  for (const auto& row : jamming_table(run.records))
-    fmt::print("  {:<20} xi = {:<6} N = {:<4} N_J = {:<4} P_J = {:.3f} [{:.3f}, {:.3f}]\n", row.condition_name, row.xi,
-               row.n_trials, row.n_jammed, row.p_jam, row.wilson_lo, row.wilson_hi);
-  fmt::print("re-run one trial alone: {} --trial CONDITION/XI_INDEX/TRIAL\n", rerun_prefix);
-  if (run.stopped) {
-    fmt::print(stderr,
-               "wetsilo study: interrupted: {} of {} trials done and saved in {}; resume with:\n  {}\n",
-               run.records.size(), specs.size(), (out / "trials.csv").string(), command);
-    return kExitInterrupted;
-  }
-  if (errors > 0) {
-    fmt::print(stderr, "wetsilo study: {} trials failed (outcome error, left out of N); see the messages above\n",
-               errors);
-    return kExitSimulation;
-  }
-  return kExitOk;
+  const std::vector<StudyReportInput::Invocation> history = record_invocation(paths.out, run->ran, wall, workers, how);
+  if (!write_results(st, *run, specs, *details, paths, {wall, workers, history})) return kExitFailure;
+  return print_summary(*run, specs.size(), paths, wall);
 }
 
 }  // namespace wetsilo::app

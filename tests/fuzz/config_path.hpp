@@ -15,6 +15,7 @@
 #include <sstream>
 #include <string>
 #include <string_view>
+#include <variant>
 #include <vector>
 
 #include "wetsilo/contact/models.hpp"
@@ -86,9 +87,7 @@ inline Violations check_spec(const SiloSpec& s, const ConfigReader& r) {
   const auto& sa = s.sample;
   const auto& c = s.contact;
   for (double v : {g.height, g.width, g.hopper_angle_deg, g.outlet_width, g.thickness, sa.radius_min, sa.radius_max,
-                   sa.density, sa.generation_packing, sa.generation_gap, c.max_bridge_force, c.rupture_distance,
-                   c.rupture_fraction, c.bridge_volume, c.surface_tension, c.contact_angle, c.viscosity,
-                   c.viscous_cutoff, s.dt, s.gravity, s.skin, s.max_overlap_fraction, s.settle.min_time,
+                   sa.density, sa.generation_packing, sa.generation_gap, s.dt, s.gravity, s.skin, s.max_overlap_fraction, s.settle.min_time,
                    s.settle.max_time, s.settle.ke_per_particle, s.settle.fill_end_ke_ratio, s.discharge.max_time,
                    s.discharge.removal_depth, s.jam.quiet_time, s.jam.ke_per_particle, s.probes.start, s.probes.end,
                    s.probes.bin_width, s.output_interval})
@@ -132,14 +131,27 @@ inline Violations check_spec(const SiloSpec& s, const ConfigReader& r) {
     out.check(s.probes.start >= 0 && s.probes.end > s.probes.start && s.probes.end <= geo.right_wall_length(),
               "0 <= probes.start < probes.end <= right wall length");
 
+  // The law's own values: finite, and those that must be > 0 are.
+  for (const auto& [key, value] : c.params.values())
+    if (const double* v = std::get_if<double>(&value)) out.check(finite(*v), "every value of the law is finite");
   const bool capillary = c.model == "willett" || c.model == "rabinovich" || c.model == "soulie";
-  if (is_wet_model(c.model) && !capillary) out.check(c.max_bridge_force > 0, "a force model's F_cmax > 0");
-  if (c.model == "bridge_linear") out.check(c.rupture_distance > 0, "bridge_linear rupture distance > 0");
-  if (capillary) out.check(c.bridge_volume > 0, "a capillary law's bridge volume > 0");
+  if (is_wet_model(c.model) && !capillary)
+    out.check(c.params.number_or("max_bridge_force", 0.0) > 0, "a force model's F_cmax > 0");
+  if (c.model == "bridge_linear")
+    out.check(c.params.number_or("rupture_distance", 0.0) > 0, "bridge_linear rupture distance > 0");
+  if (capillary)
+    out.check(c.params.number_or("bridge_volume", 0.0) > 0 || c.params.number_or("rupture_distance", 0.0) > 0,
+              "a capillary law's bridge volume > 0");
+  // The run's engine must accept what the validator accepted.
+  try {
+    (void)make_law(c);
+  } catch (const std::exception&) {
+    out.check(false, "make_law accepts the spec");
+  }
 
   // The builders must accept what the validator accepted.
   try {
-    (void)make_model_set(c);
+    (void)make_law(c);
   } catch (const std::exception&) {
     out.check(false, "make_model_set accepts a validated contact spec");
   }

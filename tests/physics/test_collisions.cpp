@@ -31,7 +31,7 @@ Simulation make_sim(double beta, double dt_fraction = 0.02) {
   p.gravity = {0.0, 0.0};
   p.dt = dt_fraction * contact_period(kMass / 2, 1e6);
   p.skin = 0.5 * kR;
-  return Simulation(p, make_model_set(spec));
+  return Simulation(p, make_law(spec));
 }
 
 double analytic_restitution(double beta) { return std::exp(-kPi * beta / std::sqrt(1.0 - beta * beta)); }

@@ -30,7 +30,7 @@ SlopeRun run_slope(double theta, double mu, double inertia_factor) {
   p.dt = 0.02 * contact_period(kMass, 1e6);
   p.skin = 0.5 * kR;
   p.gravity = {0.0, -kG};
-  Simulation sim(p, make_model_set(spec));
+  Simulation sim(p, make_law(spec));
   const Vec down{std::cos(theta), -std::sin(theta)};  // along the slope, downhill
   const Vec n_out{std::sin(theta), std::cos(theta)};  // wall normal, towards the disk
   sim.add_wall({-2.0 * down, 2.0 * down, true, true, true, "slope"});

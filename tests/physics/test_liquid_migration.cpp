@@ -14,6 +14,7 @@
 #include "wetsilo/core/constants.hpp"
 #include "wetsilo/files/results.hpp"
 #include "wetsilo/sim/dense_box.hpp"
+#include "wetsilo/sim/law_engine_impl.hpp"
 #include "wetsilo/sim/simulation.hpp"
 
 namespace wetsilo {
@@ -25,9 +26,15 @@ constexpr double kMass = 2000.0 * kPi * kR * kR * 2.0 * kR;  // disc of thicknes
 ContactSpec migration_spec(double film, double max_volume) {
   ContactSpec c;
   c.model = "willett";
-  c.bridge_volume = max_volume;
-  c.liquid_per_particle = film;
+  c.params.set("bridge_volume", max_volume);
+  if (film > 0.0) c.params.set("liquid_per_particle", film);  // none: fixed-volume bridges
   return c;
+}
+
+/// The engine made is the one of model M (the registry picked it).
+template <class M>
+bool is_engine_of(const LawHandle& law) {
+  return dynamic_cast<const LawEngineOf<M>*>(&*law) != nullptr;
 }
 
 Simulation free_space(const ContactSpec& c) {
@@ -36,7 +43,7 @@ Simulation free_space(const ContactSpec& c) {
   p.gravity = {0.0, 0.0};
   p.skin = 0.2 * kR;
   p.sort_every = 0;  // slots stay the ids
-  return Simulation(p, make_model_set(c));
+  return Simulation(p, make_law(c));
 }
 
 const ContactHistory& pair_history(const Simulation& sim, std::size_t owner, std::size_t nth = 0) {
@@ -51,12 +58,14 @@ double film_sum(const Simulation& sim) {
 }
 
 TEST(LiquidMigration, RegistryPicksTheMigratingLawOnlyWithLiquid) {
-  EXPECT_TRUE(std::holds_alternative<ModelSet<WillettMigrationModel>>(make_model_set(migration_spec(1e-13, 1e-12))));
+  EXPECT_TRUE(is_engine_of<WillettMigrationModel>(make_law(migration_spec(1e-13, 1e-12))));
   ContactSpec fixed = migration_spec(0.0, 1e-12);
-  EXPECT_TRUE(std::holds_alternative<ModelSet<WillettModel>>(make_model_set(fixed)));
+  EXPECT_TRUE(is_engine_of<WillettModel>(make_law(fixed)));
+  EXPECT_EQ(make_law(fixed)->migration().first, nullptr);
   fixed.model = "soulie";
-  fixed.liquid_per_particle = 1e-13;
-  EXPECT_TRUE(std::holds_alternative<ModelSet<SoulieMigrationModel>>(make_model_set(fixed)));
+  fixed.params.set("liquid_per_particle", 1e-13);
+  EXPECT_TRUE(is_engine_of<SoulieMigrationModel>(make_law(fixed)));
+  EXPECT_EQ(make_law(fixed)->migration().first->liquid_per_particle, 1e-13);
   EXPECT_FALSE(ContactModel<CapillaryBridge<WillettCapillary>>::migrates_liquid);
   EXPECT_TRUE(WillettMigrationModel::migrates_liquid);
   EXPECT_FALSE(BondModel::migrates_liquid);
@@ -268,17 +277,16 @@ TEST(LiquidMigration, ConfigKeyOnlyWithCapillaryLaws) {
   EXPECT_EQ(error_of("[contact]\nmodel = \"bridge_linear\"\nmax_bridge_force = 1.0\nrupture_distance = 2e-5\n"
                      "liquid_per_particle = 1e-12\n"),
             "config error: contact.liquid_per_particle is set but contact.model = \"bridge_linear\" does not use it "
-            "(only the capillary laws do)");
+            "(only willett, rabinovich, soulie do)");
   EXPECT_EQ(error_of("[contact]\nmodel = \"willett\"\nbridge_volume = 1e-12\nliquid_per_particle = 0\n"),
             "config error: contact.liquid_per_particle = 0: expected a value > 0 (m^3, initial liquid film of "
             "every particle (turns liquid migration on; contact.bridge_volume is then the largest bridge volume))");
   const SiloSpec s = testing::spec_from_toml(
       base + "[contact]\nmodel = \"rabinovich\"\nbridge_volume = 1e-12\nliquid_per_particle = 2e-13\n");
-  EXPECT_EQ(s.contact.liquid_per_particle, 2e-13);
-  EXPECT_TRUE(std::holds_alternative<ModelSet<RabinovichMigrationModel>>(make_model_set(s.contact)));
-  EXPECT_EQ(testing::spec_from_toml(base + "[contact]\nmodel = \"willett\"\nbridge_volume = 1e-12\n")
-                .contact.liquid_per_particle,
-            0.0);
+  EXPECT_EQ(s.contact.params.number_or("liquid_per_particle", 0.0), 2e-13);
+  EXPECT_TRUE(is_engine_of<RabinovichMigrationModel>(make_law(s.contact)));
+  EXPECT_FALSE(testing::spec_from_toml(base + "[contact]\nmodel = \"willett\"\nbridge_volume = 1e-12\n")
+                   .contact.params.has("liquid_per_particle"));
 }
 
 TEST(LiquidMigration, SummaryAndTimeseriesReportTheLiquid) {

@@ -35,8 +35,8 @@ void hash_bytes(std::uint64_t& h, const void* data, std::size_t n) {
 ContactSpec linear_bridges() {
   ContactSpec c;
   c.model = "bridge_linear";
-  c.max_bridge_force = 5e-4;
-  c.rupture_distance = 2e-5;
+  c.params.set("max_bridge_force", 5e-4);
+  c.params.set("rupture_distance", 2e-5);
   return c;
 }
 
@@ -45,7 +45,7 @@ ContactSpec linear_bridges() {
 ContactSpec bonds() {
   ContactSpec c;
   c.model = "bond";
-  c.max_bridge_force = 2e-3;
+  c.params.set("max_bridge_force", 2e-3);
   return c;
 }
 
@@ -54,8 +54,8 @@ ContactSpec bonds() {
 ContactSpec migrating_bridges() {
   ContactSpec c;
   c.model = "willett";
-  c.bridge_volume = 0.5e-12;
-  c.liquid_per_particle = 1.5e-12;
+  c.params.set("bridge_volume", 0.5e-12);
+  c.params.set("liquid_per_particle", 1.5e-12);
   c.wet_walls = true;
   return c;
 }
@@ -196,7 +196,7 @@ TEST(Threads, EntriesBeyondTheNextBlockGiveTheSerialBits) {
 TEST(Threads, CapillaryLawCacheIsNotShared) {
   ContactSpec c;
   c.model = "willett";
-  c.bridge_volume = 0.5e-12;
+  c.params.set("bridge_volume", 0.5e-12);
   c.wet_walls = true;
   const FinalState one = run_with_threads(1, c, 1500);
   ASSERT_GT(one.events.bridges_formed, 0u);
@@ -344,7 +344,7 @@ TEST(Screen, KeepsABridgeThatJumpedPastItsReach) {
       const Vec dx = p.position[j] - p.position[i];
       const double gap = norm(dx) - p.radius[i] - p.radius[j];
       // To a gap of 3 rupture distances (a move well within the skin, 0.5 mm).
-      p.position[j] += ((3.0 * linear_bridges().rupture_distance - gap) / norm(dx)) * dx;
+      p.position[j] += ((3.0 * linear_bridges().params.number_or("rupture_distance", 0.0) - gap) / norm(dx)) * dx;
       ++moved;
       break;
     }
@@ -399,7 +399,7 @@ TEST(Screen, RowsOfMoreThanEightEntriesGiveTheRowLoopsForces) {
   sp.skin = 0.5e-3;
   const double small_mass = 2000.0 * kPi * 1e-6 * 2e-3;  // a disc 2 mm thick
   sp.dt = 0.02 * contact_period(small_mass / 2, ContactSpec{}.particle.normal_stiffness);
-  Simulation rows(sp, make_model_set(ContactSpec{}));
+  Simulation rows(sp, make_law(ContactSpec{}));
   rows.add_particle({0.0, 0.0}, 10e-3, 2000.0 * kPi * 1e-4 * 2e-3, 0.5);
   constexpr int kRing = 24;
   for (int a = 0; a < kRing; ++a) {
@@ -588,7 +588,7 @@ TEST(Threads, RefusesANegativeBlockLimit) {
   SimulationParams p;
   p.max_force_blocks = -1;
   try {
-    Simulation sim(p, make_model_set(ContactSpec{}));
+    Simulation sim(p, make_law(ContactSpec{}));
     FAIL() << "accepted max_force_blocks = -1";
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(), "Simulation: max_force_blocks must be 0 (no limit) or positive");

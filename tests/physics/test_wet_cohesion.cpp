@@ -18,13 +18,13 @@ constexpr double kR = 1e-3;
 double column_height_ratio(const std::string& model) {
   ContactSpec spec;
   spec.model = model;
-  spec.max_bridge_force = 1.0;
-  spec.rupture_distance = 2e-5;
+  if (model != "dry") spec.params.set("max_bridge_force", 1.0);
+  if (model == "bridge_linear") spec.params.set("rupture_distance", 2e-5);
   SimulationParams p;
   const double m = 2000.0 * kPi * kR * kR;
   p.dt = 0.02 * contact_period(0.5 * m, 1e6);
   p.skin = 0.5 * kR;
-  Simulation sim(p, make_model_set(spec));
+  Simulation sim(p, make_law(spec));
   sim.add_wall({{-0.05, 0.0}, {0.05, 0.0}, true, true, true, "floor"});
   const double pitch = 2.0 * kR - 1e-7;  // every neighbour just touching
   for (int row = 0; row < 12; ++row)
@@ -75,8 +75,9 @@ TEST(WetCohesion, ToroidalForceIsDerivedAndRecorded) {
                                    "t.toml"));
   const SiloSpec s = read_silo_spec(r);
   r.finish();
-  EXPECT_NEAR(s.contact.max_bridge_force, 4.46605865e-4, 1e-11);
-  EXPECT_EQ(r.resolved()["contact"]["max_bridge_force_derived"].value<double>(), s.contact.max_bridge_force);
+  const double f = s.contact.params.number_or("max_bridge_force", 0.0);
+  EXPECT_NEAR(f, 4.46605865e-4, 1e-11);
+  EXPECT_EQ(r.resolved()["contact"]["max_bridge_force_derived"].value<double>(), f);
 }
 
 }  // namespace

@@ -78,7 +78,7 @@ TEST(ConfigErrors, ExpansionKeys) {
 
 TEST(ConfigErrors, KeysTheModelDoesNotUse) {
   EXPECT_EQ(error_of("[contact]\nmax_bridge_force = 1.0\n"),
-            "config error: contact.max_bridge_force is set but contact.model = \"dry\" does not use it (only bond and "
+            "config error: contact.max_bridge_force is set but contact.model = \"dry\" does not use it (only bond, "
             "bridge_linear do)");
   EXPECT_EQ(error_of("[contact]\nmodel = \"bridge_linear\"\nmax_bridge_force = 1.0\n"),
             "config error: contact.rupture_distance is missing: expected a value > 0 (m, delta_n)");

@@ -74,7 +74,7 @@ std::vector<Vec> scene_forces(double phi) {
   p.skin = 5e-4;
   p.gravity = rotate({0.3, -9.8}, c, s);
   p.sort_every = 0;
-  Simulation sim(p, make_model_set(spec));
+  Simulation sim(p, make_law(spec));
   // A wall of slope 0.1 through (0, -1e-4); disk 0 on it with a small
   // overlap, disk 1 beside it, disk 2 on disk 1.
   sim.add_wall({rotate({-0.01, -0.0011}, c, s), rotate({0.01, 0.0009}, c, s), true, true, true, "w"});

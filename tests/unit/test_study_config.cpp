@@ -1,8 +1,10 @@
-// The study config (conditions, axes, xi -> outlet width), trial references,
-// the seeds a trial's config carries, the details a trial reports, and the
-// report's Cochran-Mantel-Haenszel comparison.
+// The study config (conditions, axes, xi -> outlet width), a trial's spec as
+// the condition's spec with its outlet and seed, trial references, the seeds a
+// trial's config carries, the details log, and the report's
+// Cochran-Mantel-Haenszel comparison.
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -10,6 +12,7 @@
 #include <string>
 
 #include "wetsilo/config/config_reader.hpp"
+#include "wetsilo/config/silo_config.hpp"
 #include "wetsilo/study/study_config.hpp"
 #include "wetsilo/study/study_report.hpp"
 #include "wetsilo/study/seeds.hpp"
@@ -29,17 +32,20 @@ trials = 3
 xi = [3.0, 4.5]
 )";
 
+/// kBase with two conditions: "mono" (no overrides, the study's xi) and
+/// `name` with the overrides `set` at its own `xi`.
+StudyConfig mono_and(const std::string& name, const std::string& set, const std::string& xi) {
+  return read_study_config(parse(std::string(kBase) + "[[study.conditions]]\nname = \"mono\"\nset = { }\n" +
+                                 "[[study.conditions]]\nname = \"" + name + "\"\nset = " + set + "\nxi = " + xi +
+                                 "\n"),
+                           "s.toml");
+}
+
 TEST(StudyConfig, ConditionsResolveOutletWidthFromXiAndMeanRadius) {
-  const StudyConfig st = read_study_config(parse(std::string(kBase) + R"(
-[[study.conditions]]
-name = "mono"
-set = { }
-[[study.conditions]]
-name = "poly-wet"
-set = { sample = { radius_min = 0.0008, radius_max = 0.00125 }, "contact.model" = "bridge_linear", "contact.max_bridge_force" = 1.0, "contact.rupture_distance" = 2e-5 }
-xi = [5.0]
-)"),
-                                           "s.toml");
+  const StudyConfig st = mono_and("poly-wet",
+                                  R"({ sample = { radius_min = 0.0008, radius_max = 0.00125 }, "contact.model" = )"
+                                  R"("bridge_linear", "contact.max_bridge_force" = 1.0, "contact.rupture_distance" = 2e-5 })",
+                                  "[5.0]");
   ASSERT_EQ(st.conditions.size(), 2U);
   EXPECT_EQ(st.trials, 3U);
   EXPECT_EQ(st.base_seed, 42U);
@@ -100,6 +106,66 @@ set = { contact = { model = "bond", max_bridge_force = 4e-4 } }
   EXPECT_EQ(st.conditions[3].name, "poly-bond");
   EXPECT_EQ(st.conditions[3].spec.contact.model, "bond");
   EXPECT_DOUBLE_EQ(st.conditions[3].spec.sample.radius_max, 0.00125);
+  // The report pairs dry with wet on the resolved [sample], mono with poly on
+  // the resolved [contact].
+  EXPECT_EQ(st.conditions[0].size_key, st.conditions[1].size_key);
+  EXPECT_NE(st.conditions[0].size_key, st.conditions[2].size_key);
+  EXPECT_EQ(st.conditions[0].model_key, st.conditions[2].model_key);
+  EXPECT_NE(st.conditions[0].model_key, st.conditions[1].model_key);
+  EXPECT_EQ(st.conditions[1].model_key, st.conditions[3].model_key);
+}
+
+/// What the trials got before the study kept specs as values: the trial's
+/// TOML table read back through read_silo_spec.
+SiloSpec spec_through_toml(const StudyConfig& st, std::size_t condition, double xi, std::uint64_t seed) {
+  toml::table t = trial_table(st, condition, xi, seed);
+  t.erase("pictures");
+  ConfigReader r(std::move(t));
+  SiloSpec spec = read_silo_spec(r);
+  r.finish();
+  return spec;
+}
+
+std::uint64_t bits(double v) { return std::bit_cast<std::uint64_t>(v); }
+
+TEST(StudyConfig, TrialSpecIsTheConditionSpecWithItsOutletAndSeed) {
+  const StudyConfig st = mono_and("poly-bond",
+                                  R"({ sample = { radius_min = 0.0008, radius_max = 0.00125 }, contact = { model = )"
+                                  R"("bond", max_bridge_force = "toroidal", rupture_distance = 2e-5 } })",
+                                  "[3.0, 4.0, 4.7]");
+  const std::uint64_t seed = study_trial_seed(42, "poly-bond", 4.0, 2);
+  const SiloSpec s = trial_silo_spec(st, 1, 4.0, seed);
+  // D = xi x 2 R_ave, computed here from the radii the condition sets.
+  const double r_ave = 0.5 * (0.0008 + 0.00125);
+  EXPECT_EQ(bits(s.geometry.outlet_width), bits(4.0 * 2.0 * r_ave));
+  EXPECT_EQ(bits(outlet_width(st.conditions[1], 4.0)), bits(4.0 * 2.0 * r_ave));
+  EXPECT_EQ(s.seed, seed);
+  // The same spec as the TOML round trip gave, at every xi of both conditions.
+  for (std::size_t c = 0; c < st.conditions.size(); ++c)
+    for (std::size_t t = 0; t < 2; ++t)
+      for (const double xi : st.conditions[c].xi) {
+        const std::uint64_t sd = study_trial_seed(42, st.conditions[c].name, xi, t) | (t << 63);  // top bit: cleared
+        const SiloSpec v = trial_silo_spec(st, c, xi, sd);
+        const SiloSpec old = spec_through_toml(st, c, xi, sd);
+        SCOPED_TRACE(st.conditions[c].name + " at xi = " + std::to_string(xi));
+        EXPECT_EQ(bits(v.geometry.outlet_width), bits(old.geometry.outlet_width));
+        EXPECT_EQ(v.seed, old.seed);
+        EXPECT_EQ(v.seed, sd & ~(1ULL << 63));
+        EXPECT_EQ(bits(v.dt), bits(old.dt));
+        EXPECT_EQ(bits(v.skin), bits(old.skin));
+        EXPECT_TRUE(v.contact.params == old.contact.params);  // the law's values, compared exactly
+        EXPECT_EQ(v.contact.model, old.contact.model);
+        EXPECT_EQ(bits(v.sample.radius_min), bits(old.sample.radius_min));
+        EXPECT_EQ(bits(v.sample.radius_max), bits(old.sample.radius_max));
+        EXPECT_EQ(v.sample.count, old.sample.count);
+        EXPECT_EQ(bits(v.geometry.width), bits(old.geometry.width));
+        EXPECT_EQ(bits(v.geometry.height), bits(old.geometry.height));
+        EXPECT_EQ(bits(v.probes.bin_width), bits(old.probes.bin_width));
+        EXPECT_EQ(bits(v.output_interval), bits(old.output_interval));
+      }
+  // Only the xi the silo was checked at.
+  EXPECT_THROW((void)trial_silo_spec(st, 1, 5.0, seed), std::invalid_argument);
+  EXPECT_THROW((void)trial_silo_spec(st, 2, 4.0, seed), std::out_of_range);
 }
 
 std::string error_of(const std::string& text) {
@@ -137,6 +203,23 @@ TEST(StudyConfig, RefusesWhatAStudyCannotDo) {
             std::string::npos);
 }
 
+TEST(StudyConfig, ABadXiIsReportedWithTheConditionAndTheOutletKey) {
+  // Each xi goes through the silo's checks, not only the first (whose spec
+  // the trials take): 0.9 x 2 mm is narrower than one particle, 200 x 2 mm
+  // wider than the silo.
+  const auto study_with = [](const std::string& xi) {
+    return "seed = 1\n[study]\ntrials = 2\nxi = " + xi + "\n[[study.conditions]]\nname = \"a\"\nset = { }\n";
+  };
+  const std::string narrow = error_of(study_with("[3.0, 0.9]"));
+  EXPECT_NE(narrow.find("condition \"a\" at xi = 0.9: config error: silo.outlet_width = 0.0018"), std::string::npos)
+      << narrow;
+  EXPECT_NE(narrow.find("at least one particle diameter"), std::string::npos) << narrow;
+  const std::string wide = error_of(study_with("[3.0, 200.0]"));
+  EXPECT_NE(wide.find("condition \"a\" at xi = 200: config error: silo.outlet_width = 0.4"), std::string::npos)
+      << wide;
+  EXPECT_NE(wide.find("silo.width = 0.25 m"), std::string::npos) << wide;
+}
+
 TEST(StudyConfig, TrialReferences) {
   const TrialRef r = parse_trial_ref("poly-wet-0.0005N/2/17");
   EXPECT_EQ(r.condition, "poly-wet-0.0005N");
@@ -147,7 +230,7 @@ TEST(StudyConfig, TrialReferences) {
     EXPECT_THROW(parse_trial_ref(bad), ConfigError) << bad;
 }
 
-TEST(StudyTrialDetails, RoundTripThroughTheMessageAndTheLog) {
+TEST(StudyTrialDetails, RoundTripThroughTheLog) {
   TrialDetails d;
   d.mean_radius = 1.0192e-3;
   d.outlet_width = 0.0041;
@@ -157,15 +240,6 @@ TEST(StudyTrialDetails, RoundTripThroughTheMessageAndTheLog) {
   d.p1_peak_fill = 872.3208568595843;
   d.p1_peak_settle = 301.5;
   d.p1_peak_discharge = 2876.1858209146285;
-  const auto back = decode_details(encode_details(d));
-  ASSERT_TRUE(back);
-  EXPECT_EQ(back->p1_peak_fill, d.p1_peak_fill);
-  EXPECT_EQ(back->p1_peak_settle, d.p1_peak_settle);
-  EXPECT_EQ(back->p1_peak_discharge, d.p1_peak_discharge);
-  EXPECT_EQ(back->settled, true);
-  EXPECT_FALSE(decode_details("details 1 2 3"));
-  EXPECT_FALSE(decode_details("SimulationError: NaN"));
-
   const auto dir = std::filesystem::temp_directory_path() / "wetsilo_test_details_log";
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
@@ -183,8 +257,16 @@ TEST(StudyTrialDetails, RoundTripThroughTheMessageAndTheLog) {
     std::ofstream(dir / "trial_details.csv", std::ios::trunc) << text;
   }
   TrialDetailsLog log(dir / "trial_details.csv");
-  ASSERT_TRUE(log.find(a));
-  EXPECT_EQ(log.find(a)->p1_peak_discharge, d.p1_peak_discharge);
+  const auto back = log.find(a);
+  ASSERT_TRUE(back);
+  EXPECT_EQ(back->mean_radius, d.mean_radius);
+  EXPECT_EQ(back->outlet_width, d.outlet_width);
+  EXPECT_EQ(back->settled, true);
+  EXPECT_EQ(back->fill_height, d.fill_height);
+  EXPECT_EQ(back->porosity, d.porosity);
+  EXPECT_EQ(back->p1_peak_fill, d.p1_peak_fill);
+  EXPECT_EQ(back->p1_peak_settle, d.p1_peak_settle);
+  EXPECT_EQ(back->p1_peak_discharge, d.p1_peak_discharge);
   EXPECT_FALSE(log.find(b));
 }
 

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "wetsilo/contact/models.hpp"
+#include "wetsilo/sim/laws.hpp"
 
 namespace wetsilo {
 namespace {
@@ -187,13 +188,13 @@ TEST(WetLaws, BondBreaksExactlyAtItsShearStrengthAndDoesNotSlideBefore) {
 
 TEST(WetLaws, RegistryKnowsEveryModel) {
   std::vector<std::string> names;
-  for (const auto& mi : contact_models()) names.emplace_back(mi.keyword);
+  for (const auto& e : contact_laws()) names.emplace_back(e.keyword);
   EXPECT_EQ(names, (std::vector<std::string>{"dry", "bond", "bridge_linear", "willett", "rabinovich", "soulie"}));
   EXPECT_FALSE(is_wet_model("dry"));
   EXPECT_TRUE(is_wet_model("willett"));
   ContactSpec s;
   s.model = "nope";
-  EXPECT_THROW(make_model_set(s), std::invalid_argument);
+  EXPECT_THROW(make_law(s), std::invalid_argument);
 }
 
 }  // namespace

@@ -43,8 +43,6 @@ std::size_t edit_distance(std::string_view a, std::string_view b) {
   return prev[b.size()];
 }
 
-std::string format_number(double v) { return fmt::format("{}", v); }
-
 }  // namespace
 
 std::vector<std::string> split_key(std::string_view key) {
@@ -82,22 +80,6 @@ toml::table* parent_table(toml::table& root, const std::vector<std::string>& par
     t = n->as_table();
   }
   return t;
-}
-
-bool Range::contains(double v) const {
-  if (!std::isfinite(v)) return false;
-  if (min && (min_open ? v <= *min : v < *min)) return false;
-  if (max && (max_open ? v >= *max : v > *max)) return false;
-  return true;
-}
-
-std::string Range::describe() const {
-  if (min && max)
-    return fmt::format("a value in {}{}, {}{}", min_open ? "(" : "[", format_number(*min), format_number(*max),
-                       max_open ? ")" : "]");
-  if (min) return fmt::format("a value {} {}", min_open ? ">" : ">=", format_number(*min));
-  if (max) return fmt::format("a value {} {}", max_open ? "<" : "<=", format_number(*max));
-  return "a finite number";
 }
 
 std::string node_text(const toml::node& n) {

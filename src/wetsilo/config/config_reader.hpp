@@ -16,25 +16,14 @@
 
 #include <toml++/toml.h>
 
+#include "wetsilo/core/range.hpp"
+
 namespace wetsilo {
 
 /// A configuration error: the message names the key, the value and what is allowed.
 class ConfigError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
-};
-
-struct Range {
-  std::optional<double> min;
-  std::optional<double> max;
-  bool min_open = false;  ///< min itself is not allowed
-  bool max_open = false;
-  static Range positive() { return {0.0, std::nullopt, true, false}; }
-  static Range non_negative() { return {0.0, std::nullopt, false, false}; }
-  static Range closed(double lo, double hi) { return {lo, hi, false, false}; }
-  static Range any() { return {}; }
-  [[nodiscard]] bool contains(double v) const;
-  [[nodiscard]] std::string describe() const;
 };
 
 /// Parses a TOML file; a syntax error becomes a ConfigError with file:line:col.

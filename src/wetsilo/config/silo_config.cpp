@@ -1,18 +1,18 @@
 #include "wetsilo/config/silo_config.hpp"
 
 #include <algorithm>
-
 #include <cmath>
+#include <set>
 
 #include <fmt/format.h>
 
-#include "wetsilo/contact/bridge/capillary.hpp"
-#include "wetsilo/contact/bridge/toroidal.hpp"
+#include "wetsilo/contact/law_params.hpp"
 #include "wetsilo/contact/models.hpp"
 #include "wetsilo/core/constants.hpp"
 #include "wetsilo/config/state_file.hpp"
 #include "wetsilo/silo/experiment.hpp"
 #include "wetsilo/silo/geometry.hpp"
+#include "wetsilo/sim/laws.hpp"
 
 namespace wetsilo {
 namespace {
@@ -34,63 +34,152 @@ LinearSpringDashpot read_law(ConfigReader& r, const std::string& prefix, const L
 
 std::vector<std::string> model_keywords() {
   std::vector<std::string> v;
-  for (const auto& m : contact_models()) v.emplace_back(m.keyword);
+  for (const LawEntry& e : contact_laws()) v.emplace_back(e.keyword);
   return v;
 }
 
-}  // namespace
+// The contact law's own keys (contact.*), read by the law itself through
+// this adapter: the config's checks, defaults and resolved record, and a copy
+// of every value read kept in `kept` (ContactSpec::params), from which each
+// run makes its engine again with the same values.
+class ConfigLawParams final : public LawParams {
+ public:
+  ConfigLawParams(ConfigReader& r, LawContext context, ParamMap& kept) : r_(r), context_(context), kept_(kept) {
+    kept_.set_context(context);
+  }
+  double number(std::string_view key, std::optional<double> def, Range range, std::string_view unit) override {
+    const double v = r_.get_double(full_key(key), def, range, unit);
+    keep(key, v);
+    return v;
+  }
+  bool flag(std::string_view key, bool def) override {
+    const bool v = r_.get_bool(full_key(key), def);
+    keep(key, v);
+    return v;
+  }
+  std::string choice(std::string_view key, const std::vector<std::string>& allowed) override {
+    std::string v = r_.get_choice(full_key(key), std::nullopt, allowed);
+    keep(key, v);
+    return v;
+  }
+  [[nodiscard]] bool has(std::string_view key) const override { return r_.has(full_key(key)); }
+  [[nodiscard]] bool is_text(std::string_view key) const override { return r_.is_string(full_key(key)); }
+  void record(std::string_view key, double value) override {
+    r_.record(full_key(key), value);
+    kept_.record(key, value);
+  }
+  [[nodiscard]] std::string full_key(std::string_view key) const override { return "contact." + std::string(key); }
+  [[noreturn]] void fail(const std::string& message) const override { throw ConfigError("config error: " + message); }
+  [[nodiscard]] LawContext context() const override { return context_; }
+  [[nodiscard]] bool was_read(std::string_view key) const { return read_.contains(key); }
 
-SiloSpec read_silo_spec(ConfigReader& r) {
-  SiloSpec s;
-  s.seed = static_cast<std::uint64_t>(r.get_int("seed", 1, Range::non_negative()));
+ private:
+  void keep(std::string_view key, ParamMap::Value v) {
+    read_.emplace(key);
+    kept_.set(key, std::move(v));
+  }
+  ConfigReader& r_;
+  LawContext context_;
+  ParamMap& kept_;
+  std::set<std::string, std::less<>> read_;
+};
 
-  auto& g = s.geometry;
+// contact.*: the model, the dry laws (particles, walls), the law's own keys,
+// and when wetting starts. A key that the chosen model does not use is an
+// error, not a silent no-op: one no key list of the law names fails before
+// the law reads its keys, one it reads only in some cases (a toroidal
+// F_cmax's liquid) after.
+void read_contact(ConfigReader& r, const SampleSpec& sa, SiloSpec& s) {
+  ContactSpec& c = s.contact;
+  c.model = r.get_choice("contact.model", "dry", model_keywords());
+  c.particle = read_law(r, "contact.", LinearSpringDashpot{});
+  c.wall = read_law(r, "contact.wall.", c.particle);
+  const LawEntry& law = *find_law(c.model);
+  const auto unused = [&](std::string_view key) {
+    throw ConfigError("config error: " + unused_key_message(key, c.model));
+  };
+  const auto known = [&](std::string_view key) {
+    return std::any_of(law.keys.begin(), law.keys.end(), [&](const LawKey& k) { return k.name == key; });
+  };
+  for (const LawKeyOwner& other : law_key_owners())
+    for (const LawKey& k : other.keys)
+      if (!known(k.name) && r.has("contact." + std::string(k.name))) unused(k.name);
+  c.params = ParamMap{};
+  ConfigLawParams params(r, LawContext{sa.radius_min, sa.radius_max}, c.params);
+  (void)law.make(params, c);  // reads and checks the law's keys; the run makes its own engine
+  for (const LawKey& k : law.keys)
+    if (!params.was_read(k.name) && r.has("contact." + std::string(k.name))) unused(k.name);
+  const auto only_wet = [&](const char* key) {
+    if (!law.wet && r.has(key))
+      throw ConfigError(fmt::format("config error: {} is set but contact.model = \"{}\" does not use it (only the "
+                                    "wet models do)", key, c.model));
+    return law.wet;
+  };
+  if (only_wet("contact.wet_walls")) c.wet_walls = r.get_bool("contact.wet_walls", false);
+  if (only_wet("contact.wetting_start"))
+    s.wetting_start = r.get_choice("contact.wetting_start", "discharge", {"generation", "discharge"});
+}
+
+// silo.*: the silo's dimensions.
+void read_geometry(ConfigReader& r, SiloGeometrySpec& g) {
   g.height = r.get_double("silo.height", 0.5, Range::positive(), "m");
   g.width = r.get_double("silo.width", 0.25, Range::positive(), "m");
   g.hopper_angle_deg = r.get_double("silo.hopper_angle_deg", 60.0, {0.0, 90.0, false, true}, "degrees from horizontal");
   g.outlet_width = r.get_double("silo.outlet_width", 0.01, Range::positive(), "m");
   g.thickness = r.get_double("silo.thickness", 1.0, Range::positive(), "m, out of plane");
 
-  auto& sa = s.sample;
-  sa.source = r.get_choice("sample.source", "random", {"random", "file"});
-  if (sa.source == "file") {
-    for (const char* k : {"sample.count", "sample.radius_min", "sample.radius_max", "sample.generation_packing",
-                          "sample.generation_gap", "sample.generation", "sample.expansion_porosity",
-                          "sample.expansion_time"})
-      if (r.has(k))
-        throw ConfigError(fmt::format("config error: {} is set but sample.source = \"file\" takes the disks from "
-                                      "sample.file",
-                                      k));
-    sa.file = r.get_string("sample.file", std::nullopt, "path of a LAMMPS dump or an 'id x y r' file");
-    sa.file_settled = r.get_bool("sample.file_settled", true);
-    sa.initial = read_disk_file(sa.file, "sample.file");
-    sa.count = sa.initial.size();
-    sa.radius_min = sa.radius_max = sa.initial.front().radius;
-    for (const auto& d : sa.initial) {
-      sa.radius_min = std::min(sa.radius_min, d.radius);
-      sa.radius_max = std::max(sa.radius_max, d.radius);
-    }
-  } else {
-    sa.count = static_cast<std::size_t>(r.get_int("sample.count", 1000, Range::closed(1, 1e8)));
-    sa.radius_min = r.get_double("sample.radius_min", 1e-3, Range::positive(), "m");
-    sa.radius_max = r.get_double("sample.radius_max", sa.radius_min, Range::positive(), "m");
-    sa.generation_packing = r.get_double("sample.generation_packing", 0.35, {0.0, 0.5, true, false},
-                                         "area fraction (RSA jams near 0.547)");
-    sa.generation_gap =
-        r.get_double("sample.generation_gap", 0.05, Range::closed(0.0, 1.0), "fraction of radius_min");
-    sa.generation = r.get_choice("sample.generation", "fall", {"fall", "expansion"});
-    if (sa.generation == "expansion") {
-      sa.expansion_porosity = r.get_double("sample.expansion_porosity", 0.20, {0.0, 0.5, false, true},
-                                           "porosity of the placement region at the drawn radii");
-      sa.expansion_time = r.get_double("sample.expansion_time", 0.15, Range::positive(), "s");
-    } else {
-      for (const char* k : {"sample.expansion_porosity", "sample.expansion_time"})
-        if (r.has(k))
-          throw ConfigError(fmt::format("config error: {} is set but sample.generation = \"{}\" (it applies to "
-                                        "sample.generation = \"expansion\")",
-                                        k, sa.generation));
-    }
+}
+
+// sample.source = "file": the disks of a file, which must lie inside the silo.
+void read_sample_file(ConfigReader& r, SampleSpec& sa) {
+  for (const char* k : {"sample.count", "sample.radius_min", "sample.radius_max", "sample.generation_packing",
+                        "sample.generation_gap", "sample.generation", "sample.expansion_porosity",
+                        "sample.expansion_time"})
+    if (r.has(k))
+      throw ConfigError(fmt::format("config error: {} is set but sample.source = \"file\" takes the disks from "
+                                    "sample.file",
+                                    k));
+  sa.file = r.get_string("sample.file", std::nullopt, "path of a LAMMPS dump or an 'id x y r' file");
+  sa.file_settled = r.get_bool("sample.file_settled", true);
+  sa.initial = read_disk_file(sa.file, "sample.file");
+  sa.count = sa.initial.size();
+  sa.radius_min = sa.radius_max = sa.initial.front().radius;
+  for (const auto& d : sa.initial) {
+    sa.radius_min = std::min(sa.radius_min, d.radius);
+    sa.radius_max = std::max(sa.radius_max, d.radius);
   }
+}
+
+// sample.source = "random": count, radii, and how the sample is generated.
+void read_random_sample(ConfigReader& r, SampleSpec& sa) {
+  sa.count = static_cast<std::size_t>(r.get_int("sample.count", 1000, Range::closed(1, 1e8)));
+  sa.radius_min = r.get_double("sample.radius_min", 1e-3, Range::positive(), "m");
+  sa.radius_max = r.get_double("sample.radius_max", sa.radius_min, Range::positive(), "m");
+  sa.generation_packing = r.get_double("sample.generation_packing", 0.35, {0.0, 0.5, true, false},
+                                       "area fraction (RSA jams near 0.547)");
+  sa.generation_gap =
+      r.get_double("sample.generation_gap", 0.05, Range::closed(0.0, 1.0), "fraction of radius_min");
+  sa.generation = r.get_choice("sample.generation", "fall", {"fall", "expansion"});
+  if (sa.generation == "expansion") {
+    sa.expansion_porosity = r.get_double("sample.expansion_porosity", 0.20, {0.0, 0.5, false, true},
+                                         "porosity of the placement region at the drawn radii");
+    sa.expansion_time = r.get_double("sample.expansion_time", 0.15, Range::positive(), "s");
+  } else {
+    for (const char* k : {"sample.expansion_porosity", "sample.expansion_time"})
+      if (r.has(k))
+        throw ConfigError(fmt::format("config error: {} is set but sample.generation = \"{}\" (it applies to "
+                                      "sample.generation = \"expansion\")",
+                                      k, sa.generation));
+  }
+}
+
+// sample.*: the disks and their material.
+void read_sample(ConfigReader& r, const SiloGeometrySpec& g, SampleSpec& sa) {
+  sa.source = r.get_choice("sample.source", "random", {"random", "file"});
+  if (sa.source == "file")
+    read_sample_file(r, sa);
+  else
+    read_random_sample(r, sa);
   if (sa.source == "file") {
     const SiloGeometry geo(g);
     for (std::size_t k = 0; k < sa.initial.size(); ++k)
@@ -100,7 +189,11 @@ SiloSpec read_silo_spec(ConfigReader& r) {
   }
   sa.density = r.get_double("sample.density", 2000.0, Range::positive(), "kg/m^3");
   sa.mass_model = r.get_choice("sample.mass_model", "disk", {"disk", "sphere"});
+}
 
+// The silo must hold the sample: an outlet of at least a diameter, a hopper
+// that fits.
+void check_silo_fits_sample(const SiloGeometrySpec& g, const SampleSpec& sa) {
   if (sa.radius_max < sa.radius_min)
     ConfigReader::fail("sample.radius_max", num(sa.radius_max),
                        fmt::format("a value >= sample.radius_min = {} m", num(sa.radius_min)));
@@ -121,95 +214,13 @@ SiloSpec read_silo_spec(ConfigReader& r) {
                                      num(g.height), geo.hopper_height));
   }
 
-  auto& c = s.contact;
-  c.model = r.get_choice("contact.model", "dry", model_keywords());
-  c.particle = read_law(r, "contact.", LinearSpringDashpot{});
-  c.wall = read_law(r, "contact.wall.", c.particle);
-  const bool wet = is_wet_model(c.model);
-  // A key that the chosen model does not use is an error, not a silent no-op.
-  const auto only_for = [&](const char* key, bool used, const char* who) {
-    if (!used && r.has(key))
-      throw ConfigError(fmt::format("config error: {} is set but contact.model = \"{}\" does not use it (only {} do)",
-                                    key, c.model, who));
-    return used;
-  };
-  const bool linear = c.model == "bridge_linear";
-  const bool capillary = c.model == "willett" || c.model == "rabinovich" || c.model == "soulie";
-  const bool force_model = linear || c.model == "bond";
-  // Liquid properties (toroidal F_cmax and the literature laws).
-  const bool toroidal = force_model && r.is_string("contact.max_bridge_force");
-  if (only_for("contact.surface_tension", toroidal || capillary, "the capillary laws and a toroidal F_cmax"))
-    c.surface_tension = r.get_double("contact.surface_tension", 0.0728, Range::positive(), "N/m");
-  if (only_for("contact.contact_angle_deg", toroidal || capillary, "the capillary laws and a toroidal F_cmax"))
-    c.contact_angle = r.get_double("contact.contact_angle_deg", 0.0, {0.0, 90.0, false, true}, "degrees") * kPi / 180.0;
-  if (only_for("contact.rupture_distance", linear || toroidal || capillary, "bridge_linear, the capillary laws and a toroidal F_cmax")) {
-    if (!capillary || !r.has("contact.bridge_volume"))
-      c.rupture_distance = r.get_double("contact.rupture_distance", std::nullopt, Range::positive(), "m, delta_n");
-  }
-  if (only_for("contact.max_bridge_force", force_model, "bond and bridge_linear")) {
-    if (toroidal) {
-      r.get_choice("contact.max_bridge_force", std::nullopt, {"toroidal"});
-      // Paper 2.2: F_cmax from eq. 2 for the rupture distance of eq. 8, at the
-      // sample's mean radius (one value for all pairs, as in the paper).
-      const double radius = 0.5 * (sa.radius_min + sa.radius_max);
-      try {
-        c.max_bridge_force =
-            toroidal_from_rupture_distance(radius, c.rupture_distance, c.surface_tension, c.contact_angle).force;
-      } catch (const std::invalid_argument& e) {
-        throw ConfigError(fmt::format("config error: contact.max_bridge_force = \"toroidal\": {}", e.what()));
-      }
-      r.record("contact.max_bridge_force_derived", c.max_bridge_force);
-    } else {
-      c.max_bridge_force = r.get_double("contact.max_bridge_force", std::nullopt, Range::positive(),
-                                        "N, F_cmax, or \"toroidal\" to derive it from contact.rupture_distance");
-    }
-  }
-  if (only_for("contact.rupture_force_fraction", linear, "bridge_linear"))
-    c.rupture_fraction =
-        r.get_double("contact.rupture_force_fraction", 0.1, Range::closed(0.0, 1.0), "fraction of F_cmax at delta_n");
-  if (only_for("contact.bridge_volume", capillary, "the capillary laws")) {
-    if (r.has("contact.bridge_volume") || !r.has("contact.rupture_distance")) {
-      c.bridge_volume = r.get_double("contact.bridge_volume", std::nullopt, Range::positive(),
-                                     "m^3 (or give contact.rupture_distance)");
-      if (r.has("contact.rupture_distance"))
-        throw ConfigError("config error: contact.bridge_volume and contact.rupture_distance are both set: give one "
-                          "(they are tied by eq. 8, delta_n = (1 + theta/2) V^(1/3))");
-    } else {
-      c.bridge_volume = volume_from_rupture_distance(c.rupture_distance, c.contact_angle);
-      r.record("contact.bridge_volume", c.bridge_volume);
-    }
-  }
-  // Liquid migration (laws/liquid_migration.hpp): particles carry a film;
-  // contact.bridge_volume is then the largest bridge volume.
-  if (only_for("contact.liquid_per_particle", capillary, "the capillary laws") && r.has("contact.liquid_per_particle"))
-    c.liquid_per_particle = r.get_double("contact.liquid_per_particle", std::nullopt, Range::positive(),
-                                         "m^3, initial liquid film of every particle (turns liquid migration on; "
-                                         "contact.bridge_volume is then the largest bridge volume)");
-  if (only_for("contact.viscosity", capillary, "the capillary laws"))
-    c.viscosity = r.get_double("contact.viscosity", 0.0, Range::non_negative(), "Pa s, 0 = no viscous force");
-  if (only_for("contact.viscous_cutoff", capillary, "the capillary laws"))
-    c.viscous_cutoff = r.get_double("contact.viscous_cutoff", 1e-6, Range::positive(), "m, smallest gap of the viscous force");
-  if (capillary) {
-    // Build the law once for the extreme pairs so that bad values fail here.
-    try {
-      for (double r1 : {sa.radius_min, sa.radius_max})
-        for (double r2 : {sa.radius_min, sa.radius_max}) {
-          const CapillaryParameters cp{r1, r2, c.bridge_volume, c.surface_tension, c.contact_angle};
-          if (c.model == "willett") (void)WillettCapillary(cp);
-          if (c.model == "rabinovich") (void)RabinovichCapillary(cp);
-          if (c.model == "soulie") (void)SoulieCapillary(cp);
-        }
-    } catch (const std::invalid_argument& e) {
-      throw ConfigError(fmt::format("config error: contact.model = \"{}\" with contact.bridge_volume = {} m^3: {}",
-                                    c.model, num(c.bridge_volume), e.what()));
-    }
-  }
-  if (only_for("contact.bond_new_contacts", c.model == "bond", "bond"))
-    c.bond_new_contacts = r.get_bool("contact.bond_new_contacts", false);
-  if (only_for("contact.wet_walls", wet, "the wet models")) c.wet_walls = r.get_bool("contact.wet_walls", false);
-  if (only_for("contact.wetting_start", wet, "the wet models"))
-    s.wetting_start = r.get_choice("contact.wetting_start", "discharge", {"generation", "discharge"});
+}
 
+// physics.gravity and time.*: the time step, by default a fraction of the
+// contact period of the lightest pair, never above the stability limit.
+void read_time_step(ConfigReader& r, SiloSpec& s) {
+  const auto& g = s.geometry;
+  const auto& sa = s.sample;
   s.gravity = r.get_double("physics.gravity", 9.8, Range::non_negative(), "m/s^2");
 
   // Time step: default dt_fraction of the contact period of the lightest pair.
@@ -227,10 +238,10 @@ SiloSpec read_silo_spec(ConfigReader& r) {
                        fmt::format("a radius whose particle mass is finite (with sample.density = {} kg/m^3 and "
                                    "silo.thickness = {} m it is {:.3g} kg)",
                                    num(sa.density), num(g.thickness), m_max));
-  const double tc = contact_period(0.5 * m_min, c.particle.normal_stiffness);
-  const double dt_max = stable_time_step(m_min, inertia_factor(sa), c.particle, c.wall);
+  const double tc = contact_period(0.5 * m_min, s.contact.particle.normal_stiffness);
+  const double dt_max = stable_time_step(m_min, inertia_factor(sa), s.contact.particle, s.contact.wall);
   if (!(std::isfinite(tc) && tc > 0.0 && std::isfinite(dt_max) && dt_max > 0.0))
-    ConfigReader::fail("contact.normal_stiffness", num(c.particle.normal_stiffness),
+    ConfigReader::fail("contact.normal_stiffness", num(s.contact.particle.normal_stiffness),
                        fmt::format("stiffnesses and masses that give a finite, positive time step (contact period "
                                    "{:.4g} s, stability limit {:.4g} s)",
                                    tc, dt_max));
@@ -254,6 +265,11 @@ SiloSpec read_silo_spec(ConfigReader& r) {
                                      dt_max / tc, dt_max, tc));
     r.record("time.dt", s.dt);
   }
+}
+
+// neighbor.*, parallel.*, safety.*, settle.*, discharge.*, jam.*: the stages.
+void read_stages(ConfigReader& r, SiloSpec& s) {
+  const auto& sa = s.sample;
   s.skin = r.get_double("neighbor.skin", 0.5 * sa.radius_max, Range::positive(), "m");
   s.sort_every = static_cast<int>(r.get_int("neighbor.sort_every", 25, Range::closed(0, 1e6)));
   // Not physics: any value gives bit-identical results (tests/physics/test_threads.cpp).
@@ -279,6 +295,12 @@ SiloSpec read_silo_spec(ConfigReader& r) {
   s.jam.quiet_time = r.get_double("jam.quiet_time", 0.5, Range::positive(), "s");
   s.jam.ke_per_particle = r.get_double("jam.ke_per_particle", 1e-6, Range::positive(), "J");
 
+}
+
+// probes.* and output.interval.
+void read_probes_and_output(ConfigReader& r, SiloSpec& s) {
+  const auto& g = s.geometry;
+  const auto& sa = s.sample;
   auto& p = s.probes;
   p.count = static_cast<std::size_t>(r.get_int("probes.count", 10, Range::closed(1, 1000)));
   p.range = r.get_choice("probes.range", "fill", {"fill", "wall", "custom"});
@@ -294,6 +316,20 @@ SiloSpec read_silo_spec(ConfigReader& r) {
   if (s.output_interval < s.dt)
     ConfigReader::fail("output.interval", num(s.output_interval),
                        fmt::format("a value >= the time step {:.4g} s", s.dt));
+}
+
+}  // namespace
+
+SiloSpec read_silo_spec(ConfigReader& r) {
+  SiloSpec s;
+  s.seed = static_cast<std::uint64_t>(r.get_int("seed", 1, Range::non_negative()));
+  read_geometry(r, s.geometry);
+  read_sample(r, s.geometry, s.sample);
+  check_silo_fits_sample(s.geometry, s.sample);
+  read_contact(r, s.sample, s);
+  read_time_step(r, s);
+  read_stages(r, s);
+  read_probes_and_output(r, s);
   return s;
 }
 

@@ -41,6 +41,7 @@ constexpr std::uint32_t live_flags_v = [] {
 
 template <class CohesionLaw>
 struct ContactModel {
+  using Law = CohesionLaw;
   static constexpr bool migrates_liquid = migrates_liquid_v<CohesionLaw>;
   /// live_flags_v of the law; 0 (no law state survives a separation): the
   /// flag tests fold away and the engine skips every entry out of reach.

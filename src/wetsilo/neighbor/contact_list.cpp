@@ -81,6 +81,142 @@ void fill_bands(std::vector<std::vector<std::uint64_t>>& bands, Fill&& fill) {
   }
 }
 
+/// The first slot (or cell-order position) of band t of nt over `count`.
+long band_start(long count, int t, int nt) { return count * t / nt; }
+
+/// Band t of the pair search: the cell rows from the first whose particles
+/// start at or after slot n t / nt in cell order (nt + 1 entries, the last g.ny).
+std::vector<long> pair_band_rows(const Grid& g, const std::vector<std::uint32_t>& cell_start, std::size_t n,
+                                 int nt) {
+  std::vector<long> band_row(static_cast<std::size_t>(nt) + 1, g.ny);
+  band_row[0] = 0;
+  for (int t = 1; t < nt; ++t) {
+    const auto want = static_cast<std::uint32_t>(band_start(static_cast<long>(n), t, nt));
+    long row = band_row[static_cast<std::size_t>(t) - 1];  // the row starts do not decrease
+    while (row < g.ny && cell_start[static_cast<std::size_t>(row * g.nx)] < want) ++row;
+    band_row[static_cast<std::size_t>(t)] = row;
+  }
+  return band_row;
+}
+
+/// The pairs closer than their radii plus `cut_extra`, as (owner << 32 |
+/// other) with the owner the smaller id: each cell against itself and the
+/// half of its neighbours ahead of it, one band of cell rows per thread.
+void find_pair_candidates(const Particles& p, const Grid& g, const std::vector<std::uint32_t>& cell_start,
+                          const std::vector<std::uint32_t>& cell_items, const std::vector<long>& band_row,
+                          double cut_extra, std::vector<std::vector<std::uint64_t>>& bands) {
+  static constexpr long kStencil[5][2] = {{0, 0}, {1, 0}, {-1, 1}, {0, 1}, {1, 1}};
+  fill_bands(bands, [&](int t, std::vector<std::uint64_t>& out) {
+    for (long cy = band_row[static_cast<std::size_t>(t)]; cy < band_row[static_cast<std::size_t>(t) + 1]; ++cy)
+      for (long cx = 0; cx < g.nx; ++cx) {
+        const auto c = static_cast<std::size_t>(cy * g.nx + cx);
+        for (const auto& s : kStencil) {
+          const long ox = cx + s[0], oy = cy + s[1];
+          if (ox < 0 || ox >= g.nx || oy >= g.ny) continue;
+          const auto o = static_cast<std::size_t>(oy * g.nx + ox);
+          const bool same = (o == c);
+          for (std::uint32_t a = cell_start[c]; a < cell_start[c + 1]; ++a) {
+            const std::uint32_t i = cell_items[a];
+            const std::uint32_t b0 = same ? a + 1 : cell_start[o];
+            for (std::uint32_t b = b0; b < cell_start[o + 1]; ++b) {
+              const std::uint32_t j = cell_items[b];
+              const double cut = p.radius[i] + p.radius[j] + cut_extra;
+              if (norm2(p.position[j] - p.position[i]) >= cut * cut) continue;
+              const bool i_owns = p.id[i] < p.id[j];
+              const std::uint64_t owner = i_owns ? i : j, other = i_owns ? j : i;
+              out.push_back(owner << 32 | other);
+            }
+          }
+        }
+      }
+  });
+}
+
+/// Within a row, partners ordered by id (independent of slot order); then
+/// the histories of the last archive. Rows are independent.
+void order_pairs_with_histories(const Particles& p, const HistoryArchive& archive, int nt, ContactList& pairs) {
+  pairs.history.assign(pairs.size(), ContactHistory{});
+  pairs.normal_force.clear();
+  const auto rows = static_cast<std::ptrdiff_t>(p.size());
+#pragma omp parallel for num_threads(nt) schedule(static) if (nt > 1)
+  for (std::ptrdiff_t r = 0; r < rows; ++r) {
+    const auto i = static_cast<std::size_t>(r);
+    std::sort(pairs.partner.begin() + pairs.first[i], pairs.partner.begin() + pairs.first[i + 1],
+              [&](std::uint32_t a, std::uint32_t b) { return p.id[a] < p.id[b]; });
+    for (std::uint32_t k = pairs.first[i]; k < pairs.first[i + 1]; ++k)
+      if (const ContactHistory* h = archive.find(p.id[i], p.id[pairs.partner[k]])) pairs.history[k] = *h;
+  }
+}
+
+/// The active walls, prepared, and the index of each among all walls.
+struct ActiveWalls {
+  std::vector<PreparedSegment> prepared;
+  std::vector<std::uint32_t> index;
+  explicit ActiveWalls(const std::vector<Segment>& walls) {
+    for (std::size_t w = 0; w < walls.size(); ++w)
+      if (walls[w].active) {
+        prepared.push_back(prepare(walls[w]));
+        index.push_back(static_cast<std::uint32_t>(w));
+      }
+  }
+};
+
+/// Each wall is entered in the cells of its bounding box grown by `grow`
+/// (the largest reach), so a particle tests only the walls of its own cell
+/// (a floor of 10^5 segments costs what a few walls do). Cell lists hold
+/// the walls ascending, so the rows come out ordered by wall index.
+void bin_walls(const ActiveWalls& walls, const Grid& g, double grow, std::vector<std::uint32_t>& start,
+               std::vector<std::uint32_t>& items) {
+  const std::vector<PreparedSegment>& prepared = walls.prepared;
+  const double gx1 = g.x0 + static_cast<double>(g.nx) * g.cell, gy1 = g.y0 + static_cast<double>(g.ny) * g.cell;
+  const auto each_cell = [&](std::size_t a, auto&& fn) {
+    const Vec lo{std::min(prepared[a].a.x, prepared[a].a.x + prepared[a].ab.x) - grow,
+                 std::min(prepared[a].a.y, prepared[a].a.y + prepared[a].ab.y) - grow};
+    const Vec hi{std::max(prepared[a].a.x, prepared[a].a.x + prepared[a].ab.x) + grow,
+                 std::max(prepared[a].a.y, prepared[a].a.y + prepared[a].ab.y) + grow};
+    if (!(hi.x >= g.x0 && lo.x <= gx1 && hi.y >= g.y0 && lo.y <= gy1)) return;  // away from every particle
+    for (long cy = g.cy(lo.y); cy <= g.cy(hi.y); ++cy)
+      for (long cx = g.cx(lo.x); cx <= g.cx(hi.x); ++cx) fn(static_cast<std::size_t>(cy * g.nx + cx));
+  };
+  fill_rows(static_cast<std::size_t>(g.nx * g.ny), start, items, [&](auto&& put) {
+    for (std::size_t a = 0; a < prepared.size(); ++a)
+      each_cell(a, [&](std::size_t c) { put(c, static_cast<std::uint32_t>(a)); });
+  });
+}
+
+/// The (particle << 32 | wall index) within the particle's radius plus
+/// `cut_extra` of a wall of its cell, one band of particle slots per thread.
+void find_wall_candidates(const Particles& p, const Grid& g, const ActiveWalls& walls,
+                          const std::vector<std::uint32_t>& start, const std::vector<std::uint32_t>& items,
+                          double cut_extra, std::vector<std::vector<std::uint64_t>>& bands) {
+  const std::size_t n = p.size();
+  const int nt = static_cast<int>(bands.size());
+  fill_bands(bands, [&](int t, std::vector<std::uint64_t>& out) {
+    const auto i0 = static_cast<std::size_t>(band_start(static_cast<long>(n), t, nt));
+    const auto i1 = static_cast<std::size_t>(band_start(static_cast<long>(n), t + 1, nt));
+    for (std::size_t i = i0; i < i1; ++i) {
+      const double cut = p.radius[i] + cut_extra;
+      const auto c = static_cast<std::size_t>(g.cy(p.position[i].y) * g.nx + g.cx(p.position[i].x));
+      for (std::uint32_t e = start[c]; e < start[c + 1]; ++e) {
+        const std::uint32_t a = items[e];
+        if (closest_on_segment2(walls.prepared[a], p.position[i]).distance2 < cut * cut)
+          out.push_back(std::uint64_t{i} << 32 | walls.index[a]);
+      }
+    }
+  });
+}
+
+/// The wall list's per-entry arrays, with the histories of the last archive.
+void fill_wall_histories(const Particles& p, const HistoryArchive& archive, ContactList& wall_list) {
+  wall_list.history.assign(wall_list.size(), ContactHistory{});
+  wall_list.normal_force.assign(wall_list.size(), 0.0);
+  wall_list.point.assign(wall_list.size(), Vec{});
+  wall_list.force.assign(wall_list.size(), Vec{});
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::uint32_t k = wall_list.first[i]; k < wall_list.first[i + 1]; ++k)
+      if (const ContactHistory* h = archive.find(p.id[i], wall_list.partner[k])) wall_list.history[k] = *h;
+}
+
 }  // namespace
 
 void HistoryArchive::store(const ContactList& list, const Particles& p, bool pairs, int threads) {
@@ -150,113 +286,25 @@ void NeighborSearch::build(const Particles& p, const std::vector<Segment>& walls
   const int nt = threads_for(n);
   bands_.resize(static_cast<std::size_t>(nt));
   for (auto& b : bands_) b.clear();
-  const auto band = [nt](long count, int t) { return count * t / nt; };
   Grid g;
   if (n > 0) {
     g = make_grid(p, cell);
     bin_particles(p, g, cell_start_, cell_items_);
-    // Band t: the cell rows from the first whose particles start at or after
-    // slot n t / nt in cell order.
-    std::vector<long> band_row(static_cast<std::size_t>(nt) + 1, g.ny);
-    band_row[0] = 0;
-    for (int t = 1; t < nt; ++t) {
-      const auto want = static_cast<std::uint32_t>(band(static_cast<long>(n), t));
-      long row = band_row[static_cast<std::size_t>(t) - 1];  // the row starts do not decrease
-      while (row < g.ny && cell_start_[static_cast<std::size_t>(row * g.nx)] < want) ++row;
-      band_row[static_cast<std::size_t>(t)] = row;
-    }
-    static constexpr long kStencil[5][2] = {{0, 0}, {1, 0}, {-1, 1}, {0, 1}, {1, 1}};
-    fill_bands(bands_, [&](int t, std::vector<std::uint64_t>& out) {
-      for (long cy = band_row[static_cast<std::size_t>(t)]; cy < band_row[static_cast<std::size_t>(t) + 1]; ++cy)
-        for (long cx = 0; cx < g.nx; ++cx) {
-          const auto c = static_cast<std::size_t>(cy * g.nx + cx);
-          for (const auto& s : kStencil) {
-            const long ox = cx + s[0], oy = cy + s[1];
-            if (ox < 0 || ox >= g.nx || oy >= g.ny) continue;
-            const auto o = static_cast<std::size_t>(oy * g.nx + ox);
-            const bool same = (o == c);
-            for (std::uint32_t a = cell_start_[c]; a < cell_start_[c + 1]; ++a) {
-              const std::uint32_t i = cell_items_[a];
-              const std::uint32_t b0 = same ? a + 1 : cell_start_[o];
-              for (std::uint32_t b = b0; b < cell_start_[o + 1]; ++b) {
-                const std::uint32_t j = cell_items_[b];
-                const double cut = p.radius[i] + p.radius[j] + pair_cut_extra;
-                if (norm2(p.position[j] - p.position[i]) >= cut * cut) continue;
-                const bool i_owns = p.id[i] < p.id[j];
-                const std::uint64_t owner = i_owns ? i : j, other = i_owns ? j : i;
-                out.push_back(owner << 32 | other);
-              }
-            }
-          }
-        }
-    });
+    find_pair_candidates(p, g, cell_start_, cell_items_, pair_band_rows(g, cell_start_, n, nt), pair_cut_extra,
+                         bands_);
   }
   to_rows(bands_, n, pairs);
-  // Within a row, order partners by id (independent of slot order); then the
-  // histories of the last archive. Rows are independent.
-  pairs.history.assign(pairs.size(), ContactHistory{});
-  pairs.normal_force.clear();
-  const auto rows = static_cast<std::ptrdiff_t>(n);
-#pragma omp parallel for num_threads(nt) schedule(static) if (nt > 1)
-  for (std::ptrdiff_t r = 0; r < rows; ++r) {
-    const auto i = static_cast<std::size_t>(r);
-    std::sort(pairs.partner.begin() + pairs.first[i], pairs.partner.begin() + pairs.first[i + 1],
-              [&](std::uint32_t a, std::uint32_t b) { return p.id[a] < p.id[b]; });
-    for (std::uint32_t k = pairs.first[i]; k < pairs.first[i + 1]; ++k)
-      if (const ContactHistory* h = archive_pairs_.find(p.id[i], p.id[pairs.partner[k]])) pairs.history[k] = *h;
-  }
+  order_pairs_with_histories(p, archive_pairs_, nt, pairs);
 
   for (auto& b : bands_) b.clear();
   const double wall_extra = np.wall_reach + np.skin;
-  std::vector<PreparedSegment> prepared;
-  std::vector<std::uint32_t> active;
-  for (std::size_t w = 0; w < walls.size(); ++w)
-    if (walls[w].active) {
-      prepared.push_back(prepare(walls[w]));
-      active.push_back(static_cast<std::uint32_t>(w));
-    }
-  // Each wall is entered in the cells of its bounding box grown by the
-  // largest reach, so a particle tests only the walls of its own cell (a
-  // floor of 10^5 segments costs what a few walls do). Cell lists hold the
-  // walls ascending, so the rows come out ordered by wall index.
-  if (n > 0 && !prepared.empty()) {
-    const double grow = rmax + wall_extra;
-    const double gx1 = g.x0 + static_cast<double>(g.nx) * g.cell, gy1 = g.y0 + static_cast<double>(g.ny) * g.cell;
-    const auto each_cell = [&](std::size_t a, auto&& fn) {
-      const Vec lo{std::min(prepared[a].a.x, prepared[a].a.x + prepared[a].ab.x) - grow,
-                   std::min(prepared[a].a.y, prepared[a].a.y + prepared[a].ab.y) - grow};
-      const Vec hi{std::max(prepared[a].a.x, prepared[a].a.x + prepared[a].ab.x) + grow,
-                   std::max(prepared[a].a.y, prepared[a].a.y + prepared[a].ab.y) + grow};
-      if (!(hi.x >= g.x0 && lo.x <= gx1 && hi.y >= g.y0 && lo.y <= gy1)) return;  // away from every particle
-      for (long cy = g.cy(lo.y); cy <= g.cy(hi.y); ++cy)
-        for (long cx = g.cx(lo.x); cx <= g.cx(hi.x); ++cx) fn(static_cast<std::size_t>(cy * g.nx + cx));
-    };
-    fill_rows(static_cast<std::size_t>(g.nx * g.ny), wall_cell_start_, wall_cell_items_, [&](auto&& put) {
-      for (std::size_t a = 0; a < prepared.size(); ++a)
-        each_cell(a, [&](std::size_t c) { put(c, static_cast<std::uint32_t>(a)); });
-    });
-    fill_bands(bands_, [&](int t, std::vector<std::uint64_t>& out) {
-      const auto i0 = static_cast<std::size_t>(band(static_cast<long>(n), t));
-      const auto i1 = static_cast<std::size_t>(band(static_cast<long>(n), t + 1));
-      for (std::size_t i = i0; i < i1; ++i) {
-        const double cut = p.radius[i] + wall_extra;
-        const auto c = static_cast<std::size_t>(g.cy(p.position[i].y) * g.nx + g.cx(p.position[i].x));
-        for (std::uint32_t e = wall_cell_start_[c]; e < wall_cell_start_[c + 1]; ++e) {
-          const std::uint32_t a = wall_cell_items_[e];
-          if (closest_on_segment2(prepared[a], p.position[i]).distance2 < cut * cut)
-            out.push_back(std::uint64_t{i} << 32 | active[a]);
-        }
-      }
-    });
+  const ActiveWalls active(walls);
+  if (n > 0 && !active.prepared.empty()) {
+    bin_walls(active, g, rmax + wall_extra, wall_cell_start_, wall_cell_items_);
+    find_wall_candidates(p, g, active, wall_cell_start_, wall_cell_items_, wall_extra, bands_);
   }
   to_rows(bands_, n, wall_list);
-  wall_list.history.assign(wall_list.size(), ContactHistory{});
-  wall_list.normal_force.assign(wall_list.size(), 0.0);
-  wall_list.point.assign(wall_list.size(), Vec{});
-  wall_list.force.assign(wall_list.size(), Vec{});
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::uint32_t k = wall_list.first[i]; k < wall_list.first[i + 1]; ++k)
-      if (const ContactHistory* h = archive_walls_.find(p.id[i], wall_list.partner[k])) wall_list.history[k] = *h;
+  fill_wall_histories(p, archive_walls_, wall_list);
 }
 
 namespace {

@@ -29,10 +29,9 @@ Frame make_frame(const Simulation& sim, const std::vector<Vec>& probe_points, st
   Frame f;
   f.time = sim.time();
   f.phase = std::move(phase);
-  const bool dry = std::holds_alternative<ModelSet<DryModel>>(sim.models());
-  const bool bond = std::holds_alternative<ModelSet<BondModel>>(sim.models());
-  if (!dry) f.scalar_name = bond ? "bonds" : "bridges";
-  const std::uint32_t cohesion_flag = bond ? ContactHistory::kBonded : ContactHistory::kBridge;
+  // What the law draws as its links (bonds, bridges), as the law names them.
+  if (sim.law().drawn_flag() != 0) f.scalar_name = std::string(sim.law().drawn_name());
+  const std::uint32_t cohesion_flag = sim.law().drawn_flag();
 
   f.particles.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
@@ -63,7 +62,7 @@ Frame make_frame(const Simulation& sim, const std::vector<Vec>& probe_points, st
         }
         if (h.has(ContactHistory::kBonded)) f.contacts.push_back({si, j, fn, ContactKind::bond});
         if (h.has(ContactHistory::kBridge)) f.contacts.push_back({si, j, fn, ContactKind::bridge});
-        if (!dry && h.has(cohesion_flag)) {
+        if (cohesion_flag != 0 && h.has(cohesion_flag)) {
           f.particles[i].scalar += 1.0;
           f.particles[j].scalar += 1.0;
         }

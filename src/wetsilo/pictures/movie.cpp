@@ -52,20 +52,17 @@ bool write_all(int fd, const std::uint8_t* data, std::size_t n) {
 
 std::string fps_text(double fps) { return fmt::format("{}", fps); }
 
-}  // namespace
-
-MovieWriter::MovieWriter(std::filesystem::path out, int width_px, int height_px,
-                         MovieOptions options)
-    : out_(std::move(out)), width_(width_px), height_(height_px) {
-  const auto ext = out_.extension().string();
+/// Throws std::invalid_argument, naming the value, on a bad extension, size, fps, scale or crf.
+void check_movie(const std::filesystem::path& out, const std::string& ext, int width, int height,
+                 const MovieOptions& options) {
   if (ext != ".mp4" && ext != ".gif") {
-    throw std::invalid_argument("MovieWriter: " + out_.string() +
+    throw std::invalid_argument("MovieWriter: " + out.string() +
                                 ": extension must be .mp4 or .gif");
   }
-  if (width_ < 2 || height_ < 2 || width_ > 16384 || height_ > 16384) {
+  if (width < 2 || height < 2 || width > 16384 || height > 16384) {
     throw std::invalid_argument(fmt::format(
-        "MovieWriter: width_px = {}, height_px = {}: each must be in [2, 16384]", width_,
-        height_));
+        "MovieWriter: width_px = {}, height_px = {}: each must be in [2, 16384]", width,
+        height));
   }
   if (!(options.fps > 0.0) || !std::isfinite(options.fps)) {
     throw std::invalid_argument(fmt::format("MovieWriter: fps = {} must be > 0", options.fps));
@@ -77,14 +74,15 @@ MovieWriter::MovieWriter(std::filesystem::path out, int width_px, int height_px,
   if (options.crf < 0 || options.crf > 51) {
     throw std::invalid_argument(fmt::format("MovieWriter: crf = {} must be in [0, 51]", options.crf));
   }
-  part_ = out_;
-  part_ += ".part";
-  log_ = out_;
-  log_ += ".ffmpeg.log";
+}
 
+/// ffmpeg's command line: raw BGRA frames of width x height on standard
+/// input, the movie (.mp4 or .gif, by `ext`) into `part`.
+std::vector<std::string> ffmpeg_args(const MovieOptions& options, const std::string& ext, int width,
+                                     int height, const std::filesystem::path& part) {
   std::vector<std::string> args = {options.ffmpeg, "-hide_banner", "-nostats", "-loglevel",
                                    "error", "-y", "-f", "rawvideo", "-pix_fmt", "bgra", "-s",
-                                   fmt::format("{}x{}", width_, height_), "-r",
+                                   fmt::format("{}x{}", width, height), "-r",
                                    fps_text(options.fps), "-i", "-"};
   // scale first (to an even width, -2: an even height in proportion), then
   // pad odd sizes for yuv420p.
@@ -108,20 +106,22 @@ MovieWriter::MovieWriter(std::filesystem::path out, int width_px, int height_px,
     args.emplace_back("-f");
     args.emplace_back("gif");
   }
-  args.push_back(part_.string());
+  args.push_back(part.string());
+  return args;
+}
+
+/// Starts `args` (the program looked up on PATH) with `input` as its
+/// standard input, its output discarded and its messages in `log`; the
+/// posix_spawnp result (0: started, `pid` set).
+int spawn_ffmpeg(std::vector<std::string>& args, int input, const std::filesystem::path& log, pid_t& pid) {
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
-
-  int fds[2];
-  if (pipe2(fds, O_CLOEXEC) != 0) {
-    throw std::runtime_error(std::string("MovieWriter: pipe: ") + std::strerror(errno));
-  }
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_adddup2(&actions, fds[0], STDIN_FILENO);
+  posix_spawn_file_actions_adddup2(&actions, input, STDIN_FILENO);
   posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, log_.c_str(),
+  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, log.c_str(),
                                    O_WRONLY | O_CREAT | O_TRUNC, 0644);
   // ffmpeg starts with no signal blocked, whichever thread spawns it (the
   // pictures' worker blocks the stop signals: RunPictures::State::work).
@@ -131,9 +131,30 @@ MovieWriter::MovieWriter(std::filesystem::path out, int width_px, int height_px,
   sigemptyset(&none);
   posix_spawnattr_setsigmask(&attr, &none);
   posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGMASK);
-  const int rc = posix_spawnp(&pid_, argv[0], &actions, &attr, argv.data(), environ);
+  const int rc = posix_spawnp(&pid, argv[0], &actions, &attr, argv.data(), environ);
   posix_spawnattr_destroy(&attr);
   posix_spawn_file_actions_destroy(&actions);
+  return rc;
+}
+
+}  // namespace
+
+MovieWriter::MovieWriter(std::filesystem::path out, int width_px, int height_px,
+                         MovieOptions options)
+    : out_(std::move(out)), width_(width_px), height_(height_px) {
+  const auto ext = out_.extension().string();
+  check_movie(out_, ext, width_, height_, options);
+  part_ = out_;
+  part_ += ".part";
+  log_ = out_;
+  log_ += ".ffmpeg.log";
+  std::vector<std::string> args = ffmpeg_args(options, ext, width_, height_, part_);
+
+  int fds[2];
+  if (pipe2(fds, O_CLOEXEC) != 0) {
+    throw std::runtime_error(std::string("MovieWriter: pipe: ") + std::strerror(errno));
+  }
+  const int rc = spawn_ffmpeg(args, fds[0], log_, pid_);
   ::close(fds[0]);
   if (rc != 0) {
     ::close(fds[1]);

@@ -108,22 +108,18 @@ void check_size(const PlotOptions& o) {
   }
 }
 
-/// Lays out the axes box, paints the background, the shaded bands, the grid,
-/// the frame, the ticks and the labels; the caller draws the data after it.
-Axes draw_frame(cairo_t* cr, const PlotOptions& o, std::pair<double, double> xr,
-                std::pair<double, double> yr) {
-  const double f = o.font_pt * o.dpi / 72.0;
-  const double m = 0.8 * f;
-  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
-  cairo_set_font_size(cr, f);
-  set_color(cr, Rgb{1, 1, 1});
-  cairo_paint(cr);
+/// The frame's margin and tick length, in pixels, for a font of f pixels.
+double frame_margin(double f) { return 0.8 * f; }
+double tick_length(double f) { return 0.45 * f; }
 
-  const auto xt = nice_ticks(xr.first, xr.second, 7);
-  const auto yt = nice_ticks(yr.first, yr.second, 6);
+/// The axes box: room on the left for the y label and the widest y tick
+/// label, below for the x tick labels and label, above for the title.
+Axes lay_out_axes(cairo_t* cr, const PlotOptions& o, std::pair<double, double> xr,
+                  std::pair<double, double> yr, const std::vector<double>& yt, double f) {
+  const double m = frame_margin(f);
   double ytick_w = 0.0;
   for (double v : yt) ytick_w = std::max(ytick_w, text_width(cr, format_tick(v, yt)));
-  const double tick = 0.45 * f;
+  const double tick = tick_length(f);
 
   Axes a{};
   a.font_px = f;
@@ -140,7 +136,13 @@ Axes draw_frame(cairo_t* cr, const PlotOptions& o, std::pair<double, double> xr,
         "plot: {} x {} px leaves no room for the axes at font_pt {} and dpi {}", o.width_px,
         o.height_px, o.font_pt, o.dpi));
   }
+  return a;
+}
 
+/// Inside the box (clipped to it): the shaded bands, the grid, the bands' labels.
+void draw_bands_and_grid(cairo_t* cr, const PlotOptions& o, const Axes& a,
+                         const std::vector<double>& xt, const std::vector<double>& yt) {
+  const double f = a.font_px;
   cairo_save(cr);
   cairo_rectangle(cr, a.x0, a.y0, a.x1 - a.x0, a.y1 - a.y0);
   cairo_clip(cr);
@@ -176,7 +178,14 @@ Axes draw_frame(cairo_t* cr, const PlotOptions& o, std::pair<double, double> xr,
     draw_text(cr, 0.5 * (xa + xb), a.y0 + 0.35 * f, s.label, 0.5, 0.0);
   }
   cairo_restore(cr);
+}
 
+/// The box's outline, the ticks with their labels, the axis labels and the title.
+void draw_box_and_labels(cairo_t* cr, const PlotOptions& o, const Axes& a,
+                         const std::vector<double>& xt, const std::vector<double>& yt) {
+  const double f = a.font_px;
+  const double m = frame_margin(f);
+  const double tick = tick_length(f);
   set_color(cr, ink);
   cairo_set_line_width(cr, 1.0);
   cairo_rectangle(cr, std::round(a.x0) + 0.5, std::round(a.y0) + 0.5,
@@ -212,6 +221,23 @@ Axes draw_frame(cairo_t* cr, const PlotOptions& o, std::pair<double, double> xr,
     draw_text(cr, 0.5 * (a.x0 + a.x1), m, o.title, 0.5, 0.0);
     cairo_set_font_size(cr, f);
   }
+}
+
+/// Lays out the axes box, paints the background, the shaded bands, the grid,
+/// the frame, the ticks and the labels; the caller draws the data after it.
+Axes draw_frame(cairo_t* cr, const PlotOptions& o, std::pair<double, double> xr,
+                std::pair<double, double> yr) {
+  const double f = o.font_pt * o.dpi / 72.0;
+  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+  cairo_set_font_size(cr, f);
+  set_color(cr, Rgb{1, 1, 1});
+  cairo_paint(cr);
+
+  const auto xt = nice_ticks(xr.first, xr.second, 7);
+  const auto yt = nice_ticks(yr.first, yr.second, 6);
+  const Axes a = lay_out_axes(cr, o, xr, yr, yt, f);
+  draw_bands_and_grid(cr, o, a, xt, yt);
+  draw_box_and_labels(cr, o, a, xt, yt);
   return a;
 }
 

@@ -28,6 +28,7 @@
 #include "wetsilo/pictures/plot.hpp"
 #include "wetsilo/files/results.hpp"
 #include "wetsilo/pictures/vtk.hpp"
+#include "wetsilo/sim/laws.hpp"
 
 namespace wetsilo::io {
 
@@ -47,9 +48,10 @@ PictureOptions read_picture_options(ConfigReader& r) {
   o.color_by = r.get_choice("output.color_by", "speed", {"speed", "radius", "bridges", "none"});
   if (o.color_by == "bridges") {
     const auto model = r.resolved()["contact"]["model"].value<std::string>();
-    if (model && *model == "dry")
+    if (model && !is_wet_model(*model))
       ConfigReader::fail("output.color_by", "\"bridges\"",
-                         "\"speed\" | \"radius\" | \"none\" with contact.model = \"dry\" (no bridges or bonds)");
+                         fmt::format("\"speed\" | \"radius\" | \"none\" with contact.model = \"{}\" (no bridges or bonds)",
+                                     *model));
   }
   o.view = r.get_choice("output.view", "fill", {"fill", "silo"});
   o.force_chains = r.get_bool("output.force_chains", true);

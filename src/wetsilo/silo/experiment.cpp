@@ -42,7 +42,7 @@ Simulation make_silo_simulation(const SiloSpec& spec) {
   p.max_overlap_fraction = spec.max_overlap_fraction;
   p.sort_every = spec.sort_every;
   p.threads = spec.threads;
-  Simulation sim(p, make_model_set(spec.contact));
+  Simulation sim(p, make_law(spec.contact));
   const SiloGeometry g(spec.geometry);
   for (const Segment& w : g.walls()) sim.add_wall(w);
   return sim;
@@ -198,19 +198,31 @@ TimeseriesRow get_row(BinaryReader& rd) {
   return r;
 }
 
-/// The whole experiment; `resume` empty: from the start, else from a checkpoint.
-SiloResult run_silo_impl(const SiloSpec& spec, const SiloCallbacks& cb, std::string_view resume) {
-  using clock = std::chrono::steady_clock;
-  const auto wall_start = clock::now();
-  const SiloGeometry geo(spec.geometry);
+/// Bin width of the probes' force bins: the spec's, or half the smallest radius.
+double probe_bin_width(const SiloSpec& spec) {
+  return spec.probes.bin_width > 0.0 ? spec.probes.bin_width : 0.5 * spec.sample.radius_min;
+}
+
+/// One run of the experiment (docs/architecture.md §2, "One run"): the state
+/// the phases share, and one member function per phase, called by run() in
+/// the experiment's order. The state is what a checkpoint holds
+/// (save_state/load_state) plus what this process alone measures (wall
+/// clock, costs).
+struct SiloRun {
+  using Clock = std::chrono::steady_clock;
+  static constexpr std::uint64_t kRemoveEvery = 20;
+
+  const SiloSpec& spec;
+  const SiloCallbacks& cb;
+  const Clock::time_point wall_start = Clock::now();
+  const SiloGeometry geo{spec.geometry};
   Simulation sim = make_silo_simulation(spec);
-  Rng rng(spec.seed);
+  Rng rng{spec.seed};
   SiloResult res;
   double disk_area = 0.0;
-  const double bin = spec.probes.bin_width > 0.0 ? spec.probes.bin_width : 0.5 * spec.sample.radius_min;
-  ProbeRecorder probes(geo, bin, spec.geometry.thickness);
-  const auto steps_per_row = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(spec.output_interval / spec.dt)));
-  constexpr std::uint64_t kRemoveEvery = 20;
+  ProbeRecorder probes{geo, probe_bin_width(spec), spec.geometry.thickness};
+  const std::uint64_t steps_per_row =
+      std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(spec.output_interval / spec.dt)));
 
   Phase phase = Phase::filling;
   double ke_peak = 0.0;
@@ -228,8 +240,73 @@ SiloResult run_silo_impl(const SiloSpec& spec, const SiloCallbacks& cb, std::str
   std::vector<double> drawn_radius;
   bool growing = false;
 
-  // Everything the loop below reads or accumulates, bit exact.
-  const auto save_state = [&] {
+  Clock::time_point last_progress;
+  // The cost of each stretch; the discharge stretch is closed at each exit,
+  // so that what follows the last one is the after-last-exit stretch.
+  CostClock cost;
+  std::vector<std::pair<ParticleId, double>> removed;
+  const double removal_y = -spec.discharge.removal_depth;
+
+  SiloRun(const SiloSpec& s, const SiloCallbacks& c) : spec(s), cb(c) {}
+
+  /// The whole experiment; `resume` empty: from the start, else from a checkpoint.
+  SiloResult run(std::string_view resume) {
+    if (resume.empty())
+      place_sample();
+    else
+      load_state(resume);
+    res.dt = spec.dt;
+    last_progress = Clock::now();
+    cost.start(sim.time(), particle_steps);
+    if (resume.empty() && spec.sample.source == "file" && spec.sample.file_settled) open_settled_packing();
+    for (;;) {
+      // Row boundary: the state here is complete (a resumed run starts here).
+      checkpoint_or_stop();
+      advance_row();
+      res.rows.push_back(make_row(probes.close_interval()));
+      const TimeseriesRow& row = res.rows.back();
+      if (cb.on_row) cb.on_row(sim, row);
+      const double n = static_cast<double>(std::max<std::size_t>(sim.particles().size(), 1));
+      const double t = sim.time();
+      report_progress(row, t);
+      if (phase == Phase::filling) end_filling_when_done(row, t);
+      if (open_gate_when_settled(row, n, t)) continue;
+      if (phase == Phase::discharge && discharge_ended(row, n, t)) break;
+    }
+    return finish();
+  }
+
+  /// Generation: the disks of the file, or drawn at random (at the reduced
+  /// radii for expansion), and the engine's lists built over them.
+  void place_sample() {
+    std::vector<InitialDisk> disks = spec.sample.initial;
+    if (spec.sample.source != "file")
+      for (const Disk& d : generate_sample(geo, spec.sample, rng)) disks.push_back({d.position, d.radius, {}, 0.0});
+    double radius_sum = 0.0;
+    for (const InitialDisk& d : disks) {
+      sim.add_particle(d.position, d.radius, particle_mass(spec.sample, spec.geometry.thickness, d.radius),
+                       inertia_factor(spec.sample));
+      sim.particles().velocity.back() = d.velocity;
+      sim.particles().angular_velocity.back() = d.spin;
+      radius_sum += d.radius;
+      disk_area += kPi * d.radius * d.radius;
+    }
+    res.particles = disks.size();
+    res.mean_radius = radius_sum / static_cast<double>(disks.size());
+    res.xi = spec.geometry.outlet_width / (2.0 * res.mean_radius);
+    if (expansion) {  // placed at the reduced radii, with the drawn mass and inertia
+      growing = true;
+      for (const InitialDisk& d : disks) drawn_radius.push_back(d.radius);
+      for (std::size_t i = 0; i < disks.size(); ++i) sim.set_radius(i, scale * disks[i].radius);
+      sim.set_gravity({0.0, 0.0});
+    }
+    sim.initialize();
+    if (spec.wetting_start == "generation") sim.start_wetting();
+  }
+
+  /// Everything the loop of run() reads or accumulates, bit exact; load_state
+  /// reads it back in the same order.
+  std::string save_state() const {
     BinaryWriter w;
     w.put(kRunMagic);
     w.put(kRunVersion);
@@ -263,34 +340,11 @@ SiloResult run_silo_impl(const SiloSpec& spec, const SiloCallbacks& cb, std::str
     probes.save_state(w);
     sim.save_state(w);
     return w.take();
-  };
+  }
 
-  if (resume.empty()) {
-    std::vector<InitialDisk> disks = spec.sample.initial;
-    if (spec.sample.source != "file")
-      for (const Disk& d : generate_sample(geo, spec.sample, rng)) disks.push_back({d.position, d.radius, {}, 0.0});
-    double radius_sum = 0.0;
-    for (const InitialDisk& d : disks) {
-      sim.add_particle(d.position, d.radius, particle_mass(spec.sample, spec.geometry.thickness, d.radius),
-                       inertia_factor(spec.sample));
-      sim.particles().velocity.back() = d.velocity;
-      sim.particles().angular_velocity.back() = d.spin;
-      radius_sum += d.radius;
-      disk_area += kPi * d.radius * d.radius;
-    }
-    res.particles = disks.size();
-    res.mean_radius = radius_sum / static_cast<double>(disks.size());
-    res.xi = spec.geometry.outlet_width / (2.0 * res.mean_radius);
-    if (expansion) {  // placed at the reduced radii, with the drawn mass and inertia
-      growing = true;
-      for (const InitialDisk& d : disks) drawn_radius.push_back(d.radius);
-      for (std::size_t i = 0; i < disks.size(); ++i) sim.set_radius(i, scale * disks[i].radius);
-      sim.set_gravity({0.0, 0.0});
-    }
-    sim.initialize();
-    if (spec.wetting_start == "generation") sim.start_wetting();
-  } else {
-    BinaryReader r(resume);
+  /// Resume: the state save_state() wrote, checked as it is read.
+  void load_state(std::string_view state) {
+    BinaryReader r(state);
     if (r.get<std::uint32_t>() != kRunMagic) throw std::runtime_error("checkpoint: not a silo run state");
     if (r.get<std::uint32_t>() != kRunVersion) throw std::runtime_error("checkpoint: unsupported run state version");
     r.get(rng);
@@ -332,24 +386,17 @@ SiloResult run_silo_impl(const SiloSpec& spec, const SiloCallbacks& cb, std::str
     if (cb.checkpoint_every > 0.0)
       next_checkpoint = cb.checkpoint_every * (std::floor(sim.time() / cb.checkpoint_every) + 1.0);
   }
-  res.dt = spec.dt;
-  auto last_progress = clock::now();
-  // The cost of each stretch; the discharge stretch is closed at each exit,
-  // so that what follows the last one is the after-last-exit stretch.
-  CostClock cost;
-  cost.start(sim.time(), particle_steps);
-  const auto phase_cost = [&]() -> PhaseCost& {
+
+  PhaseCost& phase_cost() {
     switch (phase) {
       case Phase::filling: return res.costs.filling;
       case Phase::settling: return res.costs.settling;
       case Phase::discharge: break;
     }
     return res.costs.discharge;
-  };
-  std::vector<std::pair<ParticleId, double>> removed;
-  const double removal_y = -spec.discharge.removal_depth;
+  }
 
-  const auto make_row = [&](std::vector<double> pressure) {
+  TimeseriesRow make_row(std::vector<double> pressure) const {
     TimeseriesRow r;
     r.time = sim.time();
     r.phase = phase;
@@ -368,11 +415,11 @@ SiloResult run_silo_impl(const SiloSpec& spec, const SiloCallbacks& cb, std::str
       r.liquid_bridges = lt.bridges;
     }
     return r;
-  };
+  }
 
-  const auto open_gate = [&] {
-    // Probe range: default from the outlet edge to the free surface at the
-    // right wall (the top of the highest particle near it).
+  /// The settled fill: its height (the top of the highest particle near the
+  /// right wall, where the probes' default range ends) and its porosity.
+  void measure_fill() {
     double rmax = spec.sample.radius_max;
     double top = 0.0;
     const Particles& p = sim.particles();
@@ -382,7 +429,12 @@ SiloResult run_silo_impl(const SiloSpec& spec, const SiloCallbacks& cb, std::str
     res.fill_height = top;
     const double cover = geo.area_below(top);
     res.settled_porosity = cover > 0.0 ? 1.0 - disk_area / cover : 0.0;
-    double s0 = 0.0, s1 = geo.arc_length_at_height(top);
+  }
+
+  /// Fixes the probe range (default from the outlet edge to the fill height
+  /// along the right wall) and turns the rows kept in bins so far into pressures.
+  void fix_probes() {
+    double s0 = 0.0, s1 = geo.arc_length_at_height(res.fill_height);
     if (spec.probes.range == "wall") s1 = geo.right_wall_length();
     if (spec.probes.range == "custom") {
       s0 = spec.probes.start;
@@ -390,6 +442,13 @@ SiloResult run_silo_impl(const SiloSpec& spec, const SiloCallbacks& cb, std::str
     }
     auto pressures = probes.define(s0, s1, spec.probes.count);
     for (std::size_t r = 0; r < pressures.size(); ++r) res.rows[r].pressure = std::move(pressures[r]);
+  }
+
+  /// Gate opening: fill measured, probes fixed, the gate wall off, wetting
+  /// started if it starts at the discharge; the discharge phase begins.
+  void open_gate() {
+    measure_fill();
+    fix_probes();
     if (cb.on_gate_open) {
       std::vector<Vec> points;
       for (std::size_t k = 0; k < spec.probes.count; ++k) points.push_back(probes.probe_point(k));
@@ -401,17 +460,18 @@ SiloResult run_silo_impl(const SiloSpec& spec, const SiloCallbacks& cb, std::str
     last_exit = sim.time();
     if (spec.wetting_start == "discharge") sim.start_wetting();
     phase = Phase::discharge;
-  };
+  }
 
-  if (resume.empty() && spec.sample.source == "file" && spec.sample.file_settled) {
-    // A settled packing from a file: no filling or settling here.
+  /// A settled packing from a file: no filling or settling here.
+  void open_settled_packing() {
     res.settled = true;
     res.settled_ke_per_particle = sim.kinetic_energy() / static_cast<double>(std::max<std::size_t>(res.particles, 1));
     open_gate();
   }
 
-  for (;;) {
-    // Row boundary: the state here is complete (a resumed run starts here).
+  /// At a row boundary: a checkpoint when one is due; a stop when asked for
+  /// (with a checkpoint to resume from, if checkpoints are taken).
+  void checkpoint_or_stop() {
     if (cb.on_checkpoint && cb.checkpoint_every > 0.0 && sim.time() >= next_checkpoint) {
       cb.on_checkpoint(save_state(), sim.time());
       next_checkpoint = cb.checkpoint_every * (std::floor(sim.time() / cb.checkpoint_every) + 1.0);
@@ -421,139 +481,164 @@ SiloResult run_silo_impl(const SiloSpec& spec, const SiloCallbacks& cb, std::str
       throw RunStopped(fmt::format("stopped at t = {:.6g} s ({} phase)", sim.time(), phase_name(phase)), sim.time(),
                        static_cast<bool>(cb.on_checkpoint));
     }
-    // The row's steps in runs up to the next removal; the probes see each
-    // step's wall forces (Simulation::advance: not its velocities).
-    const auto accumulate = [&] {
-      particle_steps += static_cast<double>(sim.particles().size());
-      probes.accumulate(sim);
-      if (growing) {
-        // Linear growth from scale x R to R over expansion_time; then R exactly.
-        const double T = spec.sample.expansion_time;
-        const double tt = sim.time();
-        growing = tt < T;
-        const double f = scale + (1.0 - scale) * (tt / T);
-        const std::vector<ParticleId>& ids = sim.particles().id;
-        for (std::size_t i = 0; i < ids.size(); ++i)
-          sim.set_radius(i, growing ? f * drawn_radius[ids[i]] : drawn_radius[ids[i]]);
-        if (!growing) sim.set_gravity({0.0, -spec.gravity});
-      }
-    };
+  }
+
+  /// After each step: the step's particles counted, the probes fed the wall
+  /// forces (Simulation::advance: not its velocities), the disks grown.
+  void after_step() {
+    particle_steps += static_cast<double>(sim.particles().size());
+    probes.accumulate(sim);
+    if (growing) grow_radii();
+  }
+
+  /// Expansion: linear growth from scale x R to R over expansion_time; then
+  /// R exactly, and gravity on.
+  void grow_radii() {
+    const double T = spec.sample.expansion_time;
+    const double tt = sim.time();
+    growing = tt < T;
+    const double f = scale + (1.0 - scale) * (tt / T);
+    const std::vector<ParticleId>& ids = sim.particles().id;
+    for (std::size_t i = 0; i < ids.size(); ++i)
+      sim.set_radius(i, growing ? f * drawn_radius[ids[i]] : drawn_radius[ids[i]]);
+    if (!growing) sim.set_gravity({0.0, -spec.gravity});
+  }
+
+  /// One output row's steps, in runs up to the next removal while discharging.
+  void advance_row() {
+    const auto hook = [this] { after_step(); };
     for (std::uint64_t s = 0; s < steps_per_row;) {
-      std::uint64_t run = steps_per_row - s;
-      if (phase == Phase::discharge) run = std::min(run, kRemoveEvery - sim.step_count() % kRemoveEvery);
-      sim.advance(run, accumulate);
-      s += run;
-      if (phase == Phase::discharge && sim.step_count() % kRemoveEvery == 0) {
-        removed.clear();
-        const Particles& p = sim.particles();
-        sim.remove_if([&](std::size_t i) { return p.position[i].y < removal_y; }, &removed);
-        for (const auto& [id, m] : removed) {
-          discharged_mass += m;
-          res.exits.emplace_back(sim.time() - res.gate_open_time, m);
-          last_exit = sim.time();
+      std::uint64_t count = steps_per_row - s;
+      if (phase == Phase::discharge) count = std::min(count, kRemoveEvery - sim.step_count() % kRemoveEvery);
+      sim.advance(count, hook);
+      s += count;
+      if (phase == Phase::discharge && sim.step_count() % kRemoveEvery == 0) remove_discharged();
+    }
+  }
+
+  /// Discharge: the particles below the removal depth leave, each an exit.
+  void remove_discharged() {
+    removed.clear();
+    const Particles& p = sim.particles();
+    sim.remove_if([&](std::size_t i) { return p.position[i].y < removal_y; }, &removed);
+    for (const auto& [id, m] : removed) {
+      discharged_mass += m;
+      res.exits.emplace_back(sim.time() - res.gate_open_time, m);
+      last_exit = sim.time();
+    }
+    if (!removed.empty()) cost.close(res.costs.discharge, sim.time(), particle_steps);
+  }
+
+  /// About once a second of wall time, this process's progress.
+  void report_progress(const TimeseriesRow& row, double t) {
+    if (!cb.progress || Clock::now() - last_progress <= std::chrono::seconds(1)) return;
+    last_progress = Clock::now();
+    const double el = std::chrono::duration<double>(last_progress - wall_start).count();
+    cb.progress({phase, t, row.particles_in_silo, sim.particles().size(), (particle_steps - steps_before) / el});
+  }
+
+  /// Filling ends when the disks have grown (expansion: the overlaps then
+  /// relax and the pile settles), or when the fall's kinetic energy has
+  /// dropped below a fraction of its peak.
+  void end_filling_when_done(const TimeseriesRow& row, double t) {
+    if (!expansion) ke_peak = std::max(ke_peak, row.kinetic_energy);
+    if (expansion ? !growing : row.kinetic_energy < spec.settle.fill_end_ke_ratio * ke_peak) {
+      cost.close(res.costs.filling, t, particle_steps);
+      phase = Phase::settling;
+      res.fill_end_time = t;
+    }
+  }
+
+  /// Settling ends after settle.min_time once the kinetic energy per
+  /// particle is low, or at settle.max_time (filling too) with a warning;
+  /// then the gate opens. True when it did.
+  bool open_gate_when_settled(const TimeseriesRow& row, double n, double t) {
+    if (!(phase == Phase::settling || (phase == Phase::filling && t >= spec.settle.max_time))) return false;
+    const double ke_pp = row.kinetic_energy / n;
+    const bool still = t >= spec.settle.min_time && ke_pp < spec.settle.ke_per_particle;
+    if (!(still || t >= spec.settle.max_time)) return false;
+    res.settled = still;
+    res.settled_ke_per_particle = ke_pp;
+    if (phase == Phase::filling) res.fill_end_time = t;
+    if (!still && cb.warning)
+      cb.warning(fmt::format("settling did not reach {} J per particle by settle.max_time = {} s "
+                             "(kinetic energy per particle {:.3g} J); opening the gate anyway",
+                             spec.settle.ke_per_particle, spec.settle.max_time, ke_pp));
+    open_gate();
+    return true;
+  }
+
+  /// The end of the discharge, with res.outcome set: discharged (no
+  /// particle left), timeout (discharge.max_time), or jammed (no exit for
+  /// jam.quiet_time, particles above the outlet, still; with the arch).
+  bool discharge_ended(const TimeseriesRow& row, double n, double t) {
+    if (!res.empty_time && row.particles_in_silo == 0) res.empty_time = t - res.gate_open_time;
+    if (sim.particles().empty()) {
+      res.outcome = "discharged";
+      return true;
+    }
+    if (t - res.gate_open_time > spec.discharge.max_time) {
+      res.outcome = "timeout";
+      return true;
+    }
+    if (t - last_exit >= spec.jam.quiet_time && row.particles_in_silo > 0 &&
+        row.kinetic_energy / n < spec.jam.ke_per_particle) {
+      res.outcome = "jammed";
+      res.arch = find_arch(sim, spec.geometry.outlet_width);
+      return true;
+    }
+    return false;
+  }
+
+  /// The result's totals, rates and probe peaks; on_finish sees it complete.
+  SiloResult finish() {
+    cost.close(phase == Phase::discharge ? res.costs.after_last_exit : phase_cost(), sim.time(), particle_steps);
+    res.discharged = res.exits.size();
+    res.discharged_mass = discharged_mass;
+    res.discharge_time = res.exits.empty() ? 0.0 : res.exits.back().first;
+    res.flow_rate = steady_flow_rate(res.exits);
+    res.steps = sim.step_count();
+    res.particle_steps = particle_steps;
+    res.list_builds = sim.list_builds();
+    res.events = sim.events();
+    res.bridges_end = sim.count_pairs_with(ContactHistory::kBridge);
+    res.bonds_end = sim.count_pairs_with(ContactHistory::kBonded);
+    res.liquid_migration = sim.migrates_liquid();
+    res.liquid = sim.liquid_totals();
+    res.wall_seconds = std::chrono::duration<double>(Clock::now() - wall_start).count();
+    // This process's rate: a resumed run's wall time starts at the resume.
+    res.particle_steps_per_s = res.wall_seconds > 0.0 ? (particle_steps - steps_before) / res.wall_seconds : 0.0;
+    summarize_probes();
+    if (cb.on_finish) cb.on_finish(sim, res);
+    return std::move(res);
+  }
+
+  /// Each probe's range, centre and peak pressure (the first row that reached it).
+  void summarize_probes() {
+    for (std::size_t k = 0; k < spec.probes.count; ++k) {
+      ProbeSummary ps;
+      ps.start = probes.probe_start(k);
+      ps.end = probes.probe_end(k);
+      ps.point = probes.probe_point(k);
+      ps.peak = -1.0;
+      for (const TimeseriesRow& r : res.rows)
+        if (k < r.pressure.size() && r.pressure[k] > ps.peak) {
+          ps.peak = r.pressure[k];
+          ps.peak_time = r.time;
+          ps.peak_phase = r.phase;
         }
-        if (!removed.empty()) cost.close(res.costs.discharge, sim.time(), particle_steps);
-      }
-    }
-    res.rows.push_back(make_row(probes.close_interval()));
-    const TimeseriesRow& row = res.rows.back();
-    if (cb.on_row) cb.on_row(sim, row);
-    const double n = static_cast<double>(std::max<std::size_t>(sim.particles().size(), 1));
-    const double t = sim.time();
-
-    if (cb.progress && clock::now() - last_progress > std::chrono::seconds(1)) {
-      last_progress = clock::now();
-      const double el = std::chrono::duration<double>(last_progress - wall_start).count();
-      cb.progress({phase, t, row.particles_in_silo, sim.particles().size(), (particle_steps - steps_before) / el});
-    }
-
-    if (phase == Phase::filling) {
-      // Filling ends when the disks have grown (expansion: the overlaps then
-      // relax and the pile settles), or when the fall's kinetic energy has
-      // dropped below a fraction of its peak.
-      if (!expansion) ke_peak = std::max(ke_peak, row.kinetic_energy);
-      if (expansion ? !growing : row.kinetic_energy < spec.settle.fill_end_ke_ratio * ke_peak) {
-        cost.close(res.costs.filling, t, particle_steps);
-        phase = Phase::settling;
-        res.fill_end_time = t;
-      }
-    }
-    if (phase == Phase::settling || (phase == Phase::filling && t >= spec.settle.max_time)) {
-      const double ke_pp = row.kinetic_energy / n;
-      const bool still = t >= spec.settle.min_time && ke_pp < spec.settle.ke_per_particle;
-      if (still || t >= spec.settle.max_time) {
-        res.settled = still;
-        res.settled_ke_per_particle = ke_pp;
-        if (phase == Phase::filling) res.fill_end_time = t;
-        if (!still && cb.warning)
-          cb.warning(fmt::format("settling did not reach {} J per particle by settle.max_time = {} s "
-                                 "(kinetic energy per particle {:.3g} J); opening the gate anyway",
-                                 spec.settle.ke_per_particle, spec.settle.max_time, ke_pp));
-        open_gate();
-        continue;
-      }
-    }
-    if (phase == Phase::discharge) {
-      if (!res.empty_time && row.particles_in_silo == 0) res.empty_time = t - res.gate_open_time;
-      if (sim.particles().empty()) {
-        res.outcome = "discharged";
-        break;
-      }
-      if (t - res.gate_open_time > spec.discharge.max_time) {
-        res.outcome = "timeout";
-        break;
-      }
-      if (t - last_exit >= spec.jam.quiet_time && row.particles_in_silo > 0 &&
-          row.kinetic_energy / n < spec.jam.ke_per_particle) {
-        res.outcome = "jammed";
-        res.arch = find_arch(sim, spec.geometry.outlet_width);
-        break;
-      }
+      res.probes.push_back(ps);
     }
   }
-
-  cost.close(phase == Phase::discharge ? res.costs.after_last_exit : phase_cost(), sim.time(), particle_steps);
-  res.discharged = res.exits.size();
-  res.discharged_mass = discharged_mass;
-  res.discharge_time = res.exits.empty() ? 0.0 : res.exits.back().first;
-  res.flow_rate = steady_flow_rate(res.exits);
-  res.steps = sim.step_count();
-  res.particle_steps = particle_steps;
-  res.list_builds = sim.list_builds();
-  res.events = sim.events();
-  res.bridges_end = sim.count_pairs_with(ContactHistory::kBridge);
-  res.bonds_end = sim.count_pairs_with(ContactHistory::kBonded);
-  res.liquid_migration = sim.migrates_liquid();
-  res.liquid = sim.liquid_totals();
-  res.wall_seconds = std::chrono::duration<double>(clock::now() - wall_start).count();
-  // This process's rate: a resumed run's wall time starts at the resume.
-  res.particle_steps_per_s = res.wall_seconds > 0.0 ? (particle_steps - steps_before) / res.wall_seconds : 0.0;
-
-  for (std::size_t k = 0; k < spec.probes.count; ++k) {
-    ProbeSummary ps;
-    ps.start = probes.probe_start(k);
-    ps.end = probes.probe_end(k);
-    ps.point = probes.probe_point(k);
-    ps.peak = -1.0;
-    for (const TimeseriesRow& r : res.rows)
-      if (k < r.pressure.size() && r.pressure[k] > ps.peak) {
-        ps.peak = r.pressure[k];
-        ps.peak_time = r.time;
-        ps.peak_phase = r.phase;
-      }
-    res.probes.push_back(ps);
-  }
-  if (cb.on_finish) cb.on_finish(sim, res);
-  return res;
-}
+};
 
 }  // namespace
 
-SiloResult run_silo(const SiloSpec& spec, const SiloCallbacks& cb) { return run_silo_impl(spec, cb, {}); }
+SiloResult run_silo(const SiloSpec& spec, const SiloCallbacks& cb) { return SiloRun(spec, cb).run({}); }
 
 SiloResult resume_silo(const SiloSpec& spec, std::string_view state, const SiloCallbacks& cb) {
   if (state.empty()) throw std::runtime_error("checkpoint: empty run state");
-  return run_silo_impl(spec, cb, state);
+  return SiloRun(spec, cb).run(state);
 }
 
 }  // namespace wetsilo

@@ -8,6 +8,7 @@
 // whether wetting has started.
 #include <cstdint>
 #include <stdexcept>
+#include <string>
 
 #include "wetsilo/sim/simulation.hpp"
 
@@ -18,8 +19,8 @@ constexpr std::uint32_t kSimMagic = 0x4D495357;  // "WSIM"
 // 2: liquid films and budget; 3: 2D shear spring as its tangential component;
 // 4: no pair normal forces (computed on demand)
 // 5: removals keep the lists (no archived flag); 6: entries in reach;
-// 7: radius growth since the build (set_radius)
-constexpr std::uint32_t kSimVersion = 7;
+// 7: radius growth since the build (set_radius); 8: the model by its keyword
+constexpr std::uint32_t kSimVersion = 8;
 
 // The arrays of a list and of an archive, in file order: one place, so that
 // save and load cannot disagree.
@@ -58,7 +59,7 @@ void load_archive(BinaryReader& r, HistoryArchive& a) {
 void Simulation::save_state(BinaryWriter& w) const {
   w.put(kSimMagic);
   w.put(kSimVersion);
-  w.put<std::uint64_t>(models_.index());
+  w.put_string(std::string(law_->keyword()));
   w.put<std::uint64_t>(walls_.size());
   for (const Segment& s : walls_) w.put<std::uint8_t>(s.active ? 1 : 0);
   w.put_vector(p_.id);
@@ -84,11 +85,11 @@ void Simulation::save_state(BinaryWriter& w) const {
   w.put(time_);
   w.put(steps_);
   w.put(builds_);
-  w.put(max_overlap_);
-  w.put<std::uint64_t>(pairs_in_reach_);
+  w.put(force_.max_overlap());
+  w.put<std::uint64_t>(force_.pairs_in_reach());
   w.put(events_);
-  w.put(liquid_added_);
-  w.put(liquid_removed_);
+  w.put(liquid_.added);
+  w.put(liquid_.removed);
   w.put(grown_);
   w.put(step_grown_);
 }
@@ -96,8 +97,9 @@ void Simulation::save_state(BinaryWriter& w) const {
 void Simulation::load_state(BinaryReader& r) {
   if (r.get<std::uint32_t>() != kSimMagic) throw std::runtime_error("checkpoint: not a simulation state");
   if (r.get<std::uint32_t>() != kSimVersion) throw std::runtime_error("checkpoint: unsupported simulation state version");
-  if (r.get<std::uint64_t>() != models_.index())
-    throw std::runtime_error("checkpoint: the contact model differs from the config's");
+  if (const std::string model = r.get_string(); model != law_->keyword())
+    throw std::runtime_error("checkpoint: the contact model \"" + model + "\" differs from the config's \"" +
+                             std::string(law_->keyword()) + "\"");
   if (r.get<std::uint64_t>() != walls_.size()) throw std::runtime_error("checkpoint: the walls differ from the config's");
   for (Segment& s : walls_) s.active = r.get<std::uint8_t>() != 0;
   r.get_vector(p_.id);
@@ -128,12 +130,12 @@ void Simulation::load_state(BinaryReader& r) {
   r.get(time_);
   r.get(steps_);
   r.get(builds_);
-  r.get(max_overlap_);
-  pairs_in_reach_ = r.get<std::uint64_t>();
-  pair_root_.clear();  // derived from the lists: refilled by the next pass
+  force_.set_max_overlap(r.get<double>());
+  force_.set_pairs_in_reach(r.get<std::uint64_t>());
+  force_.lists_changed();  // the mass roots are derived from the lists: refilled by the next pass
   r.get(events_);
-  r.get(liquid_added_);
-  r.get(liquid_removed_);
+  r.get(liquid_.added);
+  r.get(liquid_.removed);
   r.get(grown_);
   r.get(step_grown_);
   if (!(grown_ >= 0.0) || !(step_grown_ >= 0.0)) throw std::runtime_error("checkpoint: corrupt radius growth");
@@ -152,14 +154,9 @@ void Simulation::load_state(BinaryReader& r) {
   // Derived from the walls, normally refreshed at each list build.
   walls_prepared_.resize(walls_.size());
   for (std::size_t w = 0; w < walls_.size(); ++w) walls_prepared_[w] = prepare(walls_[w]);
-  if (pairs_.first.size() == p_.size() + 1) build_cross_index();
-  // The models are rebuilt from the config; only their on/off switch is state.
-  std::visit(
-      [&](auto& m) {
-        m.particle.cohesion.active = wet_;
-        m.wall.cohesion.active = wet_ && m.wet_walls;
-      },
-      models_);
+  if (pairs_.first.size() == p_.size() + 1) force_.index(pairs_, p_.size(), params_);
+  // The model is rebuilt from the config; only its on/off switch is state.
+  law_->set_wet(wet_);
 }
 
 }  // namespace wetsilo

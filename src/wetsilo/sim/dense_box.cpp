@@ -28,7 +28,7 @@ Simulation make_dense_box(const DenseBoxSpec& spec) {
   p.force_way = spec.force_way;
   p.screen_entries = spec.screen_entries;
   p.screen_max_in_reach = spec.screen_max_in_reach;
-  Simulation sim(p, make_model_set(spec.contact));
+  Simulation sim(p, make_law(spec.contact));
   Rng rng(spec.seed);
   std::vector<std::size_t> site(spec.count);
   for (std::size_t k = 0; k < spec.count; ++k) site[k] = k;

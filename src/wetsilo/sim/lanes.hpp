@@ -1,5 +1,5 @@
 // The dry contact law on several contacts at once (the force pass's batch
-// way, simulation.cpp): the operations of pair_entry with ContactModel<
+// way, sim/force_pass_impl.hpp): the operations of pair_entry with ContactModel<
 // NoCohesion> (contact/pipeline.hpp, contact/laws/linear.hpp), written once
 // over a lane type, so that the same source gives the scalar version (one
 // contact, D = double) and the AVX2 version (four contacts, D = Lanes4).

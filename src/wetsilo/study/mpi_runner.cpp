@@ -9,8 +9,10 @@
 #include <limits>
 #include <stdexcept>
 #include <thread>
+#include <type_traits>
 #include <utility>
 
+#include "wetsilo/core/binary_io.hpp"
 #include "wetsilo/core/rng.hpp"
 #include "wetsilo/study/seeds.hpp"
 
@@ -30,70 +32,86 @@ namespace wetsilo {
 
 namespace {
 
-void put_u64(std::string& out, std::uint64_t v) {
-  for (int i = 0; i < 8; ++i) out.push_back(static_cast<char>((v >> (8 * i)) & 0xFFU));
-}
-void put_u32(std::string& out, std::uint32_t v) {
-  for (int i = 0; i < 4; ++i) out.push_back(static_cast<char>((v >> (8 * i)) & 0xFFU));
-}
-void put_text(std::string& out, const std::string& s) {
-  put_u32(out, static_cast<std::uint32_t>(s.size()));
-  out += s;
+/// Longest error text sent back: a trial's message is a report, not a log.
+constexpr std::size_t kMaxMessage = 65536;
+
+/// The fields of TrialDetails in wire order, one list for writing and reading.
+template <class Details, class Field>
+void each_detail(Details& d, Field&& field) {
+  field(d.mean_radius);
+  field(d.outlet_width);
+  field(d.settled);
+  field(d.fill_height);
+  field(d.porosity);
+  field(d.p1_peak_fill);
+  field(d.p1_peak_settle);
+  field(d.p1_peak_discharge);
 }
 
-struct Reader {
-  std::string_view in;
-  std::size_t pos = 0;
-  bool ok = true;
-  std::uint64_t uint(int bytes) {
-    if (!ok || in.size() - pos < static_cast<std::size_t>(bytes)) {
-      ok = false;
-      return 0;
-    }
-    std::uint64_t v = 0;
-    for (int i = 0; i < bytes; ++i) {
-      v |= static_cast<std::uint64_t>(static_cast<unsigned char>(in[pos++])) << (8 * i);
-    }
-    return v;
-  }
-  std::string text() {
-    const std::uint64_t n = uint(4);
-    if (!ok || in.size() - pos < n) {
-      ok = false;
-      return {};
-    }
-    std::string s(in.substr(pos, n));
-    pos += n;
-    return s;
-  }
-};
+/// A flag is one byte, 0 or 1 (a bool's bytes are the compiler's business).
+void put_flag(BinaryWriter& w, bool b) { w.put<std::uint8_t>(b ? 1 : 0); }
+
+/// Anything but 0 or 1 is a foreign message.
+bool get_flag(BinaryReader& r) {
+  const auto b = r.get<std::uint8_t>();
+  if (b > 1) throw std::runtime_error("not a flag");
+  return b == 1;
+}
+
+void put_details(BinaryWriter& w, const TrialDetails& d) {
+  each_detail(d, [&](const auto& v) {
+    if constexpr (std::is_same_v<std::decay_t<decltype(v)>, bool>)
+      put_flag(w, v);
+    else
+      w.put(v);
+  });
+}
+
+TrialDetails get_details(BinaryReader& r) {
+  TrialDetails d;
+  each_detail(d, [&](auto& v) {
+    if constexpr (std::is_same_v<std::decay_t<decltype(v)>, bool>)
+      v = get_flag(r);
+    else
+      r.get(v);
+  });
+  return d;
+}
 
 }  // namespace
 
 std::string encode_trial_result(std::uint64_t spec_index, const TrialResult& r) {
-  std::string out;
-  out.reserve(56 + r.outcome.size() + r.message.size());
-  put_u64(out, spec_index);
-  put_u64(out, r.particles_discharged);
-  put_u64(out, r.arch_size);
-  put_u64(out, std::bit_cast<std::uint64_t>(r.time_s));
-  put_u64(out, std::bit_cast<std::uint64_t>(r.wall_s));
-  put_text(out, r.outcome);
-  put_text(out, r.message.size() > 65536 ? r.message.substr(0, 65536) : r.message);
-  return out;
+  BinaryWriter w;
+  w.put(spec_index);
+  w.put<std::uint64_t>(r.particles_discharged);
+  w.put<std::uint64_t>(r.arch_size);
+  w.put(r.time_s);
+  w.put(r.wall_s);
+  w.put_string(r.outcome);
+  w.put_string(r.message.size() > kMaxMessage ? std::string_view(r.message).substr(0, kMaxMessage)
+                                              : std::string_view(r.message));
+  put_flag(w, r.details.has_value());
+  if (r.details) put_details(w, *r.details);
+  return w.take();
 }
 
 std::optional<std::pair<std::uint64_t, TrialResult>> decode_trial_result(std::string_view bytes) {
-  Reader rd{bytes};
-  const std::uint64_t index = rd.uint(8);
+  BinaryReader rd(bytes);
+  std::uint64_t index = 0;
   TrialResult r;
-  r.particles_discharged = static_cast<std::size_t>(rd.uint(8));
-  r.arch_size = static_cast<std::size_t>(rd.uint(8));
-  r.time_s = std::bit_cast<double>(rd.uint(8));
-  r.wall_s = std::bit_cast<double>(rd.uint(8));
-  r.outcome = rd.text();
-  r.message = rd.text();
-  if (!rd.ok || rd.pos != bytes.size() || !is_valid_outcome(r.outcome)) return std::nullopt;
+  try {
+    rd.get(index);
+    r.particles_discharged = static_cast<std::size_t>(rd.get<std::uint64_t>());
+    r.arch_size = static_cast<std::size_t>(rd.get<std::uint64_t>());
+    rd.get(r.time_s);
+    rd.get(r.wall_s);
+    r.outcome = rd.get_string();
+    r.message = rd.get_string();
+    if (get_flag(rd)) r.details = get_details(rd);
+  } catch (const std::runtime_error&) {
+    return std::nullopt;  // truncated, or a bad flag
+  }
+  if (!rd.at_end() || !is_valid_outcome(r.outcome)) return std::nullopt;
   return std::pair{index, std::move(r)};
 }
 
@@ -199,9 +217,9 @@ StudyRun run_worker(const std::vector<TrialSpec>& specs, const TrialFn& fn) {
     const MPI_Status st = probe_politely(0);
     const std::string msg = recv_bytes(st);
     if (st.MPI_TAG == tag_stop) return run;
-    Reader rd{msg};
-    const std::uint64_t index = rd.uint(8);
-    if (st.MPI_TAG != tag_work || !rd.ok || index >= specs.size()) {
+    std::uint64_t index = 0;
+    if (msg.size() == sizeof index) BinaryReader(msg).get(index);
+    if (st.MPI_TAG != tag_work || msg.size() != sizeof index || index >= specs.size()) {
       throw std::runtime_error(fmt::format("MPI worker: unexpected message (tag {})", st.MPI_TAG));
     }
     const TrialResult result = run_one_trial(fn, specs[index]);
@@ -266,9 +284,9 @@ StudyRun run_master(const std::vector<TrialSpec>& specs, TrialLog& log, const Ru
     if (!stopping && next < pending.size()) {
       const std::size_t index = pending[next++];
       assigned[slot] = index;
-      std::string work;
-      put_u64(work, index);
-      send_bytes(work, src, tag_work);
+      BinaryWriter work;
+      work.put<std::uint64_t>(index);
+      send_bytes(work.bytes(), src, tag_work);
     } else {
       check_mpi(MPI_Send(nullptr, 0, MPI_BYTE, src, tag_stop, MPI_COMM_WORLD), "MPI_Send");
       --active;

@@ -15,7 +15,6 @@
 #include <fmt/format.h>
 
 #include "wetsilo/config/config_reader.hpp"
-#include "wetsilo/config/silo_config.hpp"
 #include "wetsilo/study/seeds.hpp"
 #include "wetsilo/study/statistics.hpp"
 
@@ -61,11 +60,6 @@ ResolvedTrial resolve_trial(const StudyConfig& study, const TrialRef& ref) {
                                 format_trial_ref(ref.condition, ref.xi_index, ref.trial), ref.condition, names));
 }
 
-std::string encode_details(const TrialDetails& d) {
-  return fmt::format("details {} {} {} {} {} {} {} {}", d.mean_radius, d.outlet_width, d.settled ? 1 : 0,
-                     d.fill_height, d.porosity, d.p1_peak_fill, d.p1_peak_settle, d.p1_peak_discharge);
-}
-
 namespace {
 
 template <typename T>
@@ -86,7 +80,7 @@ std::vector<std::string_view> split(std::string_view s, char sep) {
   }
 }
 
-/// The eight detail values, from text fields.
+/// The eight detail values, from the text fields of a trial_details.csv row.
 constexpr std::size_t kDetailFields = 8;
 bool parse_details(const std::vector<std::string_view>& f, std::size_t first, TrialDetails& d) {
   if (f.size() != first + kDetailFields) return false;
@@ -99,19 +93,20 @@ bool parse_details(const std::vector<std::string_view>& f, std::size_t first, Tr
   return ok && (settled == 0 || settled == 1);
 }
 
+/// One row of trial_details.csv, with its newline (fmt "{}": the shortest
+/// text that reads back to the same double).
+std::string details_row(std::string_view condition, double xi, std::size_t trial, const TrialDetails& d) {
+  return fmt::format("{},{},{},{},{},{},{},{},{},{},{}\n", condition, xi, trial, d.mean_radius, d.outlet_width,
+                     d.settled ? 1 : 0, d.fill_height, d.porosity, d.p1_peak_fill, d.p1_peak_settle,
+                     d.p1_peak_discharge);
+}
+
 [[noreturn]] void throw_errno(const std::string& what, const std::filesystem::path& path) {
   throw std::runtime_error(
       fmt::format("trial details: cannot {} '{}': {}", what, path.string(), std::strerror(errno)));
 }
 
 }  // namespace
-
-std::optional<TrialDetails> decode_details(std::string_view message) {
-  if (message.rfind("details ", 0) != 0) return std::nullopt;
-  TrialDetails d;
-  if (!parse_details(split(message, ' '), 1, d)) return std::nullopt;
-  return d;
-}
 
 TrialDetails details_of(const SiloResult& res, const SiloSpec& spec) {
   TrialDetails d;
@@ -129,12 +124,13 @@ TrialDetails details_of(const SiloResult& res, const SiloSpec& spec) {
   return d;
 }
 
-TrialResult trial_result_of(const SiloResult& res) {
+TrialResult trial_result_of(const SiloResult& res, const SiloSpec& spec) {
   TrialResult r;
   r.outcome = res.outcome;
   r.particles_discharged = res.discharged;
   r.time_s = res.discharge_time;
   r.arch_size = res.arch.particles.size();
+  r.details = details_of(res, spec);
   return r;
 }
 
@@ -142,9 +138,7 @@ TrialFn make_silo_trial_fn(const StudyConfig& study) {
   return [&study](const TrialSpec& t) {
     const SiloSpec spec = trial_silo_spec(study, t.condition, t.xi, t.seed);
     const SiloResult res = run_silo(spec);  // SimulationError -> outcome "error" (run_one_trial)
-    TrialResult r = trial_result_of(res);
-    r.message = encode_details(details_of(res, spec));
-    return r;
+    return trial_result_of(res, spec);
   };
 }
 
@@ -180,12 +174,7 @@ TrialDetailsLog::TrialDetailsLog(std::filesystem::path path) : path_(std::move(p
   // Rewrite what was kept (drops a torn or malformed line), then append.
   std::string out(header);
   out += '\n';
-  for (const auto& [k, v] : rows_) {
-    const auto& d = v.second;
-    out += fmt::format("{},{},{},{},{},{},{},{},{},{},{}\n", std::get<0>(k), v.first, std::get<2>(k), d.mean_radius,
-                       d.outlet_width, d.settled ? 1 : 0, d.fill_height, d.porosity, d.p1_peak_fill, d.p1_peak_settle,
-                       d.p1_peak_discharge);
-  }
+  for (const auto& [k, v] : rows_) out += details_row(std::get<0>(k), v.first, std::get<2>(k), v.second);
   write_file_atomically(path_, out);
   fd_ = ::open(path_.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
   if (fd_ < 0) throw_errno("open", path_);
@@ -196,9 +185,7 @@ TrialDetailsLog::~TrialDetailsLog() {
 }
 
 void TrialDetailsLog::append(const TrialSpec& s, const TrialDetails& d) {
-  const std::string line =
-      fmt::format("{},{},{},{},{},{},{},{},{},{},{}\n", s.condition_name, s.xi, s.trial, d.mean_radius, d.outlet_width,
-                  d.settled ? 1 : 0, d.fill_height, d.porosity, d.p1_peak_fill, d.p1_peak_settle, d.p1_peak_discharge);
+  const std::string line = details_row(s.condition_name, s.xi, s.trial, d);
   const std::lock_guard lock(mutex_);
   std::size_t done = 0;
   while (done < line.size()) {
@@ -226,11 +213,7 @@ void TrialDetailsLog::rewrite(const std::vector<TrialSpec>& specs) {
   out += '\n';
   for (const auto& s : specs) {
     const auto it = rows_.find({s.condition_name, quantize_xi(s.xi), s.trial});
-    if (it == rows_.end()) continue;
-    const auto& d = it->second.second;
-    out += fmt::format("{},{},{},{},{},{},{},{},{},{},{}\n", s.condition_name, s.xi, s.trial, d.mean_radius,
-                       d.outlet_width, d.settled ? 1 : 0, d.fill_height, d.porosity, d.p1_peak_fill, d.p1_peak_settle,
-                       d.p1_peak_discharge);
+    if (it != rows_.end()) out += details_row(s.condition_name, s.xi, s.trial, it->second.second);
   }
   if (fd_ >= 0) ::close(fd_);
   fd_ = -1;

@@ -1,14 +1,12 @@
 // The silo trial of a jamming study (docs/physics.md §6): builds one trial's silo from
-// the study config (condition overrides, outlet width from xi, derived seed),
-// runs fill -> settle -> discharge with run_silo, and reports the outcome.
+// the study config (the condition's spec with the outlet width from xi and the
+// derived seed), runs fill -> settle -> discharge with run_silo, and reports the outcome.
 //
 // Besides the TrialResult columns of trials.csv, each trial measures a few
 // things the paper's conclusions (a)-(b) and docs/physics.md §4 need: the realised mean
 // radius, the settled state and the bottom probe's peak pressure before and
-// after the gate opens (TrialDetails). They travel back in
-// TrialResult::message (the one field that both runners, threads and MPI,
-// carry back from a trial without writing it to trials.csv) as one text line
-// starting "details ", and the study writes them to trial_details.csv.
+// after the gate opens (TrialDetails, trial.hpp). They travel back in
+// TrialResult::details, and the study writes them to trial_details.csv.
 #pragma once
 
 #include <cstdint>
@@ -38,28 +36,14 @@ std::vector<TrialSpec> make_trial_specs(const StudyConfig& study);
 /// the study (ConfigError for an unknown condition or an index out of range).
 struct ResolvedTrial {
   TrialSpec spec;
-  toml::table table;  ///< the trial's complete silo config
+  toml::table table;  ///< the trial's complete silo config, for `wetsilo run --trial`
 };
 ResolvedTrial resolve_trial(const StudyConfig& study, const TrialRef& ref);
 
-/// What a trial measures beyond trials.csv's columns.
-struct TrialDetails {
-  double mean_radius = 0.0;       ///< realised mean radius of the sample (m)
-  double outlet_width = 0.0;      ///< D (m)
-  bool settled = false;           ///< the settling criterion was met
-  double fill_height = 0.0;       ///< m
-  double porosity = 0.0;          ///< settled
-  double p1_peak_fill = 0.0;      ///< Pa, bottom probe, max over filling and settling
-  double p1_peak_settle = 0.0;    ///< Pa, bottom probe, max over settling only (the packing at rest,
-                                  ///< without the impacts of the falling sample)
-  double p1_peak_discharge = 0.0; ///< Pa, bottom probe, max after the gate opened
-};
-
-std::string encode_details(const TrialDetails& d);
-std::optional<TrialDetails> decode_details(std::string_view message);
 TrialDetails details_of(const SiloResult& res, const SiloSpec& spec);
-/// outcome, particles discharged, time to the jam or to empty (discharge_time), arch size.
-TrialResult trial_result_of(const SiloResult& res);
+/// outcome, particles discharged, time to the jam or to empty (discharge_time),
+/// arch size, and details_of(res, spec).
+TrialResult trial_result_of(const SiloResult& res, const SiloSpec& spec);
 
 /// The TrialFn of a study (captures `study` by reference; thread-safe).
 TrialFn make_silo_trial_fn(const StudyConfig& study);

@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <sstream>
+#include <stdexcept>
 #include <utility>
 
 #include <fmt/format.h>
@@ -133,67 +135,84 @@ double radius_of(const toml::table& t, std::string_view key, double def) {
   return def;  // read_silo_spec reports the wrong type
 }
 
-}  // namespace
-
-StudyConfig read_study_config(toml::table root, std::string source) {
-  StudyConfig st;
-  st.source = std::move(source);
+/// The [study] table, taken out of `root` (which is left as the base silo config).
+toml::table take_study_table(toml::table& root, const std::string& source) {
   toml::node* study_node = root.get("study");
   if (!study_node || !study_node->is_table())
     throw ConfigError(fmt::format("config error: {} has no [study] table: a study config is a silo config plus a "
                                   "[study] table with xi, trials and conditions (see examples/paper/study-quick.toml)",
-                                  st.source));
+                                  source));
   toml::table study = *study_node->as_table();
   root.erase("study");
-  st.base = std::move(root);
+  return study;
+}
 
-  std::vector<RawCondition> raw;
-  if (const toml::node* n = study.get("conditions")) {
-    const toml::array* a = n->as_array();
-    if (!a) throw ConfigError("config error: study.conditions: expected an array of tables ([[study.conditions]])");
-    for (std::size_t i = 0; i < a->size(); ++i)
-      raw.push_back(read_raw(*a->get(i), fmt::format("study.conditions[{}]", i), true));
-  }
-  if (const toml::node* n = study.get("axes")) {
-    const toml::array* a = n->as_array();
-    if (!a) throw ConfigError("config error: study.axes: expected an array of tables ([[study.axes]])");
-    std::vector<RawCondition> grid{RawCondition{}};
-    for (std::size_t i = 0; i < a->size(); ++i) {
-      const std::string where = fmt::format("study.axes[{}]", i);
-      const toml::table* axis = a->get(i)->as_table();
-      if (!axis) throw ConfigError(fmt::format("config error: {}: expected a table with name and levels", where));
-      for (const auto& [k, v] : *axis)
-        if (k.str() != "name" && k.str() != "levels")
-          throw ConfigError(
-              fmt::format("config error: {}: unknown key '{}' = {} (expected name, levels)", where, k.str(), node_text(v)));
-      const toml::node* lv = axis->get("levels");
-      if (!lv || !lv->is_array() || lv->as_array()->empty())
-        throw ConfigError(
-            fmt::format("config error: {}.levels: expected at least one level ([[study.axes.levels]] name, set)", where));
-      std::vector<RawCondition> next;
-      for (const auto& partial : grid) {
-        const toml::array& levels = *lv->as_array();
-        for (std::size_t j = 0; j < levels.size(); ++j) {
-          RawCondition level = read_raw(*levels.get(j), fmt::format("{}.levels[{}]", where, j), false);
-          RawCondition c = partial;
-          c.name = c.name.empty() ? level.name : c.name + "-" + level.name;
-          for (const auto& [k, v] : level.set) {
-            if (c.set.contains(k.str()))
-              throw ConfigError(fmt::format("config error: {}: level \"{}\" sets '{}', which an earlier axis sets too",
-                                            where, level.name, k.str()));
-            c.set.insert(k, v);
-          }
-          next.push_back(std::move(c));
-        }
+/// study.KEY, an array of tables ([[study.KEY]]); nullptr when absent.
+const toml::array* array_of_tables(const toml::table& study, std::string_view key) {
+  const toml::node* n = study.get(key);
+  if (!n) return nullptr;
+  if (!n->is_array())
+    throw ConfigError(fmt::format("config error: study.{0}: expected an array of tables ([[study.{0}]])", key));
+  return n->as_array();
+}
+
+/// [[study.conditions]]: one condition each, in file order.
+void read_listed_conditions(const toml::table& study, std::vector<RawCondition>& raw) {
+  const toml::array* a = array_of_tables(study, "conditions");
+  if (!a) return;
+  for (std::size_t i = 0; i < a->size(); ++i)
+    raw.push_back(read_raw(*a->get(i), fmt::format("study.conditions[{}]", i), true));
+}
+
+/// Every partial condition of the axes before `axis` combined with each of its
+/// levels: names joined with '-', `set`s merged (a key set twice is an error).
+std::vector<RawCondition> combine_with_axis(const std::vector<RawCondition>& grid, const toml::node& axis_node,
+                                            const std::string& where) {
+  const toml::table* axis = axis_node.as_table();
+  if (!axis) throw ConfigError(fmt::format("config error: {}: expected a table with name and levels", where));
+  for (const auto& [k, v] : *axis)
+    if (k.str() != "name" && k.str() != "levels")
+      throw ConfigError(
+          fmt::format("config error: {}: unknown key '{}' = {} (expected name, levels)", where, k.str(), node_text(v)));
+  const toml::node* lv = axis->get("levels");
+  if (!lv || !lv->is_array() || lv->as_array()->empty())
+    throw ConfigError(
+        fmt::format("config error: {}.levels: expected at least one level ([[study.axes.levels]] name, set)", where));
+  std::vector<RawCondition> next;
+  for (const auto& partial : grid) {
+    const toml::array& levels = *lv->as_array();
+    for (std::size_t j = 0; j < levels.size(); ++j) {
+      RawCondition level = read_raw(*levels.get(j), fmt::format("{}.levels[{}]", where, j), false);
+      RawCondition c = partial;
+      c.name = c.name.empty() ? level.name : c.name + "-" + level.name;
+      for (const auto& [k, v] : level.set) {
+        if (c.set.contains(k.str()))
+          throw ConfigError(fmt::format("config error: {}: level \"{}\" sets '{}', which an earlier axis sets too",
+                                        where, level.name, k.str()));
+        c.set.insert(k, v);
       }
-      grid = std::move(next);
+      next.push_back(std::move(c));
     }
-    if (!a->empty())
-      for (auto& c : grid) raw.push_back(std::move(c));
   }
+  return next;
+}
+
+/// [[study.axes]]: one condition per combination of one level of each axis,
+/// the first axis varying slowest.
+void read_axes(const toml::table& study, std::vector<RawCondition>& raw) {
+  const toml::array* a = array_of_tables(study, "axes");
+  if (!a) return;
+  std::vector<RawCondition> grid{RawCondition{}};
+  for (std::size_t i = 0; i < a->size(); ++i) grid = combine_with_axis(grid, *a->get(i), fmt::format("study.axes[{}]", i));
+  if (!a->empty())
+    for (auto& c : grid) raw.push_back(std::move(c));
+}
+
+/// study.trials, study.title, study.notes and study.xi (returned: the grid of
+/// the conditions without their own); any other key of [study] is an error.
+std::optional<std::vector<double>> read_study_keys(toml::table study, StudyConfig& st) {
   study.erase("conditions");
   study.erase("axes");
-
   ConfigReader r(toml::table{{"study", std::move(study)}});
   st.trials = static_cast<std::size_t>(r.get_int("study.trials", 100, Range::closed(1, 1e7)));
   std::optional<std::vector<double>> grid_xi;
@@ -206,6 +225,125 @@ StudyConfig read_study_config(toml::table root, std::string source) {
   st.title = r.get_string("study.title", std::filesystem::path(st.source).stem().string(), "plot and report title");
   st.notes = r.get_string("study.notes", "", "text copied into report.md");
   r.finish();
+  return grid_xi;
+}
+
+/// A condition's name, overrides, xi list and R_ave; its spec is read later
+/// (check_every_condition_at_every_xi), once every condition is known.
+StudyCondition make_condition(RawCondition raw, const std::optional<std::vector<double>>& grid_xi,
+                              const toml::table& base) {
+  StudyCondition c;
+  c.name = std::move(raw.name);
+  c.set = std::move(raw.set);
+  if (raw.xi)
+    c.xi = read_xi_list(*raw.xi, fmt::format("study.conditions[\"{}\"].xi", c.name));
+  else if (grid_xi)
+    c.xi = *grid_xi;
+  else
+    throw ConfigError(fmt::format("config error: study.xi is missing: expected the list of xi = D / (2 R_ave) for "
+                                  "condition \"{}\", e.g. xi = [3.0, 4.0, 5.0]",
+                                  c.name));
+  toml::table t = base;
+  for (const auto& [k, v] : c.set) set_path(t, k.str(), v, fmt::format("condition \"{}\"", c.name));
+  const double rmin = radius_of(t, "sample.radius_min", 1e-3);
+  const double rmax = radius_of(t, "sample.radius_max", rmin);
+  c.mean_radius = 0.5 * (rmin + rmax);
+  // The outlet is xi x 2 R_ave: say what is wrong with the radii before the
+  // silo reports a bad outlet width that no one wrote.
+  if (!(rmin > 0.0) || !(rmax >= rmin) || !std::isfinite(rmax))
+    throw ConfigError(fmt::format("condition \"{}\": config error: sample.radius_min = {}, sample.radius_max = {}: "
+                                  "expected 0 < radius_min <= radius_max (m); the outlet is xi x (radius_min + "
+                                  "radius_max)",
+                                  c.name, rmin, rmax));
+  return c;
+}
+
+/// What read_silo_spec made of one condition at one xi, with the base seed.
+struct ConditionRead {
+  SiloSpec spec;
+  toml::table resolved;  ///< the reader's resolved config (defaults filled in)
+};
+
+ConditionRead read_condition_at(const StudyConfig& st, std::size_t condition, double xi) {
+  toml::table t = trial_table(st, condition, xi, 0);
+  t.erase("pictures");  // for `wetsilo run --trial`; a study draws none
+  t.erase("seed");      // validate the base seed itself
+  if (const toml::node* s = st.base.get("seed")) set_path(t, "seed", *s, "study");
+  ConfigReader cr(std::move(t));
+  ConditionRead out;
+  out.spec = read_silo_spec(cr);
+  cr.finish();
+  out.resolved = cr.resolved();
+  return out;
+}
+
+/// Conditions are paired in the report on their resolved configs (defaults
+/// filled in), not on the text of their overrides: a condition that sets
+/// contact.model = "dry" has the same law as one that leaves the default.
+/// size_key: the resolved [sample]; model_key: the resolved [contact] without
+/// what is derived from the radii.
+void set_pairing_keys(StudyCondition& c, const toml::table& resolved) {
+  std::ostringstream size_key, model_key;
+  if (const toml::table* sample = resolved["sample"].as_table()) size_key << *sample;
+  if (const toml::table* contact = resolved["contact"].as_table()) {
+    toml::table law = *contact;
+    law.erase("max_bridge_force_derived");
+    model_key << law;
+  }
+  c.size_key = size_key.str();
+  c.model_key = model_key.str();
+}
+
+/// Every condition at every xi through the silo's own validation, before any
+/// trial runs. read_silo_spec is read at each xi, not once per condition,
+/// because it alone knows which of its checks involve the outlet width (the
+/// width against the particles and the silo, the hopper's height, a custom
+/// probe range), and a bad xi must stop the study with that key's own message.
+/// The spec kept is the one at xi[0]; a trial's spec is that value with its
+/// outlet and seed set (trial_silo_spec), which is what read_silo_spec gives at
+/// the trial's xi: nothing else it reads depends on the outlet width.
+void check_every_condition_at_every_xi(StudyConfig& st) {
+  bool first = true;
+  for (std::size_t i = 0; i < st.conditions.size(); ++i) {
+    auto& c = st.conditions[i];
+    for (const double xi : c.xi) {
+      ConditionRead read;
+      try {
+        read = read_condition_at(st, i, xi);
+      } catch (const ConfigError& e) {
+        throw ConfigError(fmt::format("condition \"{}\" at xi = {}: {}", c.name, xi, e.what()));
+      }
+      if (read.spec.sample.source == "file")
+        throw ConfigError(fmt::format("config error: condition \"{}\": sample.source = \"file\": a study needs a fresh "
+                                      "random sample for every trial (sample.source = \"random\")",
+                                      c.name));
+      if (first) st.base_seed = read.spec.seed;
+      first = false;
+      if (xi == c.xi.front()) {
+        c.spec = std::move(read.spec);
+        set_pairing_keys(c, read.resolved);
+      }
+    }
+  }
+}
+
+/// The seed as the config's `seed` key holds it (a TOML integer, int64).
+std::uint64_t config_seed(std::uint64_t seed) {
+  return seed & static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
+}
+
+}  // namespace
+
+StudyConfig read_study_config(toml::table root, std::string source) {
+  StudyConfig st;
+  st.source = std::move(source);
+  toml::table study = take_study_table(root, st.source);
+  st.base = std::move(root);
+
+  std::vector<RawCondition> raw;
+  read_listed_conditions(study, raw);
+  read_axes(study, raw);
+  const std::optional<std::vector<double>> grid_xi = read_study_keys(std::move(study), st);
 
   if (raw.empty())
     throw ConfigError("config error: study: no conditions: give [[study.conditions]] (name, set) or [[study.axes]]");
@@ -213,77 +351,32 @@ StudyConfig read_study_config(toml::table root, std::string source) {
   for (std::size_t i = 0; i < raw.size(); ++i) {
     if (!seen.emplace(raw[i].name, i).second)
       throw ConfigError(fmt::format("config error: study: two conditions are named \"{}\"", raw[i].name));
-    StudyCondition c;
-    c.name = raw[i].name;
-    c.set = std::move(raw[i].set);
-    if (raw[i].xi)
-      c.xi = read_xi_list(*raw[i].xi, fmt::format("study.conditions[\"{}\"].xi", c.name));
-    else if (grid_xi)
-      c.xi = *grid_xi;
-    else
-      throw ConfigError(fmt::format("config error: study.xi is missing: expected the list of xi = D / (2 R_ave) for "
-                                    "condition \"{}\", e.g. xi = [3.0, 4.0, 5.0]",
-                                    c.name));
-    toml::table t = st.base;
-    for (const auto& [k, v] : c.set) set_path(t, k.str(), v, fmt::format("condition \"{}\"", c.name));
-    const double rmin = radius_of(t, "sample.radius_min", 1e-3);
-    const double rmax = radius_of(t, "sample.radius_max", rmin);
-    c.mean_radius = 0.5 * (rmin + rmax);
-    // The outlet is xi x 2 R_ave: say what is wrong with the radii before the
-    // silo reports a bad outlet width that no one wrote.
-    if (!(rmin > 0.0) || !(rmax >= rmin) || !std::isfinite(rmax))
-      throw ConfigError(fmt::format("condition \"{}\": config error: sample.radius_min = {}, sample.radius_max = {}: "
-                                    "expected 0 < radius_min <= radius_max (m); the outlet is xi x (radius_min + "
-                                    "radius_max)",
-                                    c.name, rmin, rmax));
-    st.conditions.push_back(std::move(c));
+    st.conditions.push_back(make_condition(std::move(raw[i]), grid_xi, st.base));
   }
-
-  // Every condition at every xi through the silo's own validation.
-  bool first = true;
-  for (std::size_t i = 0; i < st.conditions.size(); ++i) {
-    auto& c = st.conditions[i];
-    for (const double xi : c.xi) {
-      SiloSpec spec;
-      try {
-        toml::table t = trial_table(st, i, xi, 0);
-        t.erase("pictures");  // for `wetsilo run --trial`; a study draws none
-        t.erase("seed");      // validate the base seed itself
-        if (const toml::node* s = st.base.get("seed")) set_path(t, "seed", *s, "study");
-        ConfigReader cr(std::move(t));
-        spec = read_silo_spec(cr);
-        cr.finish();
-      } catch (const ConfigError& e) {
-        throw ConfigError(fmt::format("condition \"{}\" at xi = {}: {}", c.name, xi, e.what()));
-      }
-      if (spec.sample.source == "file")
-        throw ConfigError(fmt::format("config error: condition \"{}\": sample.source = \"file\": a study needs a fresh "
-                                      "random sample for every trial (sample.source = \"random\")",
-                                      c.name));
-      if (first) st.base_seed = spec.seed;
-      first = false;
-      if (xi == c.xi.front()) c.spec = spec;
-    }
-  }
+  check_every_condition_at_every_xi(st);
   return st;
 }
+
+double outlet_width(const StudyCondition& condition, double xi) { return xi * 2.0 * condition.mean_radius; }
 
 toml::table trial_table(const StudyConfig& study, std::size_t condition, double xi, std::uint64_t seed) {
   const StudyCondition& c = study.conditions.at(condition);
   toml::table t = study.base;
   for (const auto& [k, v] : c.set) set_path(t, k.str(), v, fmt::format("condition \"{}\"", c.name));
-  set_path(t, "silo.outlet_width", toml::value<double>(xi * 2.0 * c.mean_radius), "study");
-  const auto s = static_cast<std::int64_t>(seed & static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()));
-  t.insert_or_assign("seed", s);
+  set_path(t, "silo.outlet_width", toml::value<double>(outlet_width(c, xi)), "study");
+  t.insert_or_assign("seed", static_cast<std::int64_t>(config_seed(seed)));
   return t;
 }
 
 SiloSpec trial_silo_spec(const StudyConfig& study, std::size_t condition, double xi, std::uint64_t seed) {
-  toml::table t = trial_table(study, condition, xi, seed);
-  t.erase("pictures");
-  ConfigReader r(std::move(t));
-  SiloSpec spec = read_silo_spec(r);
-  r.finish();
+  const StudyCondition& c = study.conditions.at(condition);
+  // Only the xi that read_study_config checked the silo at.
+  if (std::find(c.xi.begin(), c.xi.end(), xi) == c.xi.end())
+    throw std::invalid_argument(
+        fmt::format("trial_silo_spec: condition \"{}\" has no xi = {} (its xi were checked, no other)", c.name, xi));
+  SiloSpec spec = c.spec;
+  spec.geometry.outlet_width = outlet_width(c, xi);
+  spec.seed = config_seed(seed);
   return spec;
 }
 

@@ -30,7 +30,10 @@
 // A trial's config is: the file, then the command line's --set overrides,
 // then the condition's `set`, then silo.outlet_width and seed. Every
 // condition is checked at every xi through read_silo_spec before anything
-// runs, so a bad condition stops the study with the key's own message.
+// runs, so a bad condition stops the study with the key's own message. The
+// study keeps each condition's SiloSpec as a value; a trial's spec is that
+// value with the outlet width and the seed set (trial_silo_spec), with no
+// TOML between them.
 #pragma once
 
 #include <cstddef>
@@ -50,7 +53,9 @@ struct StudyCondition {
   toml::table set;          ///< flattened overrides: dotted key -> value
   std::vector<double> xi;   ///< this condition's grid
   double mean_radius = 0.0; ///< R_ave = (radius_min + radius_max) / 2 (m)
-  SiloSpec spec;            ///< resolved at xi[0] (seed = base seed), for reports
+  SiloSpec spec;            ///< read at xi[0] (seed = base seed): the reports' and every trial's spec
+  std::string size_key;     ///< the resolved [sample], as text: the report pairs dry and wet on it
+  std::string model_key;    ///< the resolved [contact] less what the radii derive: pairs mono and poly
 };
 
 struct StudyConfig {
@@ -67,10 +72,18 @@ struct StudyConfig {
 /// ConfigError naming the condition, the key and the value.
 StudyConfig read_study_config(toml::table root, std::string source);
 
-/// The complete silo config of one trial (no [study] table).
+/// D = xi x 2 R_ave (m), the one place it is computed, so that a study's
+/// trials, `wetsilo run --trial` and the report give the same bits.
+double outlet_width(const StudyCondition& condition, double xi);
+
+/// The complete silo config of one trial (no [study] table), for `wetsilo run
+/// --trial`, which reads it with its picture keys.
 toml::table trial_table(const StudyConfig& study, std::size_t condition, double xi, std::uint64_t seed);
 
-/// The validated spec of one trial.
+/// The spec of one trial: the condition's spec with the outlet width for xi
+/// and the seed (top bit cleared, as the config's int64 `seed` holds it).
+/// Throws std::invalid_argument for an xi not in the condition's list (the
+/// silo was checked at those only).
 SiloSpec trial_silo_spec(const StudyConfig& study, std::size_t condition, double xi, std::uint64_t seed);
 
 /// `CONDITION/XI_INDEX/TRIAL`, as `wetsilo run CONFIG --trial` takes it.

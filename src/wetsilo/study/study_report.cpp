@@ -8,10 +8,8 @@
 
 #include <fmt/format.h>
 
-#include "wetsilo/contact/models.hpp"
-#include "wetsilo/config/config_reader.hpp"
+#include "wetsilo/sim/laws.hpp"
 #include "wetsilo/pictures/plot.hpp"
-#include "wetsilo/config/silo_config.hpp"
 #include "wetsilo/study/seeds.hpp"
 
 namespace wetsilo {
@@ -90,8 +88,8 @@ struct ConditionInfo {
   bool wet = false;
   std::string model;
   double fcmax = 0.0;
-  std::string size_key;   ///< radius range
-  std::string model_key;  ///< the condition's overrides other than the radii
+  std::string size_key;   ///< StudyCondition::size_key
+  std::string model_key;  ///< StudyCondition::model_key
   std::vector<JammingRow> rows;
   std::vector<const TrialDetails*> details;
   double realised_mean_radius = 0.0;  ///< mean over trials (0 if no details)
@@ -185,16 +183,10 @@ void write_plot(const std::filesystem::path& path, const std::string& title, con
   io::plot_points_with_error_bars(s, o, path);
 }
 
-}  // namespace
-
-std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::path& dir, const StudyReportInput& in) {
+/// What each condition is (from its resolved spec and its pairing keys), its
+/// rows of the jamming table and the details of its trials.
+std::vector<ConditionInfo> describe_conditions(const StudyReportInput& in, const std::vector<JammingRow>& table) {
   const StudyConfig& st = *in.study;
-  std::vector<std::filesystem::path> written;
-  const std::vector<JammingRow> table = jamming_table(in.records);
-  write_jamming_csv(dir / "jamming.csv", table);
-  written.push_back(dir / "jamming.csv");
-
-  // What each condition is, from its resolved spec and its overrides.
   std::vector<ConditionInfo> conds;
   for (std::size_t i = 0; i < st.conditions.size(); ++i) {
     const auto& c = st.conditions[i];
@@ -204,28 +196,9 @@ std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::pa
     info.mono = c.spec.sample.radius_max == c.spec.sample.radius_min;
     info.model = c.spec.contact.model;
     info.wet = is_wet_model(info.model);
-    info.fcmax = c.spec.contact.max_bridge_force;
-    // Pairs are matched on the conditions' resolved configs (defaults filled
-    // in), not on the text of their overrides: a condition that sets
-    // contact.model = "dry" has the same law as one that leaves the default.
-    // size_key: the resolved [sample]; model_key: the resolved [contact]
-    // without what is derived from the radii.
-    {
-      toml::table t = trial_table(st, i, c.xi.front(), st.base_seed);
-      t.erase("pictures");
-      ConfigReader r(std::move(t));
-      (void)read_silo_spec(r);
-      const toml::table& res = r.resolved();
-      std::ostringstream size_key, model_key;
-      if (const toml::table* sample = res["sample"].as_table()) size_key << *sample;
-      if (const toml::table* contact = res["contact"].as_table()) {
-        toml::table law = *contact;
-        law.erase("max_bridge_force_derived");
-        model_key << law;
-      }
-      info.size_key = size_key.str();
-      info.model_key = model_key.str();
-    }
+    info.fcmax = c.spec.contact.params.number_or("max_bridge_force", 0.0);
+    info.size_key = c.size_key;
+    info.model_key = c.model_key;
     for (const auto& r : table)
       if (r.condition == i) info.rows.push_back(r);
     double sum = 0.0;
@@ -239,24 +212,34 @@ std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::pa
     if (!info.details.empty()) info.realised_mean_radius = sum / static_cast<double>(info.details.size());
     conds.push_back(std::move(info));
   }
+  return conds;
+}
 
-  // Plots: the whole study, and per size distribution when it has both.
-  std::vector<std::size_t> all(conds.size());
-  for (std::size_t i = 0; i < conds.size(); ++i) all[i] = i;
-  const auto plot = [&](const std::string& file, const std::string& title, const std::vector<std::size_t>& which) {
-    const auto s = plot_series(conds, which);
-    if (s.empty()) return;
-    write_plot(dir / file, title, s);
-    written.push_back(dir / file);
-  };
-  plot("jamming.png", st.title, all);
-  // One plot per wet model (the paper's Fig. 7 is the contact bond, Fig. 8 the
-  // user-defined bridge): that model's conditions with the dry conditions of
-  // the same size distribution (and other settings) as one of them.
+/// The study's wet models, in the order of their first condition.
+std::vector<std::string> wet_models_of(const std::vector<ConditionInfo>& conds) {
   std::vector<std::string> wet_models;
   for (const auto& c : conds)
     if (c.wet && std::find(wet_models.begin(), wet_models.end(), c.model) == wet_models.end())
       wet_models.push_back(c.model);
+  return wet_models;
+}
+
+/// jamming.png (every condition) and one jamming-MODEL.png per wet model (the
+/// paper's Fig. 7 is the contact bond, Fig. 8 the user-defined bridge): that
+/// model's conditions with the dry conditions of the same size distribution
+/// (and other settings) as one of them. Appends the files drawn to `written`.
+void write_jamming_plots(const std::filesystem::path& dir, const std::string& title,
+                         const std::vector<ConditionInfo>& conds, const std::vector<std::string>& wet_models,
+                         std::vector<std::filesystem::path>& written) {
+  std::vector<std::size_t> all(conds.size());
+  for (std::size_t i = 0; i < conds.size(); ++i) all[i] = i;
+  const auto plot = [&](const std::string& file, const std::string& plot_title, const std::vector<std::size_t>& which) {
+    const auto s = plot_series(conds, which);
+    if (s.empty()) return;
+    write_plot(dir / file, plot_title, s);
+    written.push_back(dir / file);
+  };
+  plot("jamming.png", title, all);
   for (const auto& m : wet_models) {
     std::vector<std::size_t> which;
     for (const auto& c : conds) {
@@ -268,25 +251,15 @@ std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::pa
     const std::string what = m == "bond"            ? "contact-bond model (paper Fig. 7)"
                              : m == "bridge_linear" ? "user-defined liquid-bridge model (paper Fig. 8)"
                                                     : m + " model";
-    plot(fmt::format("jamming-{}.png", m), st.title + ": dry vs " + what, which);
+    plot(fmt::format("jamming-{}.png", m), title + ": dry vs " + what, which);
   }
+}
 
-  // report.md
-  std::ostringstream md;
+/// The cost lines: this run's, and every run's on the folder (runs.csv).
+void report_cost(std::ostringstream& md, const StudyReportInput& in) {
   const std::size_t done = in.records.size();
-  std::size_t errors = 0;
   double trial_wall = 0.0;
-  for (const auto& r : in.records) {
-    if (r.result.outcome == trial_outcome::error) ++errors;
-    trial_wall += r.result.wall_s;
-  }
-  md << fmt::format("# Jamming study: {}\n\n", st.title);
-  if (done < in.total_trials)
-    md << fmt::format("**Incomplete: {} of {} trials.** Resume with `{}`.\n\n", done, in.total_trials, in.command);
-  md << fmt::format("- config: `{}`; command: `{}`\n", st.source, in.command);
-  md << fmt::format("- {} conditions, {} trials per (condition, xi), {} trials in all; {} done ({} failed with an error "
-                    "and are left out of N)\n",
-                    st.conditions.size(), st.trials, in.total_trials, done, errors);
+  for (const auto& r : in.records) trial_wall += r.result.wall_s;
   if (in.ran > 0 && in.wall_s > 0)
     md << fmt::format("- this run: {} trials in {:.0f} s wall on {} workers = {:.0f} trials/hour (mean {:.1f} s of "
                       "wall time per trial)\n",
@@ -309,10 +282,29 @@ std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::pa
     md << list;
     md << "\n";
   }
+}
+
+/// Title, completeness, the command, the counts, the cost, the seed, the notes.
+void report_header(std::ostringstream& md, const StudyReportInput& in) {
+  const StudyConfig& st = *in.study;
+  const std::size_t done = in.records.size();
+  std::size_t errors = 0;
+  for (const auto& r : in.records)
+    if (r.result.outcome == trial_outcome::error) ++errors;
+  md << fmt::format("# Jamming study: {}\n\n", st.title);
+  if (done < in.total_trials)
+    md << fmt::format("**Incomplete: {} of {} trials.** Resume with `{}`.\n\n", done, in.total_trials, in.command);
+  md << fmt::format("- config: `{}`; command: `{}`\n", st.source, in.command);
+  md << fmt::format("- {} conditions, {} trials per (condition, xi), {} trials in all; {} done ({} failed with an error "
+                    "and are left out of N)\n",
+                    st.conditions.size(), st.trials, in.total_trials, done, errors);
+  report_cost(md, in);
   md << fmt::format("- base seed {}; each trial's seed is derived from (base seed, condition name, xi, trial)\n",
                     st.base_seed);
   if (!st.notes.empty()) md << "\n" << st.notes << "\n";
+}
 
+void report_conditions(std::ostringstream& md, const StudyConfig& st, const std::vector<ConditionInfo>& conds) {
   md << "\n## Conditions\n\n"
         "xi = D / (2 R_ave) with R_ave = (radius_min + radius_max) / 2 of the condition's radius range (for the "
         "paper's [0.80, 1.25] mm sample 1.025 mm, not the paper's stated 1.00 mm: docs/physics.md §4); the realised mean is the "
@@ -329,162 +321,185 @@ std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::pa
                       conds[i].model, conds[i].wet ? fmt::format("{:.4g}", conds[i].fcmax) : "-",
                       c.spec.sample.count, xis);
   }
+}
 
+void report_jamming_table(std::ostringstream& md, const StudyConfig& st, const std::vector<JammingRow>& table,
+                          const std::vector<std::string>& wet_models) {
   md << "\n## Jamming probability\n\n![P_J vs xi](jamming.png)\n\n";
   for (const auto& m : wet_models) md << fmt::format("![P_J vs xi, dry vs {0}](jamming-{0}.png)\n\n", m);
-  md << 
-        "| condition | xi | D (mm) | N | N_J | P_J | 95 % Wilson | timeouts | errors |\n"
+  md << "| condition | xi | D (mm) | N | N_J | P_J | 95 % Wilson | timeouts | errors |\n"
         "|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& r : table)
     md << fmt::format("| {} | {} | {:.3f} | {} | {} | {:.3f} | [{:.3f}, {:.3f}] | {} | {} |\n", r.condition_name,
-                      r.xi, r.xi * 2.0 * st.conditions[r.condition].mean_radius * 1e3, r.n_trials, r.n_jammed, r.p_jam,
+                      r.xi, outlet_width(st.conditions[r.condition], r.xi) * 1e3, r.n_trials, r.n_jammed, r.p_jam,
                       r.wilson_lo, r.wilson_hi, r.n_timeout, r.n_error);
+}
 
+/// (a): per condition and over all, how often the discharge peak is the higher one.
+void report_peak_phase(std::ostringstream& md, const std::vector<ConditionInfo>& conds) {
+  md << "### (a) The peak bottom-wall pressure occurs during discharge, not during filling\n\n"
+        "Two readings, per trial: the discharge peak against the peak of the whole time before the gate opens "
+        "(filling and settling: the claim as worded; our sample is dropped from a loose random placement, so "
+        "filling includes the impacts of a falling sample, which the paper's in-place PFC generation does not "
+        "have), and against the peak of the settling phase alone (the packing at rest).\n\n"
+        "| condition | trials | discharge > fill+settle peak [95 % Wilson] | discharge > settling peak [95 % Wilson] "
+        "| mean fill+settle peak (Pa) | mean settling peak (Pa) | mean discharge peak (Pa) |\n"
+        "|---|---|---|---|---|---|---|\n";
+  std::size_t k_all = 0, k_settle_all = 0, n_all = 0;
+  for (const auto& c : conds) {
+    std::size_t k = 0, ks = 0;
+    std::vector<double> f, se, d;
+    for (const auto* t : c.details) {
+      if (t->p1_peak_discharge > t->p1_peak_fill) ++k;
+      if (t->p1_peak_discharge > t->p1_peak_settle) ++ks;
+      f.push_back(t->p1_peak_fill);
+      se.push_back(t->p1_peak_settle);
+      d.push_back(t->p1_peak_discharge);
+    }
+    const std::size_t n = c.details.size();
+    k_all += k;
+    k_settle_all += ks;
+    n_all += n;
+    const auto frac = [n](std::size_t x) {
+      const Interval ci = wilson_interval(x, n);
+      return fmt::format("{}/{} = {:.2f} [{:.2f}, {:.2f}]", x, n,
+                         n ? static_cast<double>(x) / static_cast<double>(n) : 0.0, ci.lo, ci.hi);
+    };
+    md << fmt::format("| {} | {} | {} | {} | {:.0f} | {:.0f} | {:.0f} |\n", c.name, n, frac(k), frac(ks),
+                      mean_sd(f).mean, mean_sd(se).mean, mean_sd(d).mean);
+  }
+  const auto verdict = [&](std::size_t k) {
+    const Interval ci = wilson_interval(k, n_all);
+    const std::string v = n_all == 0    ? "**not tested** (no trial details)"
+                          : ci.lo > 0.5 ? "**supported** at 95 %"
+                          : ci.hi < 0.5 ? "**contradicted** at 95 %"
+                                        : "**not shown** at 95 %";
+    return fmt::format("{} of {} trials ({:.3f}, 95 % Wilson [{:.3f}, {:.3f}]): {}", k, n_all,
+                       n_all ? static_cast<double>(k) / static_cast<double>(n_all) : 0.0, ci.lo, ci.hi, v);
+  };
+  md << fmt::format("\nAll conditions (the claim holds for most trials if the interval lies above 1/2): the "
+                    "discharge peak is above the filling-and-settling peak in {}; above the settling peak in {}.\n\n",
+                    verdict(k_all), verdict(k_settle_all));
+}
+
+/// Two conditions the report compares: a the reference, b the other.
+struct Pair {
+  std::size_t a, b;
+};
+
+/// (b): the discharge peaks of each dry/wet pair, by Welch's z.
+void report_dry_wet_pressure(std::ostringstream& md, const std::vector<ConditionInfo>& conds,
+                             const std::vector<Pair>& dry_wet) {
+  md << "### (b) The peak bottom-wall pressure is higher for dry than for wet particles\n\n";
+  if (dry_wet.empty()) md << "Not tested: the study has no dry and wet conditions of the same size distribution.\n";
+  for (const auto& p : dry_wet) {
+    std::vector<double> da, db;
+    for (const auto* t : conds[p.a].details) da.push_back(t->p1_peak_discharge);
+    for (const auto* t : conds[p.b].details) db.push_back(t->p1_peak_discharge);
+    const MeanSd ma = mean_sd(da), mb = mean_sd(db);
+    if (ma.n < 2 || mb.n < 2) {
+      md << fmt::format("- {} vs {}: not tested (too few trials with details)\n", conds[p.a].name, conds[p.b].name);
+      continue;
+    }
+    const double se = std::sqrt(ma.var / static_cast<double>(ma.n) + mb.var / static_cast<double>(mb.n));
+    const double z = se > 0 ? (ma.mean - mb.mean) / se : 0.0;
+    const double pg = 1.0 - normal_cdf(z);
+    const std::string v = pg < 0.05 ? fmt::format("**supported** at 95 % (Welch z = {:.2f}, one-sided p = {})", z, fmt_p(pg))
+                          : (z < 0 && 2 * (1 - normal_cdf(-z)) < 0.05)
+                              ? fmt::format("**contradicted**: wet significantly higher (Welch z = {:.2f})", z)
+                              : fmt::format("**not shown** at 95 % (Welch z = {:.2f}, one-sided p = {})", z, fmt_p(pg));
+    md << fmt::format("- {} (dry) vs {} (wet, {}): mean discharge peak {:.0f} ± {:.0f} Pa vs {:.0f} ± {:.0f} Pa "
+                      "(mean ± standard error; {} and {} trials, pooled over xi; difference {:+.1f} %): {}\n",
+                      conds[p.a].name, conds[p.b].name, conds[p.b].model, ma.mean,
+                      std::sqrt(ma.var / static_cast<double>(ma.n)), mb.mean,
+                      std::sqrt(mb.var / static_cast<double>(mb.n)), ma.n, mb.n,
+                      mb.mean > 0 ? 100.0 * (ma.mean - mb.mean) / mb.mean : 0.0, v);
+  }
+  md << "\n";
+}
+
+/// (c): P_J of each poly condition against the mono one of the same model.
+void report_mono_poly_jamming(std::ostringstream& md, const std::vector<ConditionInfo>& conds,
+                              const std::vector<Pair>& mono_poly) {
+  md << "### (c) P_J of the polydisperse sample > P_J of the monodisperse one\n\n";
+  if (mono_poly.empty()) md << "Not tested: the study has no mono/poly pair with the same contact model.\n";
+  for (const auto& p : mono_poly) {
+    const auto c = compare_jamming(conds[p.a].rows, conds[p.b].rows);
+    md << fmt::format("- {} vs {}: {}: {}{}\n", conds[p.b].name, conds[p.a].name,
+                      comparison_numbers(c, conds[p.a].name, conds[p.b].name), verdict_greater(c),
+                      per_xi_text(c, conds[p.a].name, conds[p.b].name));
+  }
+  md << "\n";
+}
+
+/// One weak-liquid condition against its dry one: "close to dry", with how close.
+void report_close_to_dry(std::ostringstream& md, const ConditionInfo& dry, const ConditionInfo& w,
+                         const ProportionComparison& c, const std::string& nums) {
+  const bool close = c.strata > 0 && c.p_two_sided >= 0.05;
+  // How close: Newcombe's hybrid score interval (1998, method 10) of
+  // the pooled difference, from the two Wilson intervals.
+  const Interval ia = wilson_interval(c.j_a, c.n_a), ib = wilson_interval(c.j_b, c.n_b);
+  const double d = c.pooled_b - c.pooled_a;
+  const double d_lo = d - std::sqrt((c.pooled_b - ib.lo) * (c.pooled_b - ib.lo) +
+                                    (ia.hi - c.pooled_a) * (ia.hi - c.pooled_a));
+  const double d_hi = d + std::sqrt((ib.hi - c.pooled_b) * (ib.hi - c.pooled_b) +
+                                    (c.pooled_a - ia.lo) * (c.pooled_a - ia.lo));
+  md << fmt::format(
+      "- {} ({}, F_cmax = {:.4g} N) is close to {}: {}: {} (two-sided CMH p = {}; \"close\" = no difference "
+      "detected at 95 %, which bounds it only as tightly as N allows: the pooled difference is {:+.3f}, 95 % "
+      "Newcombe interval [{:+.3f}, {:+.3f}]){}{}\n",
+      w.name, w.model, w.fcmax, dry.name, nums,
+      c.strata == 0 ? "**not tested**" : close ? "**supported**" : "**not supported**: it differs",
+      fmt_p(c.p_two_sided), d, d_lo, d_hi, per_xi_text(c, dry.name, w.name),
+      w.model == "bond" ? fmt::format("; one-sided test of wet > dry (the paper's Fig. 7 claim for the "
+                                      "monodisperse sample): {}",
+                                      verdict_greater(c))
+                        : "");
+}
+
+/// (d): P_J of each wet condition against its dry one: strong bridges jam
+/// more, weak ones (F_cmax < 0.1 N) are close to dry.
+void report_wet_dry_jamming(std::ostringstream& md, const std::vector<ConditionInfo>& conds,
+                            const std::vector<Pair>& dry_wet) {
+  md << "### (d) P_J(wet, F_cmax = 1 N) > P_J(dry); F_cmax = 0.0005 N is close to dry\n\n";
+  if (dry_wet.empty()) md << "Not tested: the study has no dry and wet conditions of the same size distribution.\n";
+  for (const auto& p : dry_wet) {
+    const auto& w = conds[p.b];
+    const auto c = compare_jamming(conds[p.a].rows, w.rows);
+    const std::string nums = comparison_numbers(c, conds[p.a].name, w.name);
+    if (w.fcmax >= 0.1) {
+      md << fmt::format("- {} ({}, F_cmax = {:.4g} N) jams more than {}: {}: {}{}\n", w.name, w.model, w.fcmax,
+                        conds[p.a].name, nums, verdict_greater(c), per_xi_text(c, conds[p.a].name, w.name));
+    } else {
+      report_close_to_dry(md, conds[p.a], w, c, nums);
+    }
+  }
+  md << "\n";
+}
+
+/// The paper's conclusions (a)-(d), each with its test and verdict. Pairs:
+/// dry vs wet of the same size distribution; mono vs poly of the same model.
+void report_conclusions(std::ostringstream& md, const std::vector<ConditionInfo>& conds) {
   md << "\n## The paper's conclusions (docs/physics.md §6 a-d)\n\n"
         "Tests at 95 %: differences in P_J by a Cochran-Mantel-Haenszel test stratified by xi (pooled over the shared "
         "xi grid), one-sided in the paper's direction; per xi, whether the two 95 % Wilson intervals separate. "
         "Pressures: the bottom probe (point 1, the lowest tenth of the right hopper wall) of every trial, its peak "
         "before the gate opens (filling and settling) and after (discharge), from the trials themselves "
         "(trial_details.csv), not from extra runs.\n\n";
-
-  // (a)
-  {
-    md << "### (a) The peak bottom-wall pressure occurs during discharge, not during filling\n\n"
-          "Two readings, per trial: the discharge peak against the peak of the whole time before the gate opens "
-          "(filling and settling: the claim as worded; our sample is dropped from a loose random placement, so "
-          "filling includes the impacts of a falling sample, which the paper's in-place PFC generation does not "
-          "have), and against the peak of the settling phase alone (the packing at rest).\n\n"
-          "| condition | trials | discharge > fill+settle peak [95 % Wilson] | discharge > settling peak [95 % Wilson] "
-          "| mean fill+settle peak (Pa) | mean settling peak (Pa) | mean discharge peak (Pa) |\n"
-          "|---|---|---|---|---|---|---|\n";
-    std::size_t k_all = 0, k_settle_all = 0, n_all = 0;
-    for (const auto& c : conds) {
-      std::size_t k = 0, ks = 0;
-      std::vector<double> f, se, d;
-      for (const auto* t : c.details) {
-        if (t->p1_peak_discharge > t->p1_peak_fill) ++k;
-        if (t->p1_peak_discharge > t->p1_peak_settle) ++ks;
-        f.push_back(t->p1_peak_fill);
-        se.push_back(t->p1_peak_settle);
-        d.push_back(t->p1_peak_discharge);
-      }
-      const std::size_t n = c.details.size();
-      k_all += k;
-      k_settle_all += ks;
-      n_all += n;
-      const auto frac = [n](std::size_t x) {
-        const Interval ci = wilson_interval(x, n);
-        return fmt::format("{}/{} = {:.2f} [{:.2f}, {:.2f}]", x, n,
-                           n ? static_cast<double>(x) / static_cast<double>(n) : 0.0, ci.lo, ci.hi);
-      };
-      md << fmt::format("| {} | {} | {} | {} | {:.0f} | {:.0f} | {:.0f} |\n", c.name, n, frac(k), frac(ks),
-                        mean_sd(f).mean, mean_sd(se).mean, mean_sd(d).mean);
-    }
-    const auto verdict = [&](std::size_t k) {
-      const Interval ci = wilson_interval(k, n_all);
-      const std::string v = n_all == 0    ? "**not tested** (no trial details)"
-                            : ci.lo > 0.5 ? "**supported** at 95 %"
-                            : ci.hi < 0.5 ? "**contradicted** at 95 %"
-                                          : "**not shown** at 95 %";
-      return fmt::format("{} of {} trials ({:.3f}, 95 % Wilson [{:.3f}, {:.3f}]): {}", k, n_all,
-                         n_all ? static_cast<double>(k) / static_cast<double>(n_all) : 0.0, ci.lo, ci.hi, v);
-    };
-    md << fmt::format("\nAll conditions (the claim holds for most trials if the interval lies above 1/2): the "
-                      "discharge peak is above the filling-and-settling peak in {}; above the settling peak in {}.\n\n",
-                      verdict(k_all), verdict(k_settle_all));
-  }
-
-  // Pairs: dry vs wet of the same size distribution; mono vs poly of the same model.
-  struct Pair {
-    std::size_t a, b;
-  };
+  report_peak_phase(md, conds);
   std::vector<Pair> dry_wet, mono_poly;
   for (const auto& a : conds)
     for (const auto& b : conds) {
       if (!a.wet && b.wet && a.size_key == b.size_key) dry_wet.push_back({a.index, b.index});
       if (a.mono && !b.mono && a.model_key == b.model_key) mono_poly.push_back({a.index, b.index});
     }
+  report_dry_wet_pressure(md, conds, dry_wet);
+  report_mono_poly_jamming(md, conds, mono_poly);
+  report_wet_dry_jamming(md, conds, dry_wet);
+}
 
-  // (b)
-  {
-    md << "### (b) The peak bottom-wall pressure is higher for dry than for wet particles\n\n";
-    if (dry_wet.empty()) md << "Not tested: the study has no dry and wet conditions of the same size distribution.\n";
-    for (const auto& p : dry_wet) {
-      std::vector<double> da, db;
-      for (const auto* t : conds[p.a].details) da.push_back(t->p1_peak_discharge);
-      for (const auto* t : conds[p.b].details) db.push_back(t->p1_peak_discharge);
-      const MeanSd ma = mean_sd(da), mb = mean_sd(db);
-      if (ma.n < 2 || mb.n < 2) {
-        md << fmt::format("- {} vs {}: not tested (too few trials with details)\n", conds[p.a].name, conds[p.b].name);
-        continue;
-      }
-      const double se = std::sqrt(ma.var / static_cast<double>(ma.n) + mb.var / static_cast<double>(mb.n));
-      const double z = se > 0 ? (ma.mean - mb.mean) / se : 0.0;
-      const double pg = 1.0 - normal_cdf(z);
-      const std::string v = pg < 0.05 ? fmt::format("**supported** at 95 % (Welch z = {:.2f}, one-sided p = {})", z, fmt_p(pg))
-                            : (z < 0 && 2 * (1 - normal_cdf(-z)) < 0.05)
-                                ? fmt::format("**contradicted**: wet significantly higher (Welch z = {:.2f})", z)
-                                : fmt::format("**not shown** at 95 % (Welch z = {:.2f}, one-sided p = {})", z, fmt_p(pg));
-      md << fmt::format("- {} (dry) vs {} (wet, {}): mean discharge peak {:.0f} ± {:.0f} Pa vs {:.0f} ± {:.0f} Pa "
-                        "(mean ± standard error; {} and {} trials, pooled over xi; difference {:+.1f} %): {}\n",
-                        conds[p.a].name, conds[p.b].name, conds[p.b].model, ma.mean,
-                        std::sqrt(ma.var / static_cast<double>(ma.n)), mb.mean,
-                        std::sqrt(mb.var / static_cast<double>(mb.n)), ma.n, mb.n,
-                        mb.mean > 0 ? 100.0 * (ma.mean - mb.mean) / mb.mean : 0.0, v);
-    }
-    md << "\n";
-  }
-
-  // (c)
-  {
-    md << "### (c) P_J of the polydisperse sample > P_J of the monodisperse one\n\n";
-    if (mono_poly.empty()) md << "Not tested: the study has no mono/poly pair with the same contact model.\n";
-    for (const auto& p : mono_poly) {
-      const auto c = compare_jamming(conds[p.a].rows, conds[p.b].rows);
-      md << fmt::format("- {} vs {}: {}: {}{}\n", conds[p.b].name, conds[p.a].name,
-                        comparison_numbers(c, conds[p.a].name, conds[p.b].name), verdict_greater(c),
-                        per_xi_text(c, conds[p.a].name, conds[p.b].name));
-    }
-    md << "\n";
-  }
-
-  // (d)
-  {
-    md << "### (d) P_J(wet, F_cmax = 1 N) > P_J(dry); F_cmax = 0.0005 N is close to dry\n\n";
-    if (dry_wet.empty()) md << "Not tested: the study has no dry and wet conditions of the same size distribution.\n";
-    for (const auto& p : dry_wet) {
-      const auto& w = conds[p.b];
-      const auto c = compare_jamming(conds[p.a].rows, w.rows);
-      const std::string nums = comparison_numbers(c, conds[p.a].name, w.name);
-      if (w.fcmax >= 0.1) {
-        md << fmt::format("- {} ({}, F_cmax = {:.4g} N) jams more than {}: {}: {}{}\n", w.name, w.model, w.fcmax,
-                          conds[p.a].name, nums, verdict_greater(c), per_xi_text(c, conds[p.a].name, w.name));
-      } else {
-        const bool close = c.strata > 0 && c.p_two_sided >= 0.05;
-        // How close: Newcombe's hybrid score interval (1998, method 10) of
-        // the pooled difference, from the two Wilson intervals.
-        const Interval ia = wilson_interval(c.j_a, c.n_a), ib = wilson_interval(c.j_b, c.n_b);
-        const double d = c.pooled_b - c.pooled_a;
-        const double d_lo = d - std::sqrt((c.pooled_b - ib.lo) * (c.pooled_b - ib.lo) +
-                                          (ia.hi - c.pooled_a) * (ia.hi - c.pooled_a));
-        const double d_hi = d + std::sqrt((ib.hi - c.pooled_b) * (ib.hi - c.pooled_b) +
-                                          (c.pooled_a - ia.lo) * (c.pooled_a - ia.lo));
-        md << fmt::format(
-            "- {} ({}, F_cmax = {:.4g} N) is close to {}: {}: {} (two-sided CMH p = {}; \"close\" = no difference "
-            "detected at 95 %, which bounds it only as tightly as N allows: the pooled difference is {:+.3f}, 95 % "
-            "Newcombe interval [{:+.3f}, {:+.3f}]){}{}\n",
-            w.name, w.model, w.fcmax, conds[p.a].name, nums,
-            c.strata == 0 ? "**not tested**" : close ? "**supported**" : "**not supported**: it differs",
-            fmt_p(c.p_two_sided), d, d_lo, d_hi, per_xi_text(c, conds[p.a].name, w.name),
-            w.model == "bond" ? fmt::format("; one-sided test of wet > dry (the paper's Fig. 7 claim for the "
-                                            "monodisperse sample): {}",
-                                            verdict_greater(c))
-                              : "");
-      }
-    }
-    md << "\n";
-  }
-
+/// The files, and how to re-run one trial (with up to three jams as examples).
+void report_outputs(std::ostringstream& md, const StudyReportInput& in) {
   md << "## Outputs and re-running a trial\n\n"
         "- `trials.csv`: one row per trial (condition, xi, trial, seed, outcome, particles discharged, time to the "
         "jam or to empty after the gate opened (s), arch size, wall time); `trial_details.csv`: realised mean radius, "
@@ -501,6 +516,27 @@ std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::pa
                       format_trial_ref(r.spec.condition_name, r.spec.xi_index, r.spec.trial));
     ++shown;
   }
+}
+
+}  // namespace
+
+std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::path& dir, const StudyReportInput& in) {
+  const StudyConfig& st = *in.study;
+  std::vector<std::filesystem::path> written;
+  const std::vector<JammingRow> table = jamming_table(in.records);
+  write_jamming_csv(dir / "jamming.csv", table);
+  written.push_back(dir / "jamming.csv");
+
+  const std::vector<ConditionInfo> conds = describe_conditions(in, table);
+  const std::vector<std::string> wet_models = wet_models_of(conds);
+  write_jamming_plots(dir, st.title, conds, wet_models, written);
+
+  std::ostringstream md;
+  report_header(md, in);
+  report_conditions(md, st, conds);
+  report_jamming_table(md, st, table, wet_models);
+  report_conclusions(md, conds);
+  report_outputs(md, in);
   write_file_atomically(dir / "report.md", md.str());
   written.push_back(dir / "report.md");
   return written;

@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 
 namespace wetsilo {
@@ -23,6 +24,22 @@ struct TrialSpec {
   std::uint64_t seed = 0;      ///< from derive_trial_seed
 };
 
+/// What a silo trial measures beyond trials.csv's columns (written to
+/// trial_details.csv by the study, docs/physics.md §4 and §6). Plain numbers:
+/// the runners carry them back from a trial, threads or MPI ranks, without
+/// reading them.
+struct TrialDetails {
+  double mean_radius = 0.0;       ///< realised mean radius of the sample (m)
+  double outlet_width = 0.0;      ///< D (m)
+  bool settled = false;           ///< the settling criterion was met
+  double fill_height = 0.0;       ///< m
+  double porosity = 0.0;          ///< settled
+  double p1_peak_fill = 0.0;      ///< Pa, bottom probe, max over filling and settling
+  double p1_peak_settle = 0.0;    ///< Pa, bottom probe, max over settling only (the packing at rest,
+                                  ///< without the impacts of the falling sample)
+  double p1_peak_discharge = 0.0; ///< Pa, bottom probe, max after the gate opened
+};
+
 /// What a trial reports. The runner fills wall_s (it times the callback) and,
 /// for a callback that throws, outcome "error" and message.
 struct TrialResult {
@@ -32,6 +49,8 @@ struct TrialResult {
   std::size_t arch_size = 0;  ///< particles in the blocking arch (0 if none)
   double wall_s = 0.0;        ///< wall-clock seconds the trial took
   std::string message;        ///< error text; not written to trials.csv
+  std::optional<TrialDetails> details;  ///< what the trial measured, if it ran to an end;
+                                        ///< not in trials.csv (a resumed trial has none)
 };
 
 namespace trial_outcome {

@@ -57,6 +57,8 @@
 //      c = 0.0018 ln(V/R2^3) + 0.078.
 #pragma once
 
+#include <string_view>
+
 namespace wetsilo {
 
 // Inputs common to the three laws; SI units, angle in radians.
@@ -78,6 +80,8 @@ enum class WillettForm {
 
 class WillettCapillary {
  public:
+  static constexpr std::string_view keyword = "willett";
+  static constexpr std::string_view description = "Willett et al. 2000 capillary bridge, closed form, unequal spheres";
   explicit WillettCapillary(const CapillaryParameters& parameters,
                             WillettForm form = WillettForm::full);
   double force(double gap) const;
@@ -108,6 +112,8 @@ enum class RabinovichForm {
 
 class RabinovichCapillary {
  public:
+  static constexpr std::string_view keyword = "rabinovich";
+  static constexpr std::string_view description = "Rabinovich et al. 2005 capillary bridge (immersion-height form)";
   explicit RabinovichCapillary(const CapillaryParameters& parameters,
                                RabinovichForm form = RabinovichForm::full);
   double force(double gap) const;
@@ -130,6 +136,8 @@ class RabinovichCapillary {
 
 class SoulieCapillary {
  public:
+  static constexpr std::string_view keyword = "soulie";
+  static constexpr std::string_view description = "Soulie et al. 2006 capillary bridge for unequal spheres";
   explicit SoulieCapillary(const CapillaryParameters& parameters);
   double force(double gap) const;
   double rupture_distance() const { return rupture_distance_; }

@@ -7,15 +7,38 @@
 // is then dry for good (flag kBondBroken). Strengths = F_cmax by default.
 #pragma once
 
+#include <array>
 #include <cmath>
+#include <string_view>
 
 #include "wetsilo/contact/geometry.hpp"
 #include "wetsilo/contact/history.hpp"
 #include "wetsilo/contact/laws/cohesion.hpp"
+#include "wetsilo/contact/laws/shared_keys.hpp"
 
 namespace wetsilo {
 
 struct ContactBond {
+  static constexpr std::string_view keyword = "bond";
+  static constexpr std::string_view description = "contact bond at every contact when wetting starts (paper 2.1)";
+  static constexpr bool wet = true;
+  /// Wetting bonds every pair in contact at that moment (sim/simulation.cpp).
+  static constexpr bool bonds_at_wetting = true;
+  /// What pictures draw as this law's links (pictures/frame_builder.cpp).
+  static constexpr std::uint32_t drawn_flag = ContactHistory::kBonded;
+  static constexpr std::string_view drawn_name = "bonds";
+  static constexpr std::array<LawKey, 5> keys{{{"max_bridge_force", ""},
+                                               {"bond_new_contacts", ""},
+                                               {"surface_tension", kWhenToroidal},
+                                               {"contact_angle_deg", kWhenToroidal},
+                                               {"rupture_distance", kWhenToroidal}}};
+  /// Strengths = F_cmax (contact.max_bridge_force), normal and shear.
+  static ContactBond read(LawParams& p) {
+    ContactBond b;
+    b.normal_strength = b.shear_strength = read_max_bridge_force(p);
+    b.bond_new_contacts = p.flag("bond_new_contacts", false);
+    return b;
+  }
   /// An intact bond is seen out of reach (to break it there); a broken one
   /// (kBondBroken) apart is a dry pair apart: nothing (contact/pipeline.hpp).
   static constexpr std::uint32_t live_flags = ContactHistory::kBonded;

@@ -12,13 +12,41 @@
 // The pipeline's limit mu (F_n,mech + adhesion) is exactly eq. 7 in contact.
 #pragma once
 
+#include <array>
+#include <string_view>
+
 #include "wetsilo/contact/geometry.hpp"
 #include "wetsilo/contact/history.hpp"
 #include "wetsilo/contact/laws/cohesion.hpp"
+#include "wetsilo/contact/laws/shared_keys.hpp"
 
 namespace wetsilo {
 
 struct LinearBridge {
+  static constexpr std::string_view keyword = "bridge_linear";
+  static constexpr std::string_view description =
+      "the paper's user-defined liquid bridge, linear in the gap (paper 2.2)";
+  static constexpr bool wet = true;
+  static constexpr std::uint32_t drawn_flag = ContactHistory::kBridge;
+  static constexpr std::string_view drawn_name = "bridges";
+  static constexpr std::array<LawKey, 5> keys{{{"max_bridge_force", ""},
+                                               {"rupture_distance", ""},
+                                               {"rupture_force_fraction", ""},
+                                               {"surface_tension", kWhenToroidal},
+                                               {"contact_angle_deg", kWhenToroidal}}};
+  /// F_cmax (a number or "toroidal"), delta_n, and the force left at delta_n.
+  static LinearBridge read(LawParams& p) {
+    LinearBridge b;
+    if (p.is_text("max_bridge_force")) {
+      b.max_force = read_max_bridge_force(p, &b.rupture_distance);
+    } else {
+      b.rupture_distance = read_rupture_distance(p);
+      b.max_force = read_max_bridge_force(p);
+    }
+    b.rupture_fraction =
+        p.number("rupture_force_fraction", 0.1, Range::closed(0.0, 1.0), "fraction of F_cmax at delta_n");
+    return b;
+  }
   /// A living bridge is seen out of reach, to rupture it (contact/pipeline.hpp).
   static constexpr std::uint32_t live_flags = ContactHistory::kBridge;
   double max_force = 0.0;         ///< F_cmax (N)

@@ -29,23 +29,41 @@
 // 1e-8) holds its liquid but exerts no capillary force either.
 #pragma once
 
+#include <array>
 #include <cmath>
 #include <optional>
 #include <stdexcept>
+#include <string_view>
+
+#include <fmt/format.h>
 
 #include "wetsilo/contact/bridge/capillary.hpp"
 #include "wetsilo/contact/geometry.hpp"
 #include "wetsilo/contact/history.hpp"
 #include "wetsilo/contact/laws/cohesion.hpp"
 #include "wetsilo/contact/laws/liquid_migration.hpp"
+#include "wetsilo/contact/laws/shared_keys.hpp"
+#include "wetsilo/contact/bridge/toroidal.hpp"
 #include "wetsilo/core/constants.hpp"
 
 namespace wetsilo {
 
 template <class Law, bool Migrate = false>
 struct CapillaryBridge {
+  static constexpr std::string_view keyword = Law::keyword;
+  static constexpr std::string_view description = Law::description;
+  static constexpr bool wet = true;
+  static constexpr std::uint32_t drawn_flag = ContactHistory::kBridge;
+  static constexpr std::string_view drawn_name = "bridges";
   /// The engine moves liquid between films and bridges for this law.
   static constexpr bool migrates_liquid = Migrate;
+  static constexpr std::array<LawKey, 7> keys{{{"bridge_volume", ""},
+                                               {"rupture_distance", "(instead of bridge_volume)"},
+                                               {"surface_tension", ""},
+                                               {"contact_angle_deg", ""},
+                                               {"liquid_per_particle", ""},
+                                               {"viscosity", ""},
+                                               {"viscous_cutoff", ""}}};
   double volume = 0.0;           ///< V, liquid volume of one bridge (m^3); V_max when migrating
   double surface_tension = 0.0728;
   double contact_angle = 0.0;    ///< rad
@@ -53,6 +71,64 @@ struct CapillaryBridge {
   double viscous_cutoff = 1e-6;  ///< s_min (m)
   bool active = false;
   LiquidMigration migration;     ///< used when Migrate (migration.max_bridge_volume == volume)
+
+  /// V (or delta_n, V from eq. 8), the liquid, an optional initial film
+  /// (liquid migration, then V is the largest bridge), the viscous force.
+  /// With the sample's radii known, the law is built for the extreme pairs,
+  /// so that values outside its range fail here, not in the run.
+  static CapillaryBridge read(LawParams& p)
+    requires(!Migrate)
+  {
+    CapillaryBridge c;
+    const LiquidProperties l = read_liquid(p);
+    c.surface_tension = l.surface_tension;
+    c.contact_angle = l.contact_angle;
+    if (!p.has("bridge_volume")) {  // V from delta_n, which is then required
+      c.volume = volume_from_rupture_distance(read_rupture_distance(p), c.contact_angle);
+      p.record("bridge_volume", c.volume);
+    } else {
+      c.volume = p.number("bridge_volume", std::nullopt, Range::positive(), "m^3 (or give contact.rupture_distance)");
+      if (p.has("rupture_distance"))
+        p.fail(fmt::format("{} and {} are both set: give one (they are tied by eq. 8, delta_n = (1 + theta/2) V^(1/3))",
+                           p.full_key("bridge_volume"), p.full_key("rupture_distance")));
+    }
+    c.migration.max_bridge_volume = c.volume;
+    if (p.has("liquid_per_particle"))
+      c.migration.liquid_per_particle =
+          p.number("liquid_per_particle", std::nullopt, Range::positive(),
+                   "m^3, initial liquid film of every particle (turns liquid migration on; "
+                   "contact.bridge_volume is then the largest bridge volume)");
+    c.viscosity = p.number("viscosity", 0.0, Range::non_negative(), "Pa s, 0 = no viscous force");
+    c.viscous_cutoff = p.number("viscous_cutoff", 1e-6, Range::positive(), "m, smallest gap of the viscous force");
+    if (const LawContext ctx = p.context(); ctx.known()) {
+      try {
+        for (double r1 : {ctx.radius_min, ctx.radius_max})
+          for (double r2 : {ctx.radius_min, ctx.radius_max})
+            (void)Law(CapillaryParameters{r1, r2, c.volume, c.surface_tension, c.contact_angle});
+      } catch (const std::invalid_argument& e) {
+        p.fail(fmt::format("{} = \"{}\" with {} = {} m^3: {}", p.full_key("model"), keyword,
+                           p.full_key("bridge_volume"), format_number(c.volume), e.what()));
+      }
+    }
+    return c;
+  }
+  /// Particles that carry a film make it the migrating law (the engine
+  /// registry, sim/laws.cpp, asks).
+  using Migrating = CapillaryBridge<Law, true>;
+  [[nodiscard]] bool wants_migration() const { return migration.liquid_per_particle > 0.0; }
+  [[nodiscard]] Migrating migrating() const
+    requires(!Migrate)
+  {
+    Migrating m;
+    m.volume = volume;
+    m.surface_tension = surface_tension;
+    m.contact_angle = contact_angle;
+    m.viscosity = viscosity;
+    m.viscous_cutoff = viscous_cutoff;
+    m.active = active;
+    m.migration = migration;
+    return m;
+  }
 
   [[nodiscard]] double rupture_distance() const { return lian_rupture_distance(volume, contact_angle); }
   [[nodiscard]] double reach(double /*normal_stiffness*/) const { return rupture_distance(); }

@@ -1,0 +1,116 @@
+// The force pass (docs/architecture.md, "The engine's rooms"): the contact
+// forces of the current state, in blocks of consecutive slots, with the
+// cross-block index that makes the sums the same for any thread count. It
+// owns what only the pass needs (the cross-block slots, the entries' mass
+// roots for the lanes way, the counts that choose a way) and reads and writes
+// the particles and the contact lists that Simulation hands it.
+//
+// The pass is a template over the contact model; its body is in
+// force_pass_impl.hpp, which sim/laws.cpp (the built-in laws) and a test that
+// adds its own law include: every other file needs only this one.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "wetsilo/contact/history.hpp"
+#include "wetsilo/contact/models.hpp"
+#include "wetsilo/core/particles.hpp"
+#include "wetsilo/neighbor/contact_list.hpp"
+#include "wetsilo/walls/segment.hpp"
+
+namespace wetsilo {
+
+struct SimulationParams;
+
+/// What one force pass reads and writes.
+struct ForceInputs {
+  Particles& p;
+  ContactList& pairs;
+  ContactList& walls;
+  const std::vector<PreparedSegment>& prepared;  ///< the walls, in the wall list's partner numbering
+  const SimulationParams& params;
+  /// Every force already holds its particle's weight and every torque 0
+  /// (advance's kick-drift sweep sets them just before): the pass need not.
+  bool weights_set = false;
+};
+
+class ForcePass {
+ public:
+  /// Particles per force block for n particles: max(force_block, ceil(n / max_force_blocks)).
+  static std::size_t block_size(std::size_t n, const SimulationParams& params);
+
+  /// The forces of the current state under `models`; returns the events of
+  /// this pass (bonds broken, bridges formed and ruptured).
+  template <class M>
+  ContactEvents run(const ModelSet<M>& models, const ForceInputs& in);
+
+  /// The cross-block index of freshly built or compacted lists.
+  void index(const ContactList& pairs, std::size_t n, const SimulationParams& params);
+  /// The lists changed (build, compaction, load): the per-entry mass roots are stale.
+  void lists_changed() { pair_root_.clear(); }
+
+  [[nodiscard]] double max_overlap() const { return max_overlap_; }
+  void set_max_overlap(double v) { max_overlap_ = v; }
+  [[nodiscard]] std::size_t pairs_in_reach() const { return pairs_in_reach_; }
+  void set_pairs_in_reach(std::size_t n) { pairs_in_reach_ = n; }
+  [[nodiscard]] std::size_t cross_entries() const { return cross_in_.size(); }
+  [[nodiscard]] std::size_t memory_bytes() const;
+
+ private:
+  struct BlockFrame;
+  /// One force block b, the way chosen (force_pass_impl.hpp says which way when).
+  template <class M, bool Screen, bool Count>
+  void pass_block(const M& pm, const M& wm, std::size_t b, bool lanes, const ForceInputs& in, ContactEvents& ev,
+                  double& max_ov, std::size_t& in_reach);
+  template <class M, bool Count>
+  void rows_way(const M& pm, const M& wm, const BlockFrame& f, const ForceInputs& in, ContactEvents& ev,
+                double& max_ov, std::size_t& in_reach);
+  template <class M, bool Count>
+  void lanes_way(const M& pm, const M& wm, const BlockFrame& f, const ForceInputs& in, ContactEvents& ev,
+                 double& max_ov, std::size_t& in_reach);
+  template <class M>
+  void screen_way(const M& pm, const M& wm, const BlockFrame& f, const ForceInputs& in, ContactEvents& ev,
+                  double& max_ov, std::size_t& in_reach);
+  template <class M, class RunBlock>
+  void run_threads(const ModelSet<M>& models, Particles& p, int threads, std::size_t blocks, std::size_t block,
+                   RunBlock&& run_block, ContactEvents& ev, double& max_ov, std::size_t& in_reach);
+  /// Step 2 of the pass for particle j: the cross-block entries whose partner it is.
+  void add_cross(Particles& p, std::size_t j) const;
+  void refresh_pair_roots(const Particles& p, const ContactList& pairs);
+  [[nodiscard]] bool lanes_next(const SimulationParams& params, std::size_t entries) const;
+  [[nodiscard]] bool screen_next(const SimulationParams& params, std::size_t entries) const;
+  [[nodiscard]] static bool counts_in_reach(const SimulationParams& params, std::size_t entries);
+
+  double max_overlap_ = 0.0;  ///< largest overlap / smaller radius of the last pass
+  // Entries in reach in the last pass, counted when the lists are large
+  // enough for screen_next() (or the pass was screened); 0 otherwise. State:
+  // it picks the next pass's way, so checkpoints keep it.
+  std::size_t pairs_in_reach_ = 0;
+  // Entries in reach in the last pass of a law with lanes (lanes_next()).
+  // Not state: it picks a way, and both ways give the same bits.
+  std::size_t lanes_in_reach_ = 0;
+  // sqrt(m_eff) of each pair entry (lanes::pair_mass_root), for the lanes
+  // way; cleared whenever the lists change, refilled by the next pass that
+  // needs it (a size that differs from the lists': stale).
+  std::vector<double> pair_root_;
+  // Pair entries whose partner lies in another force block: per block its
+  // first slot (slots run row after row), per partner the slots it receives,
+  // and the slots' force on the owner and torque factor; the particles that
+  // receive any (step 2 of the pass visits only these).
+  std::vector<std::uint32_t> cross_block_first_, cross_in_first_, cross_in_, cross_receivers_;
+  bool cross_adjacent_ = true;  // every cross entry joins neighbouring blocks (b and b +- 1)
+  std::vector<Vec> cross_f_;
+  std::vector<double> cross_t_;
+  // Two threads: the force blocks [0, split_block_) that thread 0 took in the
+  // last pass. 0: split the particles evenly. Simulation's per-particle
+  // sweeps give each thread the same particles again (split()).
+  std::size_t split_block_ = 0;
+
+ public:
+  /// The first force block of thread 1 in the last two-thread pass (0: none).
+  [[nodiscard]] std::size_t split() const { return split_block_; }
+};
+
+}  // namespace wetsilo

@@ -1,0 +1,894 @@
+// The force pass's body (force_pass.hpp says what it is): the kernels of one
+// pair and one wall entry, the lanes way's chunks, a block, and the pass with
+// its threads. A template over the contact model, instantiated by
+// sim/laws.cpp for the built-in laws (and by a test for its own law).
+#pragma once
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <type_traits>
+#include <vector>
+
+#include "wetsilo/core/constants.hpp"
+#include "wetsilo/sim/force_pass.hpp"
+#include "wetsilo/sim/lanes.hpp"
+#include "wetsilo/sim/simulation_params.hpp"
+
+#ifdef WETSILO_HAVE_OPENMP
+#include <omp.h>
+#endif
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
+
+namespace wetsilo {
+namespace force_detail {
+// Internal linkage, as when these lived in one .cpp: GCC then specialises the
+// kernels per call site (e.g. its .isra clones of dense_chunk), which its
+// inline, external-linkage form did not get (3 % of a jammed trial). Each
+// file that includes this one gets its own copy; only sim/laws.cpp and a
+// test that adds a law do.
+namespace {
+
+inline constexpr double kInvSqrt2 = 0.70710678118654752440;
+
+// This thread's number and the team's size (0 and 1 without OpenMP).
+inline int thread_num() {
+#ifdef WETSILO_HAVE_OPENMP
+  return omp_get_thread_num();
+#else
+  return 0;
+#endif
+}
+inline int team_size() {
+#ifdef WETSILO_HAVE_OPENMP
+  return omp_get_num_threads();
+#else
+  return 1;
+#endif
+}
+
+// Blocks [0, n) taken from both ends by two threads: the front one ascending
+// from 0, the back one descending from n - 1, until they meet. As balanced as
+// a dynamic schedule, and each thread takes one contiguous run, which moves
+// little from pass to pass. One atomic word holds both ends (front << 32 |
+// back), so a block is taken once.
+class BlockEnds {
+ public:
+  explicit BlockEnds(std::size_t n) : ends_(static_cast<std::uint64_t>(n)) {}
+  /// Takes the next block from the front or the back; false when none is left.
+  bool take(bool front, std::size_t& block) {
+    std::uint64_t cur = ends_.load(std::memory_order_relaxed), next = 0;
+    do {
+      const std::uint64_t lo = cur >> 32, hi = cur & 0xffffffffu;
+      if (lo >= hi) return false;
+      block = static_cast<std::size_t>(front ? lo : hi - 1);
+      next = front ? ((lo + 1) << 32) | hi : (lo << 32) | (hi - 1);
+    } while (!ends_.compare_exchange_weak(cur, next, std::memory_order_relaxed));
+    return true;
+  }
+  /// Where they met: the front thread took [0, meet()).
+  [[nodiscard]] std::size_t meet() const { return static_cast<std::size_t>(ends_.load() >> 32); }
+
+ private:
+  std::atomic<std::uint64_t> ends_;
+};
+
+/// The force of one pair entry (on the owner i; -f on the partner) and the
+/// torque factor t (torque on i is R_i t, on j R_j t). on = false: out of
+/// reach, nothing acts. The same code serves the serial and threaded loops.
+inline constexpr std::uint32_t kSameBlock = ~std::uint32_t{0};
+inline constexpr std::size_t kChunkRows = 64;
+
+#if defined(__AVX2__)
+// kPack4[mask]: the 32-bit lanes whose bit is set in mask, moved to the
+// front in order (the others follow, unused): a shuffle control per mask.
+struct Pack4Table {
+  alignas(16) std::int32_t lanes[16][4];
+  constexpr Pack4Table() : lanes{} {
+    for (int mask = 0; mask < 16; ++mask) {
+      int n = 0;
+      for (int l = 0; l < 4; ++l)
+        if (mask >> l & 1) lanes[mask][n++] = l;
+      for (int l = n; l < 4; ++l) lanes[mask][l] = 0;
+    }
+  }
+};
+inline constexpr Pack4Table kPack4Table{};
+inline constexpr const std::int32_t (&kPack4)[16][4] = kPack4Table.lanes;
+inline __m128i pack4(__m128i v, __m128i perm) {
+  return _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(v), perm));
+}
+#endif
+
+struct PairResult {
+  Vec f;
+  double t;
+  double fn;  ///< normal force (N, + repulsive)
+  bool on;
+};
+
+template <class M>
+[[gnu::always_inline]] inline PairResult pair_entry(const Particles& p, ContactList& pairs, std::size_t i,
+                                                    std::uint32_t k, const M& pm,
+                                                    const LinearSpringDashpot::Dashpots& dp, double pair_reach,
+                                                    double dt, ContactEvents& ev, double& max_ov) {
+  const Vec xi = p.position[i];
+  const double ri = p.radius[i];
+  const std::uint32_t j = pairs.partner[k];
+  ContactHistory& h = pairs.history[k];
+  const Vec dx = p.position[j] - xi;
+  const double d2 = norm2(dx);
+  const double sum_r = ri + p.radius[j];
+  const double cut = sum_r + pair_reach;
+  if (d2 >= cut * cut && (h.flags & M::live_flags) == 0) {
+    h.shear = {};
+    return {{}, 0.0, 0.0, false};
+  }
+  const double d = std::sqrt(d2);
+  ContactGeometry geo;
+  geo.normal = (1.0 / d) * dx;
+  geo.gap = d - sum_r;
+  geo.radius_i = ri;
+  geo.radius_j = p.radius[j];
+  const double mi = p.mass[i], mj = p.mass[j];
+  geo.mass_eff = mi * mj / (mi + mj);
+  geo.mass_eff_root = mi == mj ? kInvSqrt2 * p.sqrt_mass[i] : std::sqrt(geo.mass_eff);
+  // Relative velocity at the contact point: (v_i - v_j) + (w_i R_i + w_j R_j) t,
+  // t = perp(n) (core/vec.hpp: cross(w, r) = w perp(r)); the spin term has no
+  // part along n.
+  const Vec dv = p.velocity[i] - p.velocity[j];
+  geo.approach_speed = dot(dv, geo.normal);
+  geo.slip = tangential_part(dv, geo.normal) + (p.angular_velocity[i] * ri + p.angular_velocity[j] * p.radius[j]);
+  geo.dt = dt;
+  if constexpr (M::migrates_liquid) {
+    geo.liquid_i = p.liquid[i];
+    geo.liquid_j = p.liquid[j];
+  }
+  const ContactForce cf = pm.force(geo, h, ev, dp);
+  // max_ov = max(overlap / smaller radius), dividing only for a new maximum.
+  const double rmin = std::min(ri, p.radius[j]);
+  if (-geo.gap > max_ov * rmin) max_ov = -geo.gap / rmin;
+  // Torque factor: n x (F_t t) = F_t (t = perp(n), |n| = 1).
+  return {tangent_vector(cf.tangential, geo.normal) - cf.normal * geo.normal, cf.tangential, cf.normal, true};
+}
+
+/// The force of one wall entry on particle i and its torque; on = false when
+/// out of reach (or past an open end).
+struct WallResult {
+  Vec f;
+  double torque;
+  bool on;
+};
+
+template <class M>
+[[gnu::always_inline]] inline WallResult wall_entry(const Particles& p, const std::vector<PreparedSegment>& walls,
+                                                    ContactList& wl, std::size_t i, std::uint32_t k, const M& wm,
+                                                    const LinearSpringDashpot::Dashpots& dp, double wall_reach,
+                                                    double dt, ContactEvents& ev, double& max_ov) {
+  const Vec xi = p.position[i];
+  const double ri = p.radius[i];
+  const PreparedSegment& w = walls[wl.partner[k]];
+  ContactHistory& h = wl.history[k];
+  const SegmentClosest2 c = closest_on_segment2(w, xi);
+  const double cut = ri + wall_reach;
+  if ((c.distance2 >= cut * cut && (h.flags & M::live_flags) == 0) || !std::isfinite(c.distance2) ||
+      c.distance2 <= 0.0) {
+    h.shear = {};
+    wl.normal_force[k] = 0.0;
+    wl.force[k] = {};
+    return {{}, 0.0, false};
+  }
+  const double dist = std::sqrt(c.distance2);
+  ContactGeometry geo;
+  geo.normal = (1.0 / dist) * (c.point - xi);
+  geo.gap = dist - ri;
+  geo.radius_i = ri;
+  geo.radius_j = 0.0;
+  geo.mass_eff = p.mass[i];
+  geo.mass_eff_root = p.sqrt_mass[i];
+  geo.approach_speed = dot(p.velocity[i], geo.normal);  // the wall is at rest
+  geo.slip = tangential_part(p.velocity[i], geo.normal) + p.angular_velocity[i] * ri;
+  geo.dt = dt;
+  if constexpr (M::migrates_liquid) geo.liquid_i = p.liquid[i];
+  const ContactForce cf = wm.force(geo, h, ev, dp);
+  const Vec f = tangent_vector(cf.tangential, geo.normal) - cf.normal * geo.normal;
+  wl.force[k] = f;
+  wl.normal_force[k] = cf.normal;
+  wl.point[k] = c.point;
+  if (-geo.gap > max_ov * ri) max_ov = -geo.gap / ri;
+  return {f, ri * cf.tangential, true};
+}
+
+/// Models whose pair law the force pass evaluates four entries at a time (lanes.hpp).
+template <class M>
+inline constexpr bool kBatchLaw =
+    std::is_same_v<M, DryModel> || std::is_same_v<M, BondModel> || std::is_same_v<M, LinearBridgeModel>;
+/// Whether this instance of such a model can take the batch way: the lanes
+/// make no new bond (ContactBond::bond_new_contacts off, the paper's way).
+template <class M>
+bool batch_way(const M& m) {
+  if constexpr (std::is_same_v<M, BondModel>)
+    return !m.cohesion.bond_new_contacts;
+  else
+    return kBatchLaw<M>;
+}
+
+/// One chunk of rows' pair entries, evaluated (dense_chunk), by entry - first.
+struct DenseChunk {
+  std::vector<double> fx, fy, t, overlap, rmin;
+  std::vector<std::uint32_t> owner;
+  std::vector<std::uint8_t> on;
+  void reserve(std::size_t n) {
+    if (fx.size() >= n) return;
+    for (auto* v : {&fx, &fy, &t, &overlap, &rmin}) v->resize(n);
+    owner.resize(n);
+    on.resize(n);
+  }
+};
+
+/// What a law of lanes.hpp changed in one entry's state this step: a bond
+/// broken, a bridge formed or ruptured; its flags and the counts follow.
+inline void record_events(ContactHistory& h, bool broke, bool formed, bool ruptured, ContactEvents& ev) {
+  if (broke) {
+    h.clear(ContactHistory::kBonded);
+    h.set(ContactHistory::kBondBroken);
+    ++ev.bonds_broken;
+  }
+  if (formed) {
+    h.set(ContactHistory::kBridge);
+    ++ev.bridges_formed;
+  }
+  if (ruptured) {
+    h.clear(ContactHistory::kBridge);
+    ++ev.bridges_ruptured;
+  }
+}
+
+/// The dry law of every pair entry of rows [r0, r1), in entry order: for an
+/// entry in reach (the rows way's test, !(d^2 >= cut^2)) what pair_entry
+/// gives, bit for bit, and its spring stored; for one out of reach the spring
+/// cleared, as pair_entry does, and a force and torque factor of -0, which
+/// leave every sum they join unchanged (x + -0 = x; and x - -0 = x + 0 = x
+/// for every sum here, as none is ever -0: they start at +0 or a weight, and
+/// a sum of IEEE round-to-nearest is -0 only if both terms are), an overlap of
+/// -inf (never the largest). Returns the count in reach.
+/// One function of 150 lines, for a reason: the four-lane loop and its scalar
+/// tail must run the same operations in the same order (the bits), and they
+/// share the law's constants, loaded once into lane registers at the top.
+template <class M>
+inline std::size_t dense_chunk(const Particles& p, ContactList& pairs, const double* roots, std::size_t r0, std::size_t r1,
+                        const M& model, const lanes::DryConstants& kc, ContactEvents& ev, DenseChunk& ch) {
+  constexpr bool kBond = std::is_same_v<M, BondModel>;
+  constexpr bool kBridge = std::is_same_v<M, LinearBridgeModel>;
+  const double reach = model.reach();
+  lanes::BondStrengths strengths{0.0, 0.0};
+  if constexpr (kBond) strengths = {model.cohesion.normal_strength, model.cohesion.shear_strength};
+  lanes::BridgeLaw bridge_law{0.0, 1.0, 0.0, false};
+  if constexpr (kBridge)
+    bridge_law = {model.cohesion.max_force, model.cohesion.rupture_distance, model.cohesion.rupture_fraction,
+                  model.cohesion.active};
+  const std::uint32_t k0 = pairs.first[r0], k1 = pairs.first[r1];
+  ch.reserve(k1 - k0 + 8);
+  for (std::size_t i = r0; i < r1; ++i)
+    for (std::uint32_t k = pairs.first[i]; k < pairs.first[i + 1]; ++k) ch.owner[k - k0] = static_cast<std::uint32_t>(i);
+  const Vec* x = p.position.data();
+  const Vec* v = p.velocity.data();
+  const double* r = p.radius.data();
+  const double* w = p.angular_velocity.data();
+  ContactHistory* h = pairs.history.data();
+  const std::uint32_t* partner = pairs.partner.data();
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  std::size_t on = 0;
+  std::uint32_t k = k0;
+#if defined(__AVX2__)
+  {
+    using lanes::Lanes4;
+    // The flag of each of four entries as a lane mask.
+    [[maybe_unused]] const auto flag4 = [h](std::uint32_t k4, std::uint32_t flag) {
+      const __m128i f4 = _mm_setr_epi32(static_cast<int>(h[k4].flags), static_cast<int>(h[k4 + 1].flags),
+                                        static_cast<int>(h[k4 + 2].flags), static_cast<int>(h[k4 + 3].flags));
+      const __m128i b4 = _mm_cmpeq_epi32(_mm_and_si128(f4, _mm_set1_epi32(static_cast<int>(flag))),
+                                         _mm_set1_epi32(static_cast<int>(flag)));
+      return lanes::Mask4{_mm256_castsi256_pd(_mm256_cvtepi32_epi64(b4))};
+    };
+    // x and y of four Vecs, from their (x, y) pairs.
+    const auto load_xy = [](const Vec* a, const std::uint32_t (&q)[4], Lanes4& x4, Lanes4& y4) {
+      const __m256d t02 =
+          _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(&a[q[0]].x)), _mm_loadu_pd(&a[q[2]].x), 1);
+      const __m256d t13 =
+          _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(&a[q[1]].x)), _mm_loadu_pd(&a[q[3]].x), 1);
+      x4 = {_mm256_unpacklo_pd(t02, t13)};
+      y4 = {_mm256_unpackhi_pd(t02, t13)};
+    };
+    const auto get = [](const double* a, const std::uint32_t (&q)[4]) {
+      return Lanes4{_mm256_setr_pd(a[q[0]], a[q[1]], a[q[2]], a[q[3]])};
+    };
+    const Lanes4 reach4{_mm256_set1_pd(reach)};
+    for (; k + 4 <= k1; k += 4) {
+      const std::size_t e = k - k0;
+      alignas(16) std::uint32_t o[4], j[4];
+      _mm_store_si128(reinterpret_cast<__m128i*>(o), _mm_loadu_si128(reinterpret_cast<const __m128i*>(&ch.owner[e])));
+      _mm_store_si128(reinterpret_cast<__m128i*>(j), _mm_loadu_si128(reinterpret_cast<const __m128i*>(partner + k)));
+      Lanes4 xo, yo, xj, yj, vxo, vyo, vxj, vyj;
+      load_xy(x, o, xo, yo);
+      load_xy(x, j, xj, yj);
+      load_xy(v, o, vxo, vyo);
+      load_xy(v, j, vxj, vyj);
+      lanes::DryIn<Lanes4> in;
+      in.dx = xj - xo;
+      in.dy = yj - yo;
+      in.ri = get(r, o);
+      in.rj = get(r, j);
+      in.dvx = vxo - vxj;
+      in.dvy = vyo - vyj;
+      in.spin = get(w, o) * in.ri + get(w, j) * in.rj;
+      in.root = {_mm256_loadu_pd(roots + k)};
+      in.shear = {_mm256_setr_pd(h[k].shear, h[k + 1].shear, h[k + 2].shear, h[k + 3].shear)};
+      const Lanes4 cut = (in.ri + in.rj) + reach4;
+      const Lanes4 d2 = in.dx * in.dx + in.dy * in.dy;
+      lanes::Mask4 hit{_mm256_cmp_pd(d2.v, (cut * cut).v, _CMP_NGE_UQ)};
+      lanes::DryOut<Lanes4> out;
+      if constexpr (kBond) {
+        // An intact bond is in reach at any distance (ContactBond::live_flags).
+        const lanes::Mask4 bonded = flag4(k, ContactHistory::kBonded);
+        hit = mor(hit, bonded);
+        const auto bo = lanes::bond_contact(in, bonded, kc, strengths);
+        out = bo.dry;
+        if (const int broke = _mm256_movemask_pd(mand(bo.broke, hit).m); broke != 0) [[unlikely]]
+          for (std::uint32_t l = 0; l < 4; ++l) record_events(h[k + l], (broke >> l & 1) != 0, false, false, ev);
+      } else if constexpr (kBridge) {
+        // A living bridge is in reach at any distance, to rupture it (LinearBridge::live_flags).
+        const lanes::Mask4 bridge = flag4(k, ContactHistory::kBridge);
+        hit = mor(hit, bridge);
+        const auto bo = lanes::bridge_contact(in, bridge, kc, bridge_law);
+        out = bo.dry;
+        const int formed = _mm256_movemask_pd(mand(bo.formed, hit).m);
+        const int ruptured = _mm256_movemask_pd(mand(bo.ruptured, hit).m);
+        if ((formed | ruptured) != 0) [[unlikely]]
+          for (std::uint32_t l = 0; l < 4; ++l)
+            record_events(h[k + l], false, (formed >> l & 1) != 0, (ruptured >> l & 1) != 0, ev);
+      } else {
+        out = lanes::dry_contact(in, kc);
+      }
+      const Lanes4 neg0{_mm256_set1_pd(-0.0)}, zero{_mm256_setzero_pd()};
+      _mm256_storeu_pd(&ch.fx[e], select(hit, out.fx, neg0).v);
+      _mm256_storeu_pd(&ch.fy[e], select(hit, out.fy, neg0).v);
+      _mm256_storeu_pd(&ch.t[e], select(hit, out.t, neg0).v);
+      _mm256_storeu_pd(&ch.overlap[e], select(hit, out.overlap, Lanes4{_mm256_set1_pd(-kInf)}).v);
+      _mm256_storeu_pd(&ch.rmin[e], out.rmin.v);
+      alignas(32) double sh[4];
+      _mm256_store_pd(sh, select(hit, out.shear, zero).v);
+      const int bits = _mm256_movemask_pd(hit.m);
+      for (int l = 0; l < 4; ++l) {
+        h[k + static_cast<std::uint32_t>(l)].shear = sh[l];
+        ch.on[e + static_cast<std::size_t>(l)] = static_cast<std::uint8_t>(bits >> l & 1);
+      }
+      on += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(bits)));
+    }
+  }
+#endif
+  for (; k < k1; ++k) {
+    const std::size_t e = k - k0;
+    const std::uint32_t i = ch.owner[e], j = partner[k];
+    lanes::DryIn<double> in;
+    in.dx = x[j].x - x[i].x;
+    in.dy = x[j].y - x[i].y;
+    in.ri = r[i];
+    in.rj = r[j];
+    in.dvx = v[i].x - v[j].x;
+    in.dvy = v[i].y - v[j].y;
+    in.spin = w[i] * in.ri + w[j] * in.rj;
+    in.root = roots[k];
+    in.shear = h[k].shear;
+    const double cut = (in.ri + in.rj) + reach;
+    bool hit = !(in.dx * in.dx + in.dy * in.dy >= cut * cut);
+    lanes::DryOut<double> out;
+    if constexpr (kBond) {
+      const bool bonded = h[k].has(ContactHistory::kBonded);
+      hit = hit || bonded;
+      const auto bo = lanes::bond_contact(in, bonded, kc, strengths);
+      out = bo.dry;
+      record_events(h[k], bo.broke && hit, false, false, ev);
+    } else if constexpr (kBridge) {
+      const bool bridge = h[k].has(ContactHistory::kBridge);
+      hit = hit || bridge;
+      const auto bo = lanes::bridge_contact(in, bridge, kc, bridge_law);
+      out = bo.dry;
+      record_events(h[k], false, bo.formed && hit, bo.ruptured && hit, ev);
+    } else {
+      out = lanes::dry_contact(in, kc);
+    }
+    ch.fx[e] = hit ? out.fx : -0.0;
+    ch.fy[e] = hit ? out.fy : -0.0;
+    ch.t[e] = hit ? out.t : -0.0;
+    ch.overlap[e] = hit ? out.overlap : -kInf;
+    ch.rmin[e] = out.rmin;
+    h[k].shear = hit ? out.shear : 0.0;
+    ch.on[e] = hit ? 1 : 0;
+    on += hit ? 1 : 0;
+  }
+  return on;
+}
+
+
+}  // namespace
+}  // namespace force_detail
+
+// The force evaluation, in blocks of ForcePass::block_size() consecutive slots
+// (spatially sorted, so a block is a compact region). The pair entries go
+// one of two ways (SimulationParams::force_way; automatic: screen_next()):
+//   rows   (Screen = false): row by row, an entry out of reach skipped by a
+//          branch. Fastest while the lists are small enough for the branch
+//          predictor to learn where the rows end and which entries are in
+//          reach (up to a few 10^4 entries in a packing that changes little
+//          from step to step), and where many entries are in reach (the
+//          10^5-disk silo, 39 %). Count: count the entries in reach (for
+//          the automatic choice; an increment per entry costs 3 %).
+//   screen (Screen = true): in chunks of kChunkRows rows; a first loop over
+//          a chunk's entries decides, without a branch on the outcome, which
+//          are in reach (clearing the springs and the cross slots of the
+//          others) and writes those to a buffer; a second loop evaluates
+//          only them. No branch depends on the contacts' geometry, which
+//          matters once the predictor cannot learn it and few entries are
+//          in reach (the 10^5-disk dense box: 1.3-1.4x the rows way).
+// The order of the sums, the same for any number of threads:
+//   1. per block: gravity; then the pair entries by ascending k, each added
+//      to its owner and, when the partner is in the same block, at once to
+//      the partner; the wall entries of a row
+//        rows:   right after the row's pair entries,
+//        screen: after the pair entries of the row's chunk;
+//   2. per particle, the entries of other blocks' rows whose partner it is
+//      (stored by their owner's thread), by ascending k.
+// The two ways give the same sums in another order for a particle touching a
+// wall (the last bits), the same bits for any other. A block is processed by
+// one thread and writes only its own particles and its own cross-block
+// slots, so the blocks can run in any order or in parallel: the results are
+// bit-identical for every thread count. With one block (n <= force_block)
+// step 2 is empty and this is the plain serial loop.
+// A block's frame (pass_block): its slots, the step and the laws' constants.
+// Each way copies it into locals, where the compiler keeps them in registers.
+struct ForcePass::BlockFrame {
+  std::size_t i0, i1;
+  double dt, pair_reach, wall_reach;
+  LinearSpringDashpot::Dashpots pdp, wdp;
+  std::uint32_t c;  ///< the block's first cross slot
+};
+
+template <class M, bool Screen, bool Count>
+void ForcePass::pass_block(const M& pm, const M& wm, std::size_t b, bool lanes, const ForceInputs& in, ContactEvents& ev,
+                           double& max_ov, std::size_t& in_reach) {
+  Particles& p = in.p;
+  const std::size_t block = block_size(p.size(), in.params);
+  const std::size_t i0 = b * block, i1 = std::min(p.size(), i0 + block);
+  if (!in.weights_set) {  // else the kick-drift sweep has set them (same values)
+    const Vec g = in.params.gravity;
+    for (std::size_t i = i0; i < i1; ++i) {
+      p.force[i] = p.mass[i] * g;
+      p.torque[i] = 0.0;
+    }
+  }
+  const BlockFrame frame{i0, i1, in.params.dt, pm.reach(), wm.reach(), pm.dry.dashpots(), wm.dry.dashpots(),
+                         cross_block_first_[b]};
+  if constexpr (Screen) {
+    screen_way<M>(pm, wm, frame, in, ev, max_ov, in_reach);
+  } else {
+    if constexpr (force_detail::kBatchLaw<M>)
+      if (lanes) return lanes_way<M, Count>(pm, wm, frame, in, ev, max_ov, in_reach);
+    rows_way<M, Count>(pm, wm, frame, in, ev, max_ov, in_reach);
+  }
+}
+
+// The rows way: row by row, each entry through pair_entry.
+template <class M, bool Count>
+void ForcePass::rows_way(const M& pm, const M& wm, const BlockFrame& frame, const ForceInputs& in, ContactEvents& ev,
+                      double& max_ov, std::size_t& in_reach) {
+  using namespace force_detail;
+  Particles& p = in.p;
+  ContactList& pairs = in.pairs;
+  ContactList& wl = in.walls;
+  const std::vector<PreparedSegment>& prepared = in.prepared;
+  const std::size_t i0 = frame.i0, i1 = frame.i1;
+  const double dt = frame.dt, wall_reach = frame.wall_reach;
+  [[maybe_unused]] const double pair_reach = frame.pair_reach;  // the lanes way's laws read it themselves
+  const LinearSpringDashpot::Dashpots pdp = frame.pdp, wdp = frame.wdp;
+  std::uint32_t c = frame.c;  // the block's cross slots, in entry order
+  std::size_t on = 0;
+  for (std::size_t i = i0; i < i1; ++i) {
+    Vec fi = p.force[i];
+    double ti = p.torque[i];
+    const double ri = p.radius[i];
+    for (std::uint32_t k = pairs.first[i]; k < pairs.first[i + 1]; ++k) {
+      const PairResult r = pair_entry(p, pairs, i, k, pm, pdp, pair_reach, dt, ev, max_ov);
+      const std::uint32_t j = pairs.partner[k];
+      const bool other_block = j < i0 || j >= i1;
+      if (other_block) {  // the partner's block adds it in step 2
+        cross_f_[c] = r.on ? r.f : Vec{};
+        cross_t_[c] = r.on ? r.t : 0.0;
+        ++c;
+      }
+      if (!r.on) continue;
+      if constexpr (Count) ++on;  // costs 3 % on the 1000-disk silo: only where the choice needs it
+      fi += r.f;
+      ti += ri * r.t;
+      if (other_block) continue;
+      p.force[j] -= r.f;
+      p.torque[j] += p.radius[j] * r.t;
+    }
+    // The wall entries as add_walls has them, written out: the lambda
+    // here cost 3-4 % on the 1000-disk silo.
+    for (std::uint32_t k = wl.first[i]; k < wl.first[i + 1]; ++k) {
+      const WallResult r = wall_entry(p, prepared, wl, i, k, wm, wdp, wall_reach, dt, ev, max_ov);
+      if (!r.on) continue;
+      fi += r.f;
+      ti += r.torque;
+    }
+    p.force[i] = fi;
+    p.torque[i] = ti;
+  }
+  in_reach += on;
+}
+
+// The lanes way (a law of lanes.hpp): every entry of a chunk of rows
+// evaluated four at a time in entry order, those out of reach with the spring
+// cleared and a force that changes no sum, then the sums row by row as the
+// rows way has them (see dense_chunk); the same bits.
+template <class M, bool Count>
+void ForcePass::lanes_way(const M& pm, const M& wm, const BlockFrame& frame, const ForceInputs& in, ContactEvents& ev,
+                      double& max_ov, std::size_t& in_reach) {
+  using namespace force_detail;
+  Particles& p = in.p;
+  ContactList& pairs = in.pairs;
+  ContactList& wl = in.walls;
+  const std::vector<PreparedSegment>& prepared = in.prepared;
+  const std::size_t i0 = frame.i0, i1 = frame.i1;
+  const double dt = frame.dt, wall_reach = frame.wall_reach;
+  [[maybe_unused]] const double pair_reach = frame.pair_reach;  // the lanes way's laws read it themselves
+  const LinearSpringDashpot::Dashpots pdp = frame.pdp, wdp = frame.wdp;
+  std::uint32_t c = frame.c;  // the block's cross slots, in entry order
+  // Row i's wall entries, added to its sums fi, ti.
+  const auto add_walls = [&](std::size_t i, Vec& fi, double& ti) {
+    for (std::uint32_t k = wl.first[i]; k < wl.first[i + 1]; ++k) {
+      const WallResult r = wall_entry(p, prepared, wl, i, k, wm, wdp, wall_reach, dt, ev, max_ov);
+      if (!r.on) continue;
+      fi += r.f;
+      ti += r.torque;
+    }
+  };
+  // The rows way for a law of lanes.hpp: every entry of a chunk of rows
+  // evaluated four at a time in entry order, those out of reach with the
+  // spring cleared and a force that changes no sum, then the sums row by
+  // row as the rows way has them (see dense_rows_chunk); the same bits.
+  static thread_local DenseChunk chunk;
+  const LinearSpringDashpot& lin = pm.dry;
+  const lanes::DryConstants kc{lin.normal_stiffness, lin.tangential_stiffness * dt, lin.friction, pdp.normal,
+                               pdp.tangential};
+  std::size_t on = 0;
+  for (std::size_t r0 = i0; r0 < i1; r0 += kChunkRows) {
+    const std::size_t r1 = std::min(i1, r0 + kChunkRows);
+    on += dense_chunk(p, pairs, pair_root_.data(), r0, r1, pm, kc, ev, chunk);
+    std::uint32_t k = pairs.first[r0];
+    const std::uint32_t k0 = k;
+    for (std::size_t i = r0; i < r1; ++i) {
+      Vec fi = p.force[i];
+      double ti = p.torque[i];
+      const double ri = p.radius[i];
+      for (const std::uint32_t end = pairs.first[i + 1]; k < end; ++k) {
+        const std::size_t e = k - k0;
+        if (chunk.overlap[e] > max_ov * chunk.rmin[e]) max_ov = chunk.overlap[e] / chunk.rmin[e];
+        const Vec f{chunk.fx[e], chunk.fy[e]};
+        const double t = chunk.t[e];
+        fi += f;
+        ti += ri * t;
+        const std::uint32_t j = pairs.partner[k];
+        if (j < i0 || j >= i1) [[unlikely]] {  // the partner's block adds it in step 2
+          const bool hit = chunk.on[e] != 0;
+          cross_f_[c] = hit ? f : Vec{};
+          cross_t_[c] = hit ? t : 0.0;
+          ++c;
+          continue;
+        }
+        p.force[j] -= f;
+        p.torque[j] += p.radius[j] * t;
+      }
+      add_walls(i, fi, ti);
+      p.force[i] = fi;
+      p.torque[i] = ti;
+    }
+  }
+  if constexpr (Count) in_reach += on;
+}
+
+// The screen way: per chunk of rows, the entries in reach found without a
+// branch on the geometry, then only they evaluated. One function, 160 lines:
+// the screen's buffers, counters and cursors stay in registers across its
+// AVX2 and scalar parts, which a split would pass through memory.
+template <class M>
+void ForcePass::screen_way(const M& pm, const M& wm, const BlockFrame& frame, const ForceInputs& in, ContactEvents& ev,
+                      double& max_ov, std::size_t& in_reach) {
+  using namespace force_detail;
+  Particles& p = in.p;
+  ContactList& pairs = in.pairs;
+  ContactList& wl = in.walls;
+  const std::vector<PreparedSegment>& prepared = in.prepared;
+  const std::size_t i0 = frame.i0, i1 = frame.i1;
+  const double dt = frame.dt, wall_reach = frame.wall_reach;
+  [[maybe_unused]] const double pair_reach = frame.pair_reach;  // the lanes way's laws read it themselves
+  const LinearSpringDashpot::Dashpots pdp = frame.pdp, wdp = frame.wdp;
+  std::uint32_t c = frame.c;  // the block's cross slots, in entry order
+  // Row i's wall entries, added to its sums fi, ti.
+  const auto add_walls = [&](std::size_t i, Vec& fi, double& ti) {
+    for (std::uint32_t k = wl.first[i]; k < wl.first[i + 1]; ++k) {
+      const WallResult r = wall_entry(p, prepared, wl, i, k, wm, wdp, wall_reach, dt, ev, max_ov);
+      if (!r.on) continue;
+      fi += r.f;
+      ti += r.torque;
+    }
+  };
+  // Screen buffers, one per thread, grown to the largest chunk seen: the
+  // entries in reach (index, owner's slot, cross slot or kSameBlock), and the
+  // owner of each entry of the chunk. The AVX2 screen stores four lanes at a
+  // time, and each row writes eight owners, so the buffers have room for more.
+  static thread_local std::vector<std::uint32_t> on_k, on_owner, on_slot, owner_of;
+  for (std::size_t r0 = i0; r0 < i1; r0 += kChunkRows) {
+    const std::size_t r1 = std::min(i1, r0 + kChunkRows);
+    const std::uint32_t k0 = pairs.first[r0], k1 = pairs.first[r1];
+    const std::size_t m = k1 - k0;
+    if (on_k.size() < m + 8) {
+      on_k.resize(m + 8);
+      on_owner.resize(m + 8);
+      on_slot.resize(m + 8);
+      owner_of.resize(m + 8);
+    }
+    // Local pointers: the stores below cannot then be taken to move them.
+    std::uint32_t* const own_of = owner_of.data();
+    std::uint32_t* const ok = on_k.data();
+    std::uint32_t* const oo = on_owner.data();
+    std::uint32_t* const os = on_slot.data();
+    // The owner of each entry without a branch on the row lengths: each row,
+    // in order, writes its slot over the eight entries from its first (a
+    // shorter row's excess is then written over by the rows after it); a row
+    // of more than eight writes the rest one by one.
+    for (std::size_t i = r0; i < r1; ++i) {
+      const std::uint32_t f = pairs.first[i] - k0, len = pairs.first[i + 1] - pairs.first[i];
+      const auto owner = static_cast<std::uint32_t>(i);
+#if defined(__AVX2__)
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(own_of + f), _mm256_set1_epi32(static_cast<int>(owner)));
+#else
+      for (std::uint32_t e = 0; e < 8; ++e) own_of[f + e] = owner;
+#endif
+      if (len > 8) [[unlikely]]
+        for (std::uint32_t e = f + 8; e < f + len; ++e) own_of[e] = owner;
+    }
+    std::size_t n_on = 0;
+    std::uint32_t k = k0;
+#if defined(__AVX2__)
+    // Four entries at a time, by the same IEEE operations as the scalar
+    // screen below (no FMA; + and x commute exactly), so the same entries
+    // are found in reach. The rare lanes (a spring to clear, a partner in
+    // another block) are handled one by one, in entry order. Loads, not
+    // gathers: AVX2's gathers made the screen 1.5-2x slower on this core.
+    {
+      const Vec* pos = p.position.data();
+      const double* rad = p.radius.data();
+      const __m256d reach4 = _mm256_set1_pd(pair_reach);
+      const __m128i first4 = _mm_set1_epi32(static_cast<int>(i0));
+      const __m128i sign4 = _mm_set1_epi32(static_cast<int>(0x80000000u));
+      const __m128i width4 = _mm_xor_si128(_mm_set1_epi32(static_cast<int>(i1 - i0)), sign4);
+      const __m128i lane4 = _mm_setr_epi32(0, 1, 2, 3);
+      static_assert(std::is_same_v<Tangent, double>, "the 2D screen reads a scalar spring");
+      // x and y of four particles, from their (x, y) pairs.
+      const auto load_xy = [pos](const std::uint32_t (&q)[4], __m256d& x4, __m256d& y4) {
+        const __m256d t02 = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(&pos[q[0]].x)),
+                                                 _mm_loadu_pd(&pos[q[2]].x), 1);
+        const __m256d t13 = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(&pos[q[1]].x)),
+                                                 _mm_loadu_pd(&pos[q[3]].x), 1);
+        x4 = _mm256_unpacklo_pd(t02, t13);
+        y4 = _mm256_unpackhi_pd(t02, t13);
+      };
+      for (; k + 4 <= k1; k += 4) {
+        const __m128i own = _mm_loadu_si128(reinterpret_cast<const __m128i*>(own_of + (k - k0)));
+        alignas(16) std::uint32_t o[4], j[4];
+        _mm_store_si128(reinterpret_cast<__m128i*>(o), own);
+        const __m128i j4 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(pairs.partner.data() + k));
+        _mm_store_si128(reinterpret_cast<__m128i*>(j), j4);
+        __m256d xj, yj, xo, yo;
+        load_xy(j, xj, yj);
+        load_xy(o, xo, yo);
+        const __m256d dx = _mm256_sub_pd(xj, xo), dy = _mm256_sub_pd(yj, yo);
+        const __m256d d2 = _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy));
+        const __m256d cut = _mm256_add_pd(_mm256_add_pd(_mm256_setr_pd(rad[o[0]], rad[o[1]], rad[o[2]], rad[o[3]]),
+                                                        _mm256_setr_pd(rad[j[0]], rad[j[1]], rad[j[2]], rad[j[3]])),
+                                          reach4);
+        int hit = _mm256_movemask_pd(_mm256_cmp_pd(d2, _mm256_mul_pd(cut, cut), _CMP_LT_OQ));
+        const ContactHistory* h = pairs.history.data() + k;
+        if constexpr (M::live_flags != 0) {
+          const __m128i flags = _mm_setr_epi32(static_cast<int>(h[0].flags), static_cast<int>(h[1].flags),
+                                               static_cast<int>(h[2].flags), static_cast<int>(h[3].flags));
+          const __m128i dead = _mm_cmpeq_epi32(_mm_and_si128(flags, _mm_set1_epi32(static_cast<int>(M::live_flags))),
+                                               _mm_setzero_si128());
+          hit |= ~_mm_movemask_ps(_mm_castsi128_ps(dead)) & 0xf;
+        }
+        const int sprung = _mm256_movemask_pd(_mm256_cmp_pd(
+            _mm256_setr_pd(h[0].shear, h[1].shear, h[2].shear, h[3].shear), _mm256_setzero_pd(), _CMP_NEQ_UQ));
+        if (const int opened = ~hit & sprung; opened != 0) [[unlikely]]
+          for (std::uint32_t l = 0; l < 4; ++l)
+            if (opened >> l & 1) pairs.history[k + l].shear = Tangent{};
+        // Partners outside [i0, i1): j - i0 >= i1 - i0 unsigned, by a signed
+        // compare with the sign bits flipped.
+        const __m128i off = _mm_xor_si128(_mm_sub_epi32(j4, first4), sign4);
+        const int other = ~_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpgt_epi32(width4, off))) & 0xf;
+        alignas(16) std::uint32_t slot[4] = {kSameBlock, kSameBlock, kSameBlock, kSameBlock};
+        if (other != 0) [[unlikely]]
+          for (int l = 0; l < 4; ++l)
+            if (other >> l & 1) {  // zero unless evaluated below
+              cross_f_[c] = {};
+              cross_t_[c] = 0.0;
+              slot[l] = c++;
+            }
+        // The lanes in reach, packed to the front and stored.
+        const __m128i perm = _mm_load_si128(reinterpret_cast<const __m128i*>(kPack4[hit]));
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(ok + n_on),
+                         pack4(_mm_add_epi32(_mm_set1_epi32(static_cast<int>(k)), lane4), perm));
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(oo + n_on), pack4(own, perm));
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(os + n_on),
+                         pack4(_mm_load_si128(reinterpret_cast<const __m128i*>(slot)), perm));
+        n_on += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(hit)));
+      }
+    }
+#endif
+    for (; k < k1; ++k) {
+      const std::uint32_t owner = own_of[k - k0];
+      const std::uint32_t j = pairs.partner[k];
+      ContactHistory& h = pairs.history[k];
+      const Vec dx = p.position[j] - p.position[owner];
+      const double cut = p.radius[owner] + p.radius[j] + pair_reach;  // as pair_entry has it
+      bool hit = norm2(dx) < cut * cut;
+      hit = hit || (h.flags & M::live_flags) != 0;  // folds away for live_flags = 0
+      if (!hit & (h.shear != Tangent{})) [[unlikely]]
+        h.shear = Tangent{};  // a contact just opened (most entries out of reach are clear already)
+      std::uint32_t slot = kSameBlock;
+      if (j < i0 || j >= i1) [[unlikely]] {  // zero unless evaluated below
+        cross_f_[c] = {};
+        cross_t_[c] = 0.0;
+        slot = c++;
+      }
+      ok[n_on] = k;
+      oo[n_on] = owner;
+      os[n_on] = slot;
+      n_on += hit ? 1 : 0;
+    }
+    in_reach += n_on;
+    for (std::size_t e = 0; e < n_on; ++e) {
+      const std::size_t i = oo[e];
+      const std::uint32_t sk = ok[e], slot = os[e];
+      // In reach by the same test as the screen's: r.on is true.
+      const PairResult r = pair_entry(p, pairs, i, sk, pm, pdp, pair_reach, dt, ev, max_ov);
+      p.force[i] += r.f;
+      p.torque[i] += p.radius[i] * r.t;
+      if (slot != kSameBlock) {  // the partner's block adds it in step 2
+        cross_f_[slot] = r.f;
+        cross_t_[slot] = r.t;
+        continue;
+      }
+      const std::uint32_t j = pairs.partner[sk];
+      p.force[j] -= r.f;
+      p.torque[j] += p.radius[j] * r.t;
+    }
+    if (wl.first[r0] == wl.first[r1]) continue;  // no wall entries in the chunk (most chunks)
+    for (std::size_t i = r0; i < r1; ++i) {
+      if (wl.first[i] == wl.first[i + 1]) continue;
+      Vec fi = p.force[i];
+      double ti = p.torque[i];
+      add_walls(i, fi, ti);
+      p.force[i] = fi;
+      p.torque[i] = ti;
+    }
+  }
+}
+
+template <class M>
+ContactEvents ForcePass::run(const ModelSet<M>& models, const ForceInputs& in) {
+  using namespace force_detail;
+  Particles& p = in.p;
+  const ContactList& pairs = in.pairs;
+  const SimulationParams& params = in.params;
+  const std::size_t n = p.size();
+  const std::size_t block = block_size(n, params);
+  const std::size_t blocks = (n + block - 1) / block;  // the cross index comes with every list build
+  double max_ov = 0.0;
+  ContactEvents ev;
+  std::size_t in_reach = 0;
+  const bool screen = screen_next(params, pairs.size());
+  // A law with lanes counts its entries in reach on every pass (lanes_next()).
+  const bool count = counts_in_reach(params, pairs.size()) || kBatchLaw<M>;
+  bool lanes = false;
+  if constexpr (kBatchLaw<M>) {
+    lanes = !screen && batch_way(models.particle) && lanes_next(params, pairs.size());
+    if (lanes && pair_root_.size() != pairs.size()) refresh_pair_roots(p, pairs);
+  }
+  const auto run_block = [&](const M& pm, const M& wm, std::size_t b, ContactEvents& e, double& mo, std::size_t& on) {
+    if (screen)
+      pass_block<M, true, true>(pm, wm, b, false, in, e, mo, on);
+    else if (count)
+      pass_block<M, false, true>(pm, wm, b, lanes, in, e, mo, on);
+    else
+      pass_block<M, false, false>(pm, wm, b, false, in, e, mo, on);
+  };
+  if (params.threads <= 1 || blocks <= 1) {
+    // Local copies: the compiler then knows the stores leave them alone and
+    // hoists their derived constants out of the loop.
+    const M pm = models.particle;
+    const M wm = models.wall;
+    // Step 2 for a particle as soon as every entry it receives is there: when
+    // all cross entries join neighbouring blocks, those of block b - 1 are
+    // complete after block b, and its particles are still in the cache.
+    std::size_t r = 0;
+    const auto cross_below = [&](std::size_t end) {
+      for (; r < cross_receivers_.size() && cross_receivers_[r] < end; ++r) add_cross(p, cross_receivers_[r]);
+    };
+    for (std::size_t b = 0; b < blocks; ++b) {
+      run_block(pm, wm, b, ev, max_ov, in_reach);
+      if (cross_adjacent_ && b > 0) cross_below(b * block);
+    }
+    cross_below(n);
+  } else {
+    run_threads(models, p, params.threads, blocks, block, run_block, ev, max_ov, in_reach);
+  }
+  max_overlap_ = max_ov;
+  pairs_in_reach_ = screen || counts_in_reach(params, pairs.size()) ? in_reach : 0;
+  lanes_in_reach_ = in_reach;
+  return ev;
+}
+
+// The blocks of a pass on several threads; the same sums as the serial loop.
+template <class M, class RunBlock>
+void ForcePass::run_threads(const ModelSet<M>& models, Particles& p, int threads, std::size_t blocks,
+                            std::size_t block, RunBlock&& run_block, ContactEvents& ev, double& max_ov,
+                            std::size_t& in_reach) {
+  using namespace force_detail;
+  const std::size_t n = p.size();
+  const auto nb = static_cast<std::ptrdiff_t>(blocks);
+  const auto sn = static_cast<std::ptrdiff_t>(cross_receivers_.size());
+  BlockEnds ends(blocks);
+  bool two = false;
+#pragma omp parallel num_threads(threads) reduction(max : max_ov) reduction(+ : in_reach)
+  {
+    // One copy of the model per thread: a law may keep a mutable cache (the
+    // capillary laws' law-per-radii), which threads must not share.
+    const M pm = models.particle;
+    const M wm = models.wall;
+    ContactEvents local;
+    if (team_size() == 2) {
+      // From both ends: each thread keeps about the same particles from pass
+      // to pass, and the sweeps (for_ranges) give it the same ones, so
+      // they stay in its core's caches (with schedule(dynamic, 1) the
+      // blocks alternate between the threads, and the sweeps find half
+      // their data in the other core's cache). The 10^5-disk silo on two
+      // threads (BM_BigSiloThreads): 1.80x one thread against 1.70x, the
+      // medians of 16 and 13 runs; faster in 10 of 13 alternating pairs.
+      // Step 2 likewise: each thread the receivers among its particles.
+      const bool front = thread_num() == 0;
+      for (std::size_t b = 0; ends.take(front, b);) run_block(pm, wm, b, local, max_ov, in_reach);
+      if (front) two = true;
+#pragma omp barrier
+      const auto mid = std::partition_point(cross_receivers_.begin(), cross_receivers_.end(),
+                                            [m = std::min(n, ends.meet() * block)](std::uint32_t j) { return j < m; });
+      for (auto it = front ? cross_receivers_.begin() : mid; it != (front ? mid : cross_receivers_.end()); ++it)
+        add_cross(p, *it);
+    } else {
+#pragma omp for schedule(dynamic, 1)
+      for (std::ptrdiff_t b = 0; b < nb; ++b) run_block(pm, wm, static_cast<std::size_t>(b), local, max_ov, in_reach);
+#pragma omp for schedule(static)
+      for (std::ptrdiff_t e = 0; e < sn; ++e) add_cross(p, cross_receivers_[static_cast<std::size_t>(e)]);
+    }
+#pragma omp critical(wetsilo_events)
+    ev += local;  // integer counts: the order does not matter
+  }
+  split_block_ = two ? ends.meet() : 0;
+}
+
+}  // namespace wetsilo
