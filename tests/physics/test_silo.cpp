@@ -33,9 +33,10 @@ TEST(Silo, SettledSampleWeightIsCarriedByWallsAndGate) {
   for (int s = 0; s < steps; ++s) {
     sim.step();
     const ContactList& wl = sim.wall_contacts();
+    const WallLoads& loads = sim.wall_loads();
     for (std::size_t k = 0; k < wl.size(); ++k) {
-      carried += wl.force[k].y / steps;
-      if (wl.partner[k] == SiloGeometry::kGate) gate += wl.force[k].y / steps;
+      carried += loads.force[k].y / steps;
+      if (wl.partner[k] == SiloGeometry::kGate) gate += loads.force[k].y / steps;
     }
   }
   EXPECT_NEAR(carried / weight, 1.0, 0.01);

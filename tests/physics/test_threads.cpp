@@ -275,7 +275,7 @@ void expect_the_row_loops_forces(Simulation rows, std::size_t min_exact, std::si
   const ContactList& wl = rows.wall_contacts();
   for (std::size_t i = 0; i < a.size(); ++i)
     for (std::uint32_t k = wl.first[i]; k < wl.first[i + 1]; ++k)
-      if (wl.normal_force[k] != 0.0) at_wall[i] = 1;
+      if (rows.wall_loads().normal_force[k] != 0.0) at_wall[i] = 1;
   std::size_t exact = 0, walled = 0;
   for (std::size_t i = 0; i < a.size(); ++i) {
     if (at_wall[i] == 0) {

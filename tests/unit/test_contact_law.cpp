@@ -94,7 +94,7 @@ std::vector<Vec> scene_forces(double phi) {
   for (std::size_t i = 0; i < 3; ++i) f.push_back({sim.particles().torque[i], 0.0});
   double touching = 0.0;
   for (double fn : sim.pair_normal_forces()) touching += fn > 0.0 ? 1.0 : 0.0;
-  for (double fn : sim.wall_contacts().normal_force) touching += fn > 0.0 ? 1.0 : 0.0;
+  for (double fn : sim.wall_loads().normal_force) touching += fn > 0.0 ? 1.0 : 0.0;
   f.push_back({touching, 0.0});
   return f;
 }

@@ -136,7 +136,6 @@ void find_pair_candidates(const Particles& p, const Grid& g, const std::vector<s
 /// the histories of the last archive. Rows are independent.
 void order_pairs_with_histories(const Particles& p, const HistoryArchive& archive, int nt, ContactList& pairs) {
   pairs.history.assign(pairs.size(), ContactHistory{});
-  pairs.normal_force.clear();
   const auto rows = static_cast<std::ptrdiff_t>(p.size());
 #pragma omp parallel for num_threads(nt) schedule(static) if (nt > 1)
   for (std::ptrdiff_t r = 0; r < rows; ++r) {
@@ -209,9 +208,6 @@ void find_wall_candidates(const Particles& p, const Grid& g, const ActiveWalls& 
 /// The wall list's per-entry arrays, with the histories of the last archive.
 void fill_wall_histories(const Particles& p, const HistoryArchive& archive, ContactList& wall_list) {
   wall_list.history.assign(wall_list.size(), ContactHistory{});
-  wall_list.normal_force.assign(wall_list.size(), 0.0);
-  wall_list.point.assign(wall_list.size(), Vec{});
-  wall_list.force.assign(wall_list.size(), Vec{});
   for (std::size_t i = 0; i < p.size(); ++i)
     for (std::uint32_t k = wall_list.first[i]; k < wall_list.first[i + 1]; ++k)
       if (const ContactHistory* h = archive.find(p.id[i], wall_list.partner[k])) wall_list.history[k] = *h;
@@ -315,8 +311,7 @@ std::size_t bytes_of(const V& v) {
 }  // namespace
 
 std::size_t ContactList::memory_bytes() const {
-  return bytes_of(first) + bytes_of(partner) + bytes_of(history) + bytes_of(normal_force) + bytes_of(point) +
-         bytes_of(force);
+  return bytes_of(first) + bytes_of(partner) + bytes_of(history);
 }
 
 std::size_t NeighborSearch::memory_bytes() const {

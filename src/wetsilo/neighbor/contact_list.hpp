@@ -23,9 +23,6 @@ struct ContactList {
   std::vector<std::uint32_t> first;    ///< size n_owners + 1
   std::vector<std::uint32_t> partner;  ///< partner slot (pairs) or wall index (walls)
   std::vector<ContactHistory> history;
-  std::vector<double> normal_force;  ///< last evaluated normal force (N, + repulsive; walls only: Simulation::pair_normal_forces)
-  std::vector<Vec> point;            ///< last contact point (walls only)
-  std::vector<Vec> force;            ///< last total force of the wall on the particle (walls only)
 
   [[nodiscard]] std::size_t size() const { return partner.size(); }
   /// Bytes held by the arrays (capacity).

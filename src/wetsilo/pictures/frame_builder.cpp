@@ -69,10 +69,11 @@ Frame make_frame(const Simulation& sim, const std::vector<Vec>& probe_points, st
       }
   }
   const ContactList& wl = sim.wall_contacts();
-  if (wl.first.size() == n + 1)
+  const WallLoads& loads = sim.wall_loads();
+  if (wl.first.size() == n + 1 && loads.size() == wl.size())
     for (std::size_t i = 0; i < n; ++i)
       for (std::uint32_t k = wl.first[i]; k < wl.first[i + 1]; ++k)
-        if (wl.normal_force[k] > 0.0) ++f.particles[i].contact_count;
+        if (loads.normal_force[k] > 0.0) ++f.particles[i].contact_count;
 
   for (const Segment& s : sim.walls()) {
     const bool gate = s.name == "gate";

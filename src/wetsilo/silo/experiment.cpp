@@ -60,9 +60,10 @@ ArchInfo find_arch(const Simulation& sim, double outlet_width) {
   for (std::size_t i = 0; i < n; ++i)
     near[i] = std::abs(p.position[i].x) < band_x && p.position[i].y < band_y && p.position[i].y > -rmax;
   const ContactList& wl = sim.wall_contacts();
+  const WallLoads& loads = sim.wall_loads();
   for (std::size_t i = 0; i + 1 < wl.first.size(); ++i)
     for (std::uint32_t k = wl.first[i]; k < wl.first[i + 1]; ++k) {
-      if (wl.normal_force[k] == 0.0 || !near[i]) continue;
+      if (loads.normal_force[k] == 0.0 || !near[i]) continue;
       if (wl.partner[k] == SiloGeometry::kLeftHopper) left[i] = 1;
       if (wl.partner[k] == SiloGeometry::kRightHopper) right[i] = 1;
     }

@@ -13,12 +13,13 @@ ProbeRecorder::ProbeRecorder(const SiloGeometry& g, double bin_width, double thi
 
 void ProbeRecorder::accumulate(const Simulation& sim) {
   const ContactList& wl = sim.wall_contacts();
+  const WallLoads& loads = sim.wall_loads();
   for (std::size_t k = 0; k < wl.size(); ++k) {
     const std::uint32_t w = wl.partner[k];
     if (w != SiloGeometry::kRightHopper && w != SiloGeometry::kRightVertical) continue;
-    const double fn = wl.normal_force[k];
+    const double fn = loads.normal_force[k];
     if (fn == 0.0) continue;
-    const auto b = static_cast<std::size_t>(g_.arc_length_of(wl.point[k]) / bin_);
+    const auto b = static_cast<std::size_t>(g_.arc_length_of(loads.point[k]) / bin_);
     sum_[std::min(b, sum_.size() - 1)] += fn;
   }
   ++steps_;

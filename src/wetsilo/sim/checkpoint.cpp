@@ -19,8 +19,9 @@ constexpr std::uint32_t kSimMagic = 0x4D495357;  // "WSIM"
 // 2: liquid films and budget; 3: 2D shear spring as its tangential component;
 // 4: no pair normal forces (computed on demand)
 // 5: removals keep the lists (no archived flag); 6: entries in reach;
-// 7: radius growth since the build (set_radius); 8: the model by its keyword
-constexpr std::uint32_t kSimVersion = 8;
+// 7: radius growth since the build (set_radius); 8: the model by its keyword;
+// 9: the wall loads apart from the wall list
+constexpr std::uint32_t kSimVersion = 9;
 
 // The arrays of a list and of an archive, in file order: one place, so that
 // save and load cannot disagree.
@@ -29,6 +30,10 @@ void list_arrays(List& l, F&& f) {
   f(l.first);
   f(l.partner);
   f(l.history);
+}
+
+template <class Loads, class F>
+void load_arrays(Loads& l, F&& f) {
   f(l.normal_force);
   f(l.point);
   f(l.force);
@@ -76,6 +81,7 @@ void Simulation::save_state(BinaryWriter& w) const {
   w.put_vector(p_.liquid);
   save_list(w, pairs_);
   save_list(w, wall_list_);
+  load_arrays(force_.wall_loads(), [&](const auto& v) { w.put_vector(v); });
   save_archive(w, search_.archive_pairs());
   save_archive(w, search_.archive_walls());
   w.put_vector(built_at_);
@@ -121,6 +127,7 @@ void Simulation::load_state(BinaryReader& r) {
     throw std::runtime_error("checkpoint: inconsistent particle arrays");
   load_list(r, pairs_);
   load_list(r, wall_list_);
+  load_arrays(force_.wall_loads(), [&](auto& v) { r.get_vector(v); });
   load_archive(r, search_.archive_pairs());
   load_archive(r, search_.archive_walls());
   r.get_vector(built_at_);
@@ -140,17 +147,19 @@ void Simulation::load_state(BinaryReader& r) {
   r.get(step_grown_);
   if (!(grown_ >= 0.0) || !(step_grown_ >= 0.0)) throw std::runtime_error("checkpoint: corrupt radius growth");
   if (built_at_.size() != n) throw std::runtime_error("checkpoint: inconsistent neighbour-list state");
-  const auto check_list = [&](const ContactList& l, std::size_t partners, bool walls) {
+  const auto check_list = [&](const ContactList& l, std::size_t partners) {
     if (l.first.empty() && l.partner.empty()) return;  // never built, built at the next step
-    const std::size_t per_entry = walls ? l.partner.size() : 0;  // a wall entry's last force and point
-    if (l.first.size() != n + 1 || l.history.size() != l.partner.size() || l.normal_force.size() != per_entry ||
-        l.point.size() != per_entry || l.force.size() != per_entry || l.first.back() != l.partner.size())
+    if (l.first.size() != n + 1 || l.history.size() != l.partner.size() || l.first.back() != l.partner.size())
       throw std::runtime_error("checkpoint: inconsistent contact list");
     for (std::uint32_t k : l.partner)
       if (k >= partners) throw std::runtime_error("checkpoint: contact partner out of range");
   };
-  check_list(pairs_, n, false);
-  check_list(wall_list_, walls_.size(), true);
+  check_list(pairs_, n);
+  check_list(wall_list_, walls_.size());
+  const WallLoads& loads = force_.wall_loads();  // a wall entry's last force and point
+  if (loads.normal_force.size() != wall_list_.size() || loads.point.size() != wall_list_.size() ||
+      loads.force.size() != wall_list_.size())
+    throw std::runtime_error("checkpoint: inconsistent wall loads");
   // Derived from the walls, normally refreshed at each list build.
   walls_prepared_.resize(walls_.size());
   for (std::size_t w = 0; w < walls_.size(); ++w) walls_prepared_[w] = prepare(walls_[w]);

@@ -24,6 +24,23 @@ namespace wetsilo {
 
 struct SimulationParams;
 
+/// What the last force pass found at each wall contact, by wall-list entry
+/// (Simulation::wall_contacts() gives each entry's particle row and wall):
+/// the record the pressure probes, the jam detector and the pictures read.
+/// An entry out of reach holds zeros.
+struct WallLoads {
+  std::vector<double> normal_force;  ///< N, + repulsive
+  std::vector<Vec> point;            ///< the contact point on the wall
+  std::vector<Vec> force;            ///< the wall's total force on the particle
+  [[nodiscard]] std::size_t size() const { return normal_force.size(); }
+  /// n entries, all zero (a new wall list).
+  void reset(std::size_t n) {
+    normal_force.assign(n, 0.0);
+    point.assign(n, Vec{});
+    force.assign(n, Vec{});
+  }
+};
+
 /// What one force pass reads and writes.
 struct ForceInputs {
   Particles& p;
@@ -56,6 +73,9 @@ class ForcePass {
   [[nodiscard]] std::size_t pairs_in_reach() const { return pairs_in_reach_; }
   void set_pairs_in_reach(std::size_t n) { pairs_in_reach_ = n; }
   [[nodiscard]] std::size_t cross_entries() const { return cross_in_.size(); }
+  [[nodiscard]] const WallLoads& wall_loads() const { return loads_; }
+  /// For a new wall list (a build), for compaction and checkpoints.
+  [[nodiscard]] WallLoads& wall_loads() { return loads_; }
   [[nodiscard]] std::size_t memory_bytes() const;
 
  private:
@@ -84,6 +104,7 @@ class ForcePass {
   [[nodiscard]] static bool counts_in_reach(const SimulationParams& params, std::size_t entries);
 
   double max_overlap_ = 0.0;  ///< largest overlap / smaller radius of the last pass
+  WallLoads loads_;
   // Entries in reach in the last pass, counted when the lists are large
   // enough for screen_next() (or the pass was screened); 0 otherwise. State:
   // it picks the next pass's way, so checkpoints keep it.

@@ -166,7 +166,8 @@ struct WallResult {
 
 template <class M>
 [[gnu::always_inline]] inline WallResult wall_entry(const Particles& p, const std::vector<PreparedSegment>& walls,
-                                                    ContactList& wl, std::size_t i, std::uint32_t k, const M& wm,
+                                                    ContactList& wl, WallLoads& loads, std::size_t i, std::uint32_t k,
+                                                    const M& wm,
                                                     const LinearSpringDashpot::Dashpots& dp, double wall_reach,
                                                     double dt, ContactEvents& ev, double& max_ov) {
   const Vec xi = p.position[i];
@@ -178,8 +179,8 @@ template <class M>
   if ((c.distance2 >= cut * cut && (h.flags & M::live_flags) == 0) || !std::isfinite(c.distance2) ||
       c.distance2 <= 0.0) {
     h.shear = {};
-    wl.normal_force[k] = 0.0;
-    wl.force[k] = {};
+    loads.normal_force[k] = 0.0;
+    loads.force[k] = {};
     return {{}, 0.0, false};
   }
   const double dist = std::sqrt(c.distance2);
@@ -196,9 +197,9 @@ template <class M>
   if constexpr (M::migrates_liquid) geo.liquid_i = p.liquid[i];
   const ContactForce cf = wm.force(geo, h, ev, dp);
   const Vec f = tangent_vector(cf.tangential, geo.normal) - cf.normal * geo.normal;
-  wl.force[k] = f;
-  wl.normal_force[k] = cf.normal;
-  wl.point[k] = c.point;
+  loads.force[k] = f;
+  loads.normal_force[k] = cf.normal;
+  loads.point[k] = c.point;
   if (-geo.gap > max_ov * ri) max_ov = -geo.gap / ri;
   return {f, ri * cf.tangential, true};
 }
@@ -521,7 +522,7 @@ void ForcePass::rows_way(const M& pm, const M& wm, const BlockFrame& frame, cons
     // The wall entries as add_walls has them, written out: the lambda
     // here cost 3-4 % on the 1000-disk silo.
     for (std::uint32_t k = wl.first[i]; k < wl.first[i + 1]; ++k) {
-      const WallResult r = wall_entry(p, prepared, wl, i, k, wm, wdp, wall_reach, dt, ev, max_ov);
+      const WallResult r = wall_entry(p, prepared, wl, loads_, i, k, wm, wdp, wall_reach, dt, ev, max_ov);
       if (!r.on) continue;
       fi += r.f;
       ti += r.torque;
@@ -552,7 +553,7 @@ void ForcePass::lanes_way(const M& pm, const M& wm, const BlockFrame& frame, con
   // Row i's wall entries, added to its sums fi, ti.
   const auto add_walls = [&](std::size_t i, Vec& fi, double& ti) {
     for (std::uint32_t k = wl.first[i]; k < wl.first[i + 1]; ++k) {
-      const WallResult r = wall_entry(p, prepared, wl, i, k, wm, wdp, wall_reach, dt, ev, max_ov);
+      const WallResult r = wall_entry(p, prepared, wl, loads_, i, k, wm, wdp, wall_reach, dt, ev, max_ov);
       if (!r.on) continue;
       fi += r.f;
       ti += r.torque;
@@ -622,7 +623,7 @@ void ForcePass::screen_way(const M& pm, const M& wm, const BlockFrame& frame, co
   // Row i's wall entries, added to its sums fi, ti.
   const auto add_walls = [&](std::size_t i, Vec& fi, double& ti) {
     for (std::uint32_t k = wl.first[i]; k < wl.first[i + 1]; ++k) {
-      const WallResult r = wall_entry(p, prepared, wl, i, k, wm, wdp, wall_reach, dt, ev, max_ov);
+      const WallResult r = wall_entry(p, prepared, wl, loads_, i, k, wm, wdp, wall_reach, dt, ev, max_ov);
       if (!r.on) continue;
       fi += r.f;
       ti += r.torque;

@@ -12,10 +12,11 @@ namespace {
 // entries that point to one; renumbers the partners to the new slots. The
 // entries that stay keep their order and histories. In place: the write
 // position never passes the read position.
+// A wall list's loads (the last pass's force and point per entry) are
+// compacted with it (loads != nullptr).
 void compact_list(ContactList& l, const std::vector<char>& keep, const std::vector<std::uint32_t>& slot,
-                  bool pairs) {
+                  bool pairs, WallLoads* loads = nullptr) {
   const std::size_t n = keep.size();
-  const bool walls = !pairs;  // a wall list also keeps each entry's last force and point
   std::uint32_t out = 0, begin = l.first[0];
   std::size_t row = 0;
   for (std::size_t i = 0; i < n; ++i) {
@@ -26,10 +27,10 @@ void compact_list(ContactList& l, const std::vector<char>& keep, const std::vect
         if (pairs && !keep[l.partner[k]]) continue;
         l.partner[out] = pairs ? slot[l.partner[k]] : l.partner[k];
         l.history[out] = l.history[k];
-        if (walls) {
-          l.normal_force[out] = l.normal_force[k];
-          l.point[out] = l.point[k];
-          l.force[out] = l.force[k];
+        if (loads) {
+          loads->normal_force[out] = loads->normal_force[k];
+          loads->point[out] = loads->point[k];
+          loads->force[out] = loads->force[k];
         }
         ++out;
       }
@@ -40,10 +41,10 @@ void compact_list(ContactList& l, const std::vector<char>& keep, const std::vect
   l.first.resize(row + 1);
   l.partner.resize(out);
   l.history.resize(out);
-  if (walls) {
-    l.normal_force.resize(out);
-    l.point.resize(out);
-    l.force.resize(out);
+  if (loads) {
+    loads->normal_force.resize(out);
+    loads->point.resize(out);
+    loads->force.resize(out);
   }
 }
 
@@ -71,7 +72,7 @@ void Simulation::compact_removed() {
   // Independent parts: with threads, the pair list on one, the rest (wall
   // list, built_at_, particles) on the other; each part alone as serially.
   const auto particles_part = [&] {
-    if (lists_match) compact_list(wall_list_, keep_, slot, false);
+    if (lists_match) compact_list(wall_list_, keep_, slot, false, &force_.wall_loads());
     std::size_t out = 0;
     for (std::size_t i = 0; i < n; ++i)
       if (keep_[i]) built_at_[out++] = built_at_[i];

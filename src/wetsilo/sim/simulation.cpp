@@ -121,6 +121,7 @@ void Simulation::rebuild() {
     p_.permute(order, particle_threads(p_.size()));
   }
   search_.build(p_, walls_, {params_.skin, pair_reach, wall_reach}, pairs_, wall_list_);
+  force_.wall_loads().reset(wall_list_.size());
   walls_prepared_.resize(walls_.size());
   for (std::size_t w = 0; w < walls_.size(); ++w) walls_prepared_[w] = prepare(walls_[w]);
   built_at_ = p_.position;

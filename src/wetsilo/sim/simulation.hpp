@@ -97,6 +97,9 @@ class Simulation {
   [[nodiscard]] const std::vector<Segment>& walls() const { return walls_; }
   [[nodiscard]] const ContactList& pair_contacts() const { return pairs_; }
   [[nodiscard]] const ContactList& wall_contacts() const { return wall_list_; }
+  /// What the last force pass found at each wall contact, entry by entry of
+  /// wall_contacts() (force_pass.hpp).
+  [[nodiscard]] const WallLoads& wall_loads() const { return force_.wall_loads(); }
   [[nodiscard]] const SimulationParams& params() const { return params_; }
   [[nodiscard]] const LawEngine& law() const { return *law_; }
   [[nodiscard]] double time() const { return time_; }
