@@ -18,10 +18,13 @@
 #include "wetsilo/core/stop_flag.hpp"
 #include "wetsilo/files/atomic_file.hpp"
 #include "wetsilo/files/checkpoint_file.hpp"
+#include "wetsilo/config/avalanche_config.hpp"
 #include "wetsilo/config/config_reader.hpp"
+#include "wetsilo/files/avalanche_results.hpp"
 #include "wetsilo/files/results.hpp"
 #include "wetsilo/pictures/run_pictures.hpp"
 #include "wetsilo/config/silo_config.hpp"
+#include "wetsilo/silo/avalanche.hpp"
 #include "wetsilo/silo/experiment.hpp"
 
 namespace wetsilo::app {
@@ -71,6 +74,8 @@ struct RunCommand {
   SiloCallbacks cb;
   std::unique_ptr<io::RunPictures> run_pictures;
   SiloResult res;
+  std::optional<AvalancheSpec> avalanche;  // an [avalanche] table: the avalanche run (docs/avalanches.md)
+  AvalancheResult avalanches;
 
   explicit RunCommand(const RunOptions& opt_in) : opt(opt_in) {}
 
@@ -85,6 +90,11 @@ struct RunCommand {
     install_stop_handlers();
     ::signal(SIGXFSZ, SIG_IGN);
     if (const Exit e = read_config()) return *e;
+    if (avalanche && (opt.checkpoint_every > 0.0 || !opt.resume.empty() || !run_trial_option().empty())) {
+      fmt::print(stderr, "wetsilo: config error: a config with [avalanche] cannot be run with --checkpoint-every, "
+                         "--resume or --trial (the avalanche run keeps no checkpoint)\n");
+      return kExitConfig;
+    }
     out = opt.out.empty() ? std::filesystem::path("out") / std::filesystem::path(opt.config).stem()
                           : std::filesystem::path(opt.out);
     checkpoint = out / "checkpoint.bin";
@@ -141,6 +151,7 @@ struct RunCommand {
       }
       ConfigReader reader(std::move(cfg));
       spec = read_silo_spec(reader);
+      avalanche = read_avalanche_spec(reader, spec);
       pictures = io::read_picture_options(reader);
       reader.finish();
       resolved = resolved_toml(reader);
@@ -172,6 +183,7 @@ struct RunCommand {
       origin.resolved_hash = fnv1a64(resolved);
       std::filesystem::remove(out / "summary.json");
       std::filesystem::remove(out / "timeseries.csv");
+      std::filesystem::remove(out / "avalanches.csv");
     } catch (const std::exception& e) {
       fmt::print(stderr, "wetsilo: {}\n", e.what());
       return kExitFailure;
@@ -221,11 +233,21 @@ struct RunCommand {
       fmt::print(stderr, "{}\n", line);
   }
 
+  /// One line per avalanche as it ends (after the progress line on a terminal).
+  void print_avalanche(const AvalancheRecord& a) {
+    if (opt.quiet) return;
+    fmt::print(stderr, "{}avalanche {:4}: {:5} particles in {:.3f} s, clogged at t = {:.3f} s, arch of {}\n",
+               tty ? "\r" : "", a.index, a.size, a.duration, a.start + a.time_to_clog, a.arch_size);
+  }
+
   /// The experiment, from the start or the checkpoint; a stop, a blown-up
   /// simulation (summary.json says "error") or a bad state end the command.
   Exit run_experiment() {
     try {
-      res = opt.resume.empty() ? run_silo(spec, cb) : resume_silo(spec, resume.state, cb);
+      if (avalanche)
+        res = run_avalanches(spec, *avalanche, cb, avalanches, [this](const AvalancheRecord& a) { print_avalanche(a); });
+      else
+        res = opt.resume.empty() ? run_silo(spec, cb) : resume_silo(spec, resume.state, cb);
     } catch (const RunStopped& e) {
       if (tty && !opt.quiet) fmt::print(stderr, "\n");
       const int code = stop_signal() != 0 ? 128 + stop_signal() : 128 + SIGTERM;
@@ -258,11 +280,16 @@ struct RunCommand {
   Exit write_results() const {
     try {
       write_file_atomic(out / "timeseries.csv", timeseries_csv(res));
-      const nlohmann::json summary = summary_json(res, spec);
+      nlohmann::json summary = summary_json(res, spec);
+      if (avalanche) {
+        write_file_atomic(out / "avalanches.csv", avalanches_csv(avalanches));
+        summary["avalanches"] = avalanches_json(avalanches, *avalanche);
+      }
       write_file_atomic(out / "summary.json", summary.dump(2) + "\n");
     } catch (const std::exception& e) {
       std::error_code ec;
       std::filesystem::remove(out / "timeseries.csv", ec);
+      std::filesystem::remove(out / "avalanches.csv", ec);
       fmt::print(stderr, "wetsilo: error: {}; no results written\n", e.what());
       return kExitFailure;
     }
@@ -270,8 +297,12 @@ struct RunCommand {
   }
 
   void print_summary() const {
-    fmt::print("outcome: {}  ({} of {} particles discharged in {:.3f} s)\n", res.outcome, res.discharged,
-               res.particles, res.discharge_time);
+    if (avalanche)  // every exit was put back: the count of exits exceeds the sample's
+      fmt::print("outcome: {}  ({} exits of a silo kept at {} particles, in {:.3f} s)\n", res.outcome,
+                 res.discharged, res.particles, res.discharge_time);
+    else
+      fmt::print("outcome: {}  ({} of {} particles discharged in {:.3f} s)\n", res.outcome, res.discharged,
+                 res.particles, res.discharge_time);
     if (res.flow_rate) fmt::print("flow rate (steady part): {:.4f} kg/s\n", *res.flow_rate);
     if (!res.probes.empty())
       fmt::print("bottom probe peak: {:.1f} Pa at t = {:.4f} s ({})\n", res.probes[0].peak, res.probes[0].peak_time,
@@ -280,6 +311,12 @@ struct RunCommand {
                res.xi);
     fmt::print("{:.3g} particle-steps/s over {} steps ({:.1f} s wall)\n", res.particle_steps_per_s, res.steps,
                res.wall_seconds);
+    if (avalanche) {
+      const AvalancheStats& st = avalanches.stats;
+      fmt::print("avalanches: {} (ended by {}), mean size {} (first left out), clog probability {}\n", st.count,
+                 avalanches.ended_by, st.mean_size ? fmt::format("{:.4g}", *st.mean_size) : "-",
+                 st.clog_probability ? fmt::format("{:.4g}", *st.clog_probability) : "-");
+    }
     fmt::print("results in {}\n", out.string());
   }
 };

@@ -2,7 +2,7 @@
 // (tests/fuzz/fuzz_config.cpp) and its regression tests
 // (tests/regression/test_fuzz_regressions.cpp): TOML text ->
 // parse_config_text -> apply_override (--set) -> ConfigReader +
-// read_silo_spec + finish(), and the invariants a validated spec must meet.
+// read_silo_spec + read_avalanche_spec + finish(), and the invariants a validated spec must meet.
 //
 // Input layout: the bytes up to the first NUL are the TOML file; each
 // further NUL-separated piece (at most kMaxOverrides) is one `--set` string.
@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "wetsilo/contact/models.hpp"
+#include "wetsilo/config/avalanche_config.hpp"
 #include "wetsilo/config/config_reader.hpp"
 #include "wetsilo/config/silo_config.hpp"
 #include "wetsilo/silo/experiment.hpp"
@@ -168,7 +169,8 @@ inline Violations run_config_path(const FuzzInput& in) {
   toml::table cfg = parse_config_text(in.toml, "fuzz.toml");
   for (const auto& s : in.sets) apply_override(cfg, s);
   ConfigReader reader(std::move(cfg));
-  const SiloSpec spec = read_silo_spec(reader);
+  SiloSpec spec = read_silo_spec(reader);
+  (void)read_avalanche_spec(reader, spec);  // as wetsilo run reads it (docs/avalanches.md)
   reader.finish();
   return check_spec(spec, reader);
 }

@@ -528,6 +528,7 @@ struct SiloRun {
       last_exit = sim.time();
     }
     if (!removed.empty()) cost.close(res.costs.discharge, sim.time(), particle_steps);
+    if (!removed.empty() && cb.on_exits) cb.on_exits(sim, removed);
   }
 
   /// About once a second of wall time, this process's progress.
@@ -584,8 +585,13 @@ struct SiloRun {
     }
     if (t - last_exit >= spec.jam.quiet_time && row.particles_in_silo > 0 &&
         row.kinetic_energy / n < spec.jam.ke_per_particle) {
+      ArchInfo arch = find_arch(sim, spec.geometry.outlet_width);
+      if (cb.on_jam && cb.on_jam(sim, arch)) {
+        last_exit = sim.time();
+        return false;
+      }
       res.outcome = "jammed";
-      res.arch = find_arch(sim, spec.geometry.outlet_width);
+      res.arch = std::move(arch);
       return true;
     }
     return false;

@@ -119,6 +119,15 @@ struct SiloCallbacks {
   /// input) is handed to on_checkpoint.
   double checkpoint_every = 0.0;
   std::function<void(const std::string& state, double time)> on_checkpoint;
+  /// A discharge kept going (the avalanche run, docs/avalanches.md): called
+  /// after each removal of discharged particles with the live simulation
+  /// (between steps, its state complete) and the exits (id, mass), so that
+  /// it may put particles back.
+  std::function<void(Simulation&, const std::vector<std::pair<ParticleId, double>>& exits)> on_exits;
+  /// Called when the jam criterion holds, with the live simulation and the
+  /// arch; true: the clog was broken and the discharge goes on (the quiet
+  /// time counts again from now); false: the run ends jammed.
+  std::function<bool(Simulation&, const ArchInfo& arch)> on_jam;
 };
 
 /// Thrown by run_silo when cb.stop asked it to stop.
