@@ -106,7 +106,7 @@ void read_contact(ConfigReader& r, const SampleSpec& sa, SiloSpec& s) {
       if (!known(k.name) && r.has("contact." + std::string(k.name))) unused(k.name);
   c.params = ParamMap{};
   ConfigLawParams params(r, LawContext{sa.radius_min, sa.radius_max}, c.params);
-  (void)law.make(params, c);  // reads and checks the law's keys; the run makes its own engine
+  law.check(params);  // reads and checks the law's keys; the run makes its engine from c
   for (const LawKey& k : law.keys)
     if (!params.was_read(k.name) && r.has("contact." + std::string(k.name))) unused(k.name);
   const auto only_wet = [&](const char* key) {

@@ -80,6 +80,8 @@ class ForcePass {
 
  private:
   struct BlockFrame;
+  struct SumArrays;
+  SumArrays sum_arrays(const ForceInputs& in);
   /// One force block b, the way chosen (force_pass_impl.hpp says which way when).
   template <class M, bool Screen, bool Count>
   void pass_block(const M& pm, const M& wm, std::size_t b, bool lanes, const ForceInputs& in, ContactEvents& ev,
@@ -90,6 +92,9 @@ class ForcePass {
   template <class M, bool Count>
   void lanes_way(const M& pm, const M& wm, const BlockFrame& f, const ForceInputs& in, ContactEvents& ev,
                  double& max_ov, std::size_t& in_reach);
+  template <class M>
+  void add_walls(const M& wm, const BlockFrame& f, const ForceInputs& in, ContactEvents& ev, double& max_ov,
+                 std::size_t i, Vec& fi, double& ti);
   template <class M>
   void screen_way(const M& pm, const M& wm, const BlockFrame& f, const ForceInputs& in, ContactEvents& ev,
                   double& max_ov, std::size_t& in_reach);

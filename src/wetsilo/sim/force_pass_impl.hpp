@@ -274,8 +274,17 @@ inline std::size_t dense_chunk(const Particles& p, ContactList& pairs, const dou
                   model.cohesion.active};
   const std::uint32_t k0 = pairs.first[r0], k1 = pairs.first[r1];
   ch.reserve(k1 - k0 + 8);
+  // The buffers through local pointers: a store to `on` (a byte, which may
+  // alias anything) would else reload every vector's data pointer.
+  double* const fx = ch.fx.data();
+  double* const fy = ch.fy.data();
+  double* const tq = ch.t.data();
+  double* const ov = ch.overlap.data();
+  double* const rm = ch.rmin.data();
+  std::uint32_t* const owner = ch.owner.data();
+  std::uint8_t* const onf = ch.on.data();
   for (std::size_t i = r0; i < r1; ++i)
-    for (std::uint32_t k = pairs.first[i]; k < pairs.first[i + 1]; ++k) ch.owner[k - k0] = static_cast<std::uint32_t>(i);
+    for (std::uint32_t k = pairs.first[i]; k < pairs.first[i + 1]; ++k) owner[k - k0] = static_cast<std::uint32_t>(i);
   const Vec* x = p.position.data();
   const Vec* v = p.velocity.data();
   const double* r = p.radius.data();
@@ -312,7 +321,7 @@ inline std::size_t dense_chunk(const Particles& p, ContactList& pairs, const dou
     for (; k + 4 <= k1; k += 4) {
       const std::size_t e = k - k0;
       alignas(16) std::uint32_t o[4], j[4];
-      _mm_store_si128(reinterpret_cast<__m128i*>(o), _mm_loadu_si128(reinterpret_cast<const __m128i*>(&ch.owner[e])));
+      _mm_store_si128(reinterpret_cast<__m128i*>(o), _mm_loadu_si128(reinterpret_cast<const __m128i*>(&owner[e])));
       _mm_store_si128(reinterpret_cast<__m128i*>(j), _mm_loadu_si128(reinterpret_cast<const __m128i*>(partner + k)));
       Lanes4 xo, yo, xj, yj, vxo, vyo, vxj, vyj;
       load_xy(x, o, xo, yo);
@@ -356,17 +365,17 @@ inline std::size_t dense_chunk(const Particles& p, ContactList& pairs, const dou
         out = lanes::dry_contact(in, kc);
       }
       const Lanes4 neg0{_mm256_set1_pd(-0.0)}, zero{_mm256_setzero_pd()};
-      _mm256_storeu_pd(&ch.fx[e], select(hit, out.fx, neg0).v);
-      _mm256_storeu_pd(&ch.fy[e], select(hit, out.fy, neg0).v);
-      _mm256_storeu_pd(&ch.t[e], select(hit, out.t, neg0).v);
-      _mm256_storeu_pd(&ch.overlap[e], select(hit, out.overlap, Lanes4{_mm256_set1_pd(-kInf)}).v);
-      _mm256_storeu_pd(&ch.rmin[e], out.rmin.v);
+      _mm256_storeu_pd(&fx[e], select(hit, out.fx, neg0).v);
+      _mm256_storeu_pd(&fy[e], select(hit, out.fy, neg0).v);
+      _mm256_storeu_pd(&tq[e], select(hit, out.t, neg0).v);
+      _mm256_storeu_pd(&ov[e], select(hit, out.overlap, Lanes4{_mm256_set1_pd(-kInf)}).v);
+      _mm256_storeu_pd(&rm[e], out.rmin.v);
       alignas(32) double sh[4];
       _mm256_store_pd(sh, select(hit, out.shear, zero).v);
       const int bits = _mm256_movemask_pd(hit.m);
       for (int l = 0; l < 4; ++l) {
         h[k + static_cast<std::uint32_t>(l)].shear = sh[l];
-        ch.on[e + static_cast<std::size_t>(l)] = static_cast<std::uint8_t>(bits >> l & 1);
+        onf[e + static_cast<std::size_t>(l)] = static_cast<std::uint8_t>(bits >> l & 1);
       }
       on += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(bits)));
     }
@@ -374,7 +383,7 @@ inline std::size_t dense_chunk(const Particles& p, ContactList& pairs, const dou
 #endif
   for (; k < k1; ++k) {
     const std::size_t e = k - k0;
-    const std::uint32_t i = ch.owner[e], j = partner[k];
+    const std::uint32_t i = owner[e], j = partner[k];
     lanes::DryIn<double> in;
     in.dx = x[j].x - x[i].x;
     in.dy = x[j].y - x[i].y;
@@ -403,13 +412,13 @@ inline std::size_t dense_chunk(const Particles& p, ContactList& pairs, const dou
     } else {
       out = lanes::dry_contact(in, kc);
     }
-    ch.fx[e] = hit ? out.fx : -0.0;
-    ch.fy[e] = hit ? out.fy : -0.0;
-    ch.t[e] = hit ? out.t : -0.0;
-    ch.overlap[e] = hit ? out.overlap : -kInf;
-    ch.rmin[e] = out.rmin;
+    fx[e] = hit ? out.fx : -0.0;
+    fy[e] = hit ? out.fy : -0.0;
+    tq[e] = hit ? out.t : -0.0;
+    ov[e] = hit ? out.overlap : -kInf;
+    rm[e] = out.rmin;
     h[k].shear = hit ? out.shear : 0.0;
-    ch.on[e] = hit ? 1 : 0;
+    onf[e] = hit ? 1 : 0;
     on += hit ? 1 : 0;
   }
   return on;
@@ -483,6 +492,41 @@ void ForcePass::pass_block(const M& pm, const M& wm, std::size_t b, bool lanes, 
   }
 }
 
+// The arrays a way sums into, as plain pointers held in locals: through the
+// vectors (p.force[j], cross_f_[c]) the compiler reloads their data pointers
+// after the stores of each entry, which cost the rows way 8-10 % on the
+// 1000-disk silo (BM_SiloForces, BM_Step/n:1000).
+struct ForcePass::SumArrays {
+  Vec* force;
+  double* torque;
+  const double* radius;
+  const std::uint32_t* first;
+  const std::uint32_t* partner;
+  Vec* cross_f;
+  double* cross_t;
+};
+
+inline ForcePass::SumArrays ForcePass::sum_arrays(const ForceInputs& in) {
+  return {in.p.force.data(), in.p.torque.data(), in.p.radius.data(), in.pairs.first.data(),
+          in.pairs.partner.data(), cross_f_.data(), cross_t_.data()};
+}
+
+// Row i's wall entries, added to its sums fi, ti (the lanes and screen
+// ways; the rows way has the loop written out, see there).
+template <class M>
+[[gnu::always_inline]] inline void ForcePass::add_walls(const M& wm, const BlockFrame& frame, const ForceInputs& in,
+                                                        ContactEvents& ev, double& max_ov, std::size_t i, Vec& fi,
+                                                        double& ti) {
+  const ContactList& wl = in.walls;
+  for (std::uint32_t k = wl.first[i]; k < wl.first[i + 1]; ++k) {
+    const force_detail::WallResult r = force_detail::wall_entry(in.p, in.prepared, in.walls, loads_, i, k, wm,
+                                                                frame.wdp, frame.wall_reach, frame.dt, ev, max_ov);
+    if (!r.on) continue;
+    fi += r.f;
+    ti += r.torque;
+  }
+}
+
 // The rows way: row by row, each entry through pair_entry.
 template <class M, bool Count>
 void ForcePass::rows_way(const M& pm, const M& wm, const BlockFrame& frame, const ForceInputs& in, ContactEvents& ev,
@@ -494,21 +538,22 @@ void ForcePass::rows_way(const M& pm, const M& wm, const BlockFrame& frame, cons
   const std::vector<PreparedSegment>& prepared = in.prepared;
   const std::size_t i0 = frame.i0, i1 = frame.i1;
   const double dt = frame.dt, wall_reach = frame.wall_reach;
-  [[maybe_unused]] const double pair_reach = frame.pair_reach;  // the lanes way's laws read it themselves
+  const double pair_reach = frame.pair_reach;
   const LinearSpringDashpot::Dashpots pdp = frame.pdp, wdp = frame.wdp;
   std::uint32_t c = frame.c;  // the block's cross slots, in entry order
+  const SumArrays a = sum_arrays(in);
   std::size_t on = 0;
   for (std::size_t i = i0; i < i1; ++i) {
-    Vec fi = p.force[i];
-    double ti = p.torque[i];
-    const double ri = p.radius[i];
-    for (std::uint32_t k = pairs.first[i]; k < pairs.first[i + 1]; ++k) {
+    Vec fi = a.force[i];
+    double ti = a.torque[i];
+    const double ri = a.radius[i];
+    for (std::uint32_t k = a.first[i]; k < a.first[i + 1]; ++k) {
       const PairResult r = pair_entry(p, pairs, i, k, pm, pdp, pair_reach, dt, ev, max_ov);
-      const std::uint32_t j = pairs.partner[k];
+      const std::uint32_t j = a.partner[k];
       const bool other_block = j < i0 || j >= i1;
       if (other_block) {  // the partner's block adds it in step 2
-        cross_f_[c] = r.on ? r.f : Vec{};
-        cross_t_[c] = r.on ? r.t : 0.0;
+        a.cross_f[c] = r.on ? r.f : Vec{};
+        a.cross_t[c] = r.on ? r.t : 0.0;
         ++c;
       }
       if (!r.on) continue;
@@ -516,8 +561,8 @@ void ForcePass::rows_way(const M& pm, const M& wm, const BlockFrame& frame, cons
       fi += r.f;
       ti += ri * r.t;
       if (other_block) continue;
-      p.force[j] -= r.f;
-      p.torque[j] += p.radius[j] * r.t;
+      a.force[j] -= r.f;
+      a.torque[j] += a.radius[j] * r.t;
     }
     // The wall entries as add_walls has them, written out: the lambda
     // here cost 3-4 % on the 1000-disk silo.
@@ -527,8 +572,8 @@ void ForcePass::rows_way(const M& pm, const M& wm, const BlockFrame& frame, cons
       fi += r.f;
       ti += r.torque;
     }
-    p.force[i] = fi;
-    p.torque[i] = ti;
+    a.force[i] = fi;
+    a.torque[i] = ti;
   }
   in_reach += on;
 }
@@ -543,22 +588,10 @@ void ForcePass::lanes_way(const M& pm, const M& wm, const BlockFrame& frame, con
   using namespace force_detail;
   Particles& p = in.p;
   ContactList& pairs = in.pairs;
-  ContactList& wl = in.walls;
-  const std::vector<PreparedSegment>& prepared = in.prepared;
   const std::size_t i0 = frame.i0, i1 = frame.i1;
-  const double dt = frame.dt, wall_reach = frame.wall_reach;
-  [[maybe_unused]] const double pair_reach = frame.pair_reach;  // the lanes way's laws read it themselves
-  const LinearSpringDashpot::Dashpots pdp = frame.pdp, wdp = frame.wdp;
+  const double dt = frame.dt;
+  const LinearSpringDashpot::Dashpots pdp = frame.pdp;
   std::uint32_t c = frame.c;  // the block's cross slots, in entry order
-  // Row i's wall entries, added to its sums fi, ti.
-  const auto add_walls = [&](std::size_t i, Vec& fi, double& ti) {
-    for (std::uint32_t k = wl.first[i]; k < wl.first[i + 1]; ++k) {
-      const WallResult r = wall_entry(p, prepared, wl, loads_, i, k, wm, wdp, wall_reach, dt, ev, max_ov);
-      if (!r.on) continue;
-      fi += r.f;
-      ti += r.torque;
-    }
-  };
   // The rows way for a law of lanes.hpp: every entry of a chunk of rows
   // evaluated four at a time in entry order, those out of reach with the
   // spring cleared and a force that changes no sum, then the sums row by
@@ -567,37 +600,38 @@ void ForcePass::lanes_way(const M& pm, const M& wm, const BlockFrame& frame, con
   const LinearSpringDashpot& lin = pm.dry;
   const lanes::DryConstants kc{lin.normal_stiffness, lin.tangential_stiffness * dt, lin.friction, pdp.normal,
                                pdp.tangential};
+  const SumArrays a = sum_arrays(in);
   std::size_t on = 0;
   for (std::size_t r0 = i0; r0 < i1; r0 += kChunkRows) {
     const std::size_t r1 = std::min(i1, r0 + kChunkRows);
     on += dense_chunk(p, pairs, pair_root_.data(), r0, r1, pm, kc, ev, chunk);
-    std::uint32_t k = pairs.first[r0];
+    std::uint32_t k = a.first[r0];
     const std::uint32_t k0 = k;
     for (std::size_t i = r0; i < r1; ++i) {
-      Vec fi = p.force[i];
-      double ti = p.torque[i];
-      const double ri = p.radius[i];
-      for (const std::uint32_t end = pairs.first[i + 1]; k < end; ++k) {
+      Vec fi = a.force[i];
+      double ti = a.torque[i];
+      const double ri = a.radius[i];
+      for (const std::uint32_t end = a.first[i + 1]; k < end; ++k) {
         const std::size_t e = k - k0;
         if (chunk.overlap[e] > max_ov * chunk.rmin[e]) max_ov = chunk.overlap[e] / chunk.rmin[e];
         const Vec f{chunk.fx[e], chunk.fy[e]};
         const double t = chunk.t[e];
         fi += f;
         ti += ri * t;
-        const std::uint32_t j = pairs.partner[k];
+        const std::uint32_t j = a.partner[k];
         if (j < i0 || j >= i1) [[unlikely]] {  // the partner's block adds it in step 2
           const bool hit = chunk.on[e] != 0;
-          cross_f_[c] = hit ? f : Vec{};
-          cross_t_[c] = hit ? t : 0.0;
+          a.cross_f[c] = hit ? f : Vec{};
+          a.cross_t[c] = hit ? t : 0.0;
           ++c;
           continue;
         }
-        p.force[j] -= f;
-        p.torque[j] += p.radius[j] * t;
+        a.force[j] -= f;
+        a.torque[j] += a.radius[j] * t;
       }
-      add_walls(i, fi, ti);
-      p.force[i] = fi;
-      p.torque[i] = ti;
+      add_walls(wm, frame, in, ev, max_ov, i, fi, ti);
+      a.force[i] = fi;
+      a.torque[i] = ti;
     }
   }
   if constexpr (Count) in_reach += on;
@@ -614,21 +648,11 @@ void ForcePass::screen_way(const M& pm, const M& wm, const BlockFrame& frame, co
   Particles& p = in.p;
   ContactList& pairs = in.pairs;
   ContactList& wl = in.walls;
-  const std::vector<PreparedSegment>& prepared = in.prepared;
   const std::size_t i0 = frame.i0, i1 = frame.i1;
-  const double dt = frame.dt, wall_reach = frame.wall_reach;
-  [[maybe_unused]] const double pair_reach = frame.pair_reach;  // the lanes way's laws read it themselves
-  const LinearSpringDashpot::Dashpots pdp = frame.pdp, wdp = frame.wdp;
+  const double dt = frame.dt;
+  const double pair_reach = frame.pair_reach;
+  const LinearSpringDashpot::Dashpots pdp = frame.pdp;
   std::uint32_t c = frame.c;  // the block's cross slots, in entry order
-  // Row i's wall entries, added to its sums fi, ti.
-  const auto add_walls = [&](std::size_t i, Vec& fi, double& ti) {
-    for (std::uint32_t k = wl.first[i]; k < wl.first[i + 1]; ++k) {
-      const WallResult r = wall_entry(p, prepared, wl, loads_, i, k, wm, wdp, wall_reach, dt, ev, max_ov);
-      if (!r.on) continue;
-      fi += r.f;
-      ti += r.torque;
-    }
-  };
   // Screen buffers, one per thread, grown to the largest chunk seen: the
   // entries in reach (index, owner's slot, cross slot or kSameBlock), and the
   // owner of each entry of the chunk. The AVX2 screen stores four lanes at a
@@ -784,7 +808,7 @@ void ForcePass::screen_way(const M& pm, const M& wm, const BlockFrame& frame, co
       if (wl.first[i] == wl.first[i + 1]) continue;
       Vec fi = p.force[i];
       double ti = p.torque[i];
-      add_walls(i, fi, ti);
+      add_walls(wm, frame, in, ev, max_ov, i, fi, ti);
       p.force[i] = fi;
       p.torque[i] = ti;
     }

@@ -91,6 +91,7 @@ LawEntry law_entry() {
       if (law.wants_migration()) return make_engine(law.migrating(), spec);
     return make_engine(law, spec);
   };
+  e.check = [](LawParams& p) { (void)Law::read(p); };
   return e;
 }
 

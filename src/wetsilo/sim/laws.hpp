@@ -25,6 +25,9 @@ struct LawEntry {
   /// Reads the law's parameters (checking them) and makes its engine with
   /// the dry spring-dashpots and wet_walls of `spec`.
   std::function<LawHandle(LawParams&, const ContactSpec& spec)> make;
+  /// Reads and checks the law's parameters only (the config reader: the run
+  /// makes its engine later, from the spec).
+  std::function<void(LawParams&)> check;
 };
 
 /// Every law, built-in first, in the order of the table (contact.model's choices).
