@@ -111,15 +111,33 @@ struct PairResult {
   bool on;
 };
 
+// What pair_entry reads, as plain pointers: a way makes one before its loop
+// and the compiler keeps them in registers (through the vectors it reloads
+// their data pointers after each entry's stores).
+struct PairArrays {
+  const Vec* position;
+  const Vec* velocity;
+  const double* angular_velocity;
+  const double* radius;
+  const double* mass;
+  const double* sqrt_mass;
+  const double* liquid;
+  const std::uint32_t* partner;
+  ContactHistory* history;
+  PairArrays(const Particles& p, ContactList& pairs)
+      : position(p.position.data()), velocity(p.velocity.data()), angular_velocity(p.angular_velocity.data()),
+        radius(p.radius.data()), mass(p.mass.data()), sqrt_mass(p.sqrt_mass.data()), liquid(p.liquid.data()),
+        partner(pairs.partner.data()), history(pairs.history.data()) {}
+};
+
 template <class M>
-[[gnu::always_inline]] inline PairResult pair_entry(const Particles& p, ContactList& pairs, std::size_t i,
-                                                    std::uint32_t k, const M& pm,
+[[gnu::always_inline]] inline PairResult pair_entry(const PairArrays& p, std::size_t i, std::uint32_t k, const M& pm,
                                                     const LinearSpringDashpot::Dashpots& dp, double pair_reach,
                                                     double dt, ContactEvents& ev, double& max_ov) {
   const Vec xi = p.position[i];
   const double ri = p.radius[i];
-  const std::uint32_t j = pairs.partner[k];
-  ContactHistory& h = pairs.history[k];
+  const std::uint32_t j = p.partner[k];
+  ContactHistory& h = p.history[k];
   const Vec dx = p.position[j] - xi;
   const double d2 = norm2(dx);
   const double sum_r = ri + p.radius[j];
@@ -540,6 +558,7 @@ void ForcePass::rows_way(const M& pm, const M& wm, const BlockFrame& frame, cons
   const double dt = frame.dt, wall_reach = frame.wall_reach;
   const double pair_reach = frame.pair_reach;
   const LinearSpringDashpot::Dashpots pdp = frame.pdp, wdp = frame.wdp;
+  const PairArrays pa(p, pairs);
   std::uint32_t c = frame.c;  // the block's cross slots, in entry order
   const SumArrays a = sum_arrays(in);
   std::size_t on = 0;
@@ -548,7 +567,7 @@ void ForcePass::rows_way(const M& pm, const M& wm, const BlockFrame& frame, cons
     double ti = a.torque[i];
     const double ri = a.radius[i];
     for (std::uint32_t k = a.first[i]; k < a.first[i + 1]; ++k) {
-      const PairResult r = pair_entry(p, pairs, i, k, pm, pdp, pair_reach, dt, ev, max_ov);
+      const PairResult r = pair_entry(pa, i, k, pm, pdp, pair_reach, dt, ev, max_ov);
       const std::uint32_t j = a.partner[k];
       const bool other_block = j < i0 || j >= i1;
       if (other_block) {  // the partner's block adds it in step 2
@@ -652,6 +671,7 @@ void ForcePass::screen_way(const M& pm, const M& wm, const BlockFrame& frame, co
   const double dt = frame.dt;
   const double pair_reach = frame.pair_reach;
   const LinearSpringDashpot::Dashpots pdp = frame.pdp;
+  const PairArrays pa(p, pairs);
   std::uint32_t c = frame.c;  // the block's cross slots, in entry order
   // Screen buffers, one per thread, grown to the largest chunk seen: the
   // entries in reach (index, owner's slot, cross slot or kSameBlock), and the
@@ -791,7 +811,7 @@ void ForcePass::screen_way(const M& pm, const M& wm, const BlockFrame& frame, co
       const std::size_t i = oo[e];
       const std::uint32_t sk = ok[e], slot = os[e];
       // In reach by the same test as the screen's: r.on is true.
-      const PairResult r = pair_entry(p, pairs, i, sk, pm, pdp, pair_reach, dt, ev, max_ov);
+      const PairResult r = pair_entry(pa, i, sk, pm, pdp, pair_reach, dt, ev, max_ov);
       p.force[i] += r.f;
       p.torque[i] += p.radius[i] * r.t;
       if (slot != kSameBlock) {  // the partner's block adds it in step 2

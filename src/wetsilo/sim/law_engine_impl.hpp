@@ -52,9 +52,10 @@ class LawEngineOf final : public LawEngine {
     const auto dp = pm.dry.dashpots();
     ContactEvents ev;
     double max_ov = 0.0;
+    const force_detail::PairArrays pa(p, scratch);
     for (std::size_t i = 0; i < p.size(); ++i)
       for (std::uint32_t k = pairs.first[i]; k < pairs.first[i + 1]; ++k)
-        fn[k] = force_detail::pair_entry(p, scratch, i, k, pm, dp, reach, dt, ev, max_ov).fn;
+        fn[k] = force_detail::pair_entry(pa, i, k, pm, dp, reach, dt, ev, max_ov).fn;
     return fn;
   }
   [[nodiscard]] const ModelSet<M>& models() const { return m_; }
