@@ -90,9 +90,10 @@ struct RunCommand {
     install_stop_handlers();
     ::signal(SIGXFSZ, SIG_IGN);
     if (const Exit e = read_config()) return *e;
-    if (avalanche && (opt.checkpoint_every > 0.0 || !opt.resume.empty() || !run_trial_option().empty())) {
-      fmt::print(stderr, "wetsilo: config error: a config with [avalanche] cannot be run with --checkpoint-every, "
-                         "--resume or --trial (the avalanche run keeps no checkpoint)\n");
+    // (--trial of an avalanche study runs that trial's avalanches: docs/avalanches.md §7.)
+    if (avalanche && (opt.checkpoint_every > 0.0 || !opt.resume.empty())) {
+      fmt::print(stderr, "wetsilo: config error: a config with [avalanche] cannot be run with --checkpoint-every "
+                         "or --resume (the avalanche run keeps no checkpoint)\n");
       return kExitConfig;
     }
     out = opt.out.empty() ? std::filesystem::path("out") / std::filesystem::path(opt.config).stem()

@@ -24,6 +24,7 @@
 #include "commands.hpp"
 #include "wetsilo/files/atomic_file.hpp"
 #include "wetsilo/config/config_reader.hpp"
+#include "wetsilo/study/avalanche_study.hpp"
 #include "wetsilo/study/study_config.hpp"
 #include "wetsilo/study/study_report.hpp"
 #include "wetsilo/study/mpi_runner.hpp"
@@ -195,12 +196,20 @@ std::string prepare_output_folder(const std::filesystem::path& out, const StudyC
 /// trial_details.csv, a failed trial is reported with the command that re-runs
 /// it, and the bar is printed (every trial on a terminal, else every tenth of
 /// the study or 30 s).
-ProgressFn progress_printer(const StudyOptions& opt, bool tty, TrialDetailsLog* details,
+ProgressFn progress_printer(const StudyOptions& opt, bool tty, TrialDetailsLog* details, AvalancheTrialLog* avalanches,
                             const std::string& rerun_prefix) {
-  return [&opt, tty, details, rerun_prefix, last_line = std::chrono::steady_clock::now(),
+  return [&opt, tty, details, avalanches, rerun_prefix, last_line = std::chrono::steady_clock::now(),
           last_done = std::size_t{0}](const StudyProgress& p) mutable {
     if (p.last) {
       if (p.last->result.details) details->append(p.last->spec, *p.last->result.details);
+      if (avalanches && p.last->result.outcome != trial_outcome::error) {
+        const auto t = decode_avalanche_trial(p.last->result.payload);
+        if (!t)
+          throw std::runtime_error(fmt::format(
+              "trial {} returned no avalanches",
+              format_trial_ref(p.last->spec.condition_name, p.last->spec.xi_index, p.last->spec.trial)));
+        avalanches->append(p.last->spec, *t);
+      }
       if (p.last->result.outcome == trial_outcome::error)
         fmt::print(stderr, "{}wetsilo study: trial {} failed: {}\n  re-run it alone: {} --trial {}\n", tty ? "\n" : "",
                    format_trial_ref(p.last->spec.condition_name, p.last->spec.xi_index, p.last->spec.trial),
@@ -301,9 +310,12 @@ struct InvocationCost {
 };
 
 /// Rank 0's files after the trials: trial_details.csv sorted, then
-/// jamming.csv, the plots and report.md. False after an error (printed).
-bool write_results(const StudyConfig& st, const StudyRun& run, const std::vector<TrialSpec>& specs,
-                   TrialDetailsLog& details, const StudyPaths& paths, InvocationCost cost) {
+/// jamming.csv, the plots and report.md (an avalanche study: avalanches.csv
+/// and avalanche_trials.csv sorted, avalanche_points.csv, its plots and
+/// report.md). The table for stdout, or nullopt after an error (printed).
+std::optional<std::string> write_results(const StudyConfig& st, const StudyRun& run,
+                                         const std::vector<TrialSpec>& specs, TrialDetailsLog& details,
+                                         AvalancheTrialLog* avalanches, const StudyPaths& paths, InvocationCost cost) {
   StudyReportInput in;
   in.study = &st;
   in.records = run.records;
@@ -316,19 +328,39 @@ bool write_results(const StudyConfig& st, const StudyRun& run, const std::vector
   in.ran = run.ran;
   in.workers = cost.workers;
   in.history = std::move(cost.history);
+  std::string table;
   try {
     details.rewrite(specs);
-    write_study_outputs(paths.out, in);
+    if (avalanches) {
+      std::map<TrialKey, AvalancheTrial> data;
+      for (const auto& r : run.records)
+        if (auto t = avalanches->find(r.spec)) data[key_of(r.spec)] = std::move(*t);
+      avalanches->rewrite(specs);
+      write_avalanche_study_outputs(paths.out, in, data);
+      for (const auto& p : avalanche_points(st, run.records, data))
+        table += fmt::format("  {:<20} xi = {:<6} trials = {:<4} avalanches = {:<6} <s> = {}{}  p = {}\n",
+                             p.condition_name, p.xi, p.trials, p.stats.used,
+                             p.stats.mean_size ? fmt::format("{:.4g}", *p.stats.mean_size) : "-",
+                             p.stats.mean_size_stderr ? fmt::format(" ± {:.2g}", *p.stats.mean_size_stderr) : "",
+                             p.stats.clog_probability ? fmt::format("{:.3g}", *p.stats.clog_probability) : "-");
+    } else {
+      write_study_outputs(paths.out, in);
+      for (const auto& row : jamming_table(run.records))
+        table += fmt::format("  {:<20} xi = {:<6} N = {:<4} N_J = {:<4} P_J = {:.3f} [{:.3f}, {:.3f}]\n",
+                             row.condition_name, row.xi, row.n_trials, row.n_jammed, row.p_jam, row.wilson_lo,
+                             row.wilson_hi);
+    }
   } catch (const std::exception& e) {
     fmt::print(stderr, "wetsilo study: error writing the results: {}\n", e.what());
-    return false;
+    return std::nullopt;
   }
-  return true;
+  return table;
 }
 
-/// The closing lines on stdout (counts, P_J per point, how to re-run a trial)
-/// and the exit code: interrupted, some trials failed, or ok.
-int print_summary(const StudyRun& run, std::size_t total, const StudyPaths& paths, double wall) {
+/// The closing lines on stdout (counts, the table of the points, how to
+/// re-run a trial) and the exit code: interrupted, some trials failed, or ok.
+int print_summary(const StudyRun& run, std::size_t total, const StudyPaths& paths, double wall,
+                  const std::string& table) {
   const std::filesystem::path& out = paths.out;
   std::size_t errors = 0;
   for (const auto& r : run.records)
@@ -336,9 +368,7 @@ int print_summary(const StudyRun& run, std::size_t total, const StudyPaths& path
   fmt::print("{} trials ({} resumed, {} run now in {:.0f} s{}), {} errors; results in {}\n", run.records.size(),
              run.resumed, run.ran, wall, run.ran ? fmt::format(", {:.0f} trials/hour", 3600.0 * static_cast<double>(run.ran) / wall) : "",
              errors, out.string());
-  for (const auto& row : jamming_table(run.records))
-    fmt::print("  {:<20} xi = {:<6} N = {:<4} N_J = {:<4} P_J = {:.3f} [{:.3f}, {:.3f}]\n", row.condition_name, row.xi,
-               row.n_trials, row.n_jammed, row.p_jam, row.wilson_lo, row.wilson_hi);
+  fmt::print("{}", table);
   fmt::print("re-run one trial alone: {} --trial CONDITION/XI_INDEX/TRIAL\n", paths.rerun_prefix);
   if (run.stopped) {
     fmt::print(stderr,
@@ -397,7 +427,7 @@ int study_command(const StudyOptions& opt) {
   if (!study) return kExitConfig;
   const StudyConfig& st = *study;
   const std::vector<TrialSpec> specs = make_trial_specs(st);
-  const TrialFn fn = make_silo_trial_fn(st);
+  const TrialFn fn = st.avalanches ? make_avalanche_trial_fn(st) : make_silo_trial_fn(st);
   const StudyPaths paths = study_paths(opt);
 
   // Rank 0 checks the folder; on a refusal it still takes part in one
@@ -420,18 +450,28 @@ int study_command(const StudyOptions& opt) {
   const std::size_t workers = mpi_workers ? static_cast<std::size_t>(ranks - 1) : jobs;
   const std::string how = mpi_workers ? "MPI worker ranks" : "threads";
   if (root && !opt.quiet)
-    fmt::print(stderr, "wetsilo study '{}': {} conditions, {} (condition, xi) points x {} trials = {} trials on {} {}; "
+    fmt::print(stderr, "wetsilo study '{}': {} conditions, {} (condition, xi) points x {} {}trials = {} trials on {} {}; "
                "results in {}\n",
-               st.title, st.conditions.size(), specs.size() / st.trials, st.trials, specs.size(), workers, how,
-               paths.out.string());
+               st.title, st.conditions.size(), specs.size() / st.trials, st.trials, st.avalanches ? "avalanche " : "",
+               specs.size(), workers, how, paths.out.string());
 
   std::optional<TrialDetailsLog> details;
-  if (root) details.emplace(paths.out / "trial_details.csv");
+  std::optional<AvalancheTrialLog> avalanches;
+  try {
+    if (root) details.emplace(paths.out / "trial_details.csv");
+    if (root && st.avalanches) avalanches.emplace(paths.out);
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "wetsilo study: error: {}\n", e.what());
+    return kExitFailure;
+  }
+  AvalancheTrialLog* aval = avalanches ? &*avalanches : nullptr;
   const auto start = std::chrono::steady_clock::now();
   wetsilo::RunOptions ro;
   ro.jobs = jobs;
   ro.stop = &g_stop;
-  ro.progress = progress_printer(opt, tty, details ? &*details : nullptr, paths.rerun_prefix);
+  ro.progress = progress_printer(opt, tty, details ? &*details : nullptr, aval, paths.rerun_prefix);
+  // A trial whose avalanches were not saved (a crash after its trials.csv line) runs again.
+  if (aval) ro.is_saved = [aval](const TrialSpec& s, const TrialResult&) { return aval->find(s).has_value(); };
   const std::optional<StudyRun> run =
       run_study_trials(specs, fn, paths.out, ro, mpi.has_value(), rank, tty && !opt.quiet);
   if (!run) return kExitFailure;
@@ -440,8 +480,9 @@ int study_command(const StudyOptions& opt) {
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
   const std::vector<StudyReportInput::Invocation> history = record_invocation(paths.out, run->ran, wall, workers, how);
-  if (!write_results(st, *run, specs, *details, paths, {wall, workers, history})) return kExitFailure;
-  return print_summary(*run, specs.size(), paths, wall);
+  const auto table = write_results(st, *run, specs, *details, aval, paths, {wall, workers, history});
+  if (!table) return kExitFailure;
+  return print_summary(*run, specs.size(), paths, wall, *table);
 }
 
 }  // namespace wetsilo::app

@@ -238,7 +238,7 @@ TEST(Avalanche, NoCheckpointsForAnAvalancheRun) {
   const auto cli = testing::run_cli("run " + (dir / "a.toml").string() + " --out " + (dir / "out").string() +
                                     " --quiet --checkpoint-every 0.1");
   EXPECT_EQ(cli.exit_code, 2) << cli.output;
-  EXPECT_NE(cli.output.find("[avalanche] cannot be run with --checkpoint-every, --resume or --trial"), std::string::npos) << cli.output;
+  EXPECT_NE(cli.output.find("[avalanche] cannot be run with --checkpoint-every or --resume"), std::string::npos) << cli.output;
 }
 
 }  // namespace

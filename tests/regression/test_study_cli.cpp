@@ -32,6 +32,7 @@ namespace fs = std::filesystem;
 using wetsilo::testing::fresh_dir;
 using wetsilo::testing::read_text;
 using wetsilo::testing::run_cli;
+using wetsilo::testing::split;
 using wetsilo::testing::write_text;
 
 // 3 conditions x 2 xi x 2 trials = 12 trials: narrow outlets jam, wide ones
@@ -62,14 +63,6 @@ name = "poly-wet-1N"
 set = { sample = { radius_min = 0.0008, radius_max = 0.00125 }, contact = { model = "bridge_linear", max_bridge_force = 1.0, rupture_distance = 2.0e-5 } }
 )";
 constexpr std::size_t kTrials = 12;
-
-std::vector<std::string> split(const std::string& s, char sep) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  std::string part;
-  while (std::getline(ss, part, sep)) out.push_back(part);
-  return out;
-}
 
 /// trials.csv without its last column (wall_s, a measurement of this run).
 std::string without_wall_time(const std::string& csv) {

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <unistd.h>
 
@@ -50,5 +51,14 @@ inline std::filesystem::path fresh_dir(const std::string& name) {
 }
 
 inline void write_text(const std::filesystem::path& p, const std::string& s) { std::ofstream(p) << s; }
+
+/// The parts of s between separators (a trailing empty part is dropped, as std::getline does).
+inline std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string part;
+  while (std::getline(ss, part, sep)) out.push_back(part);
+  return out;
+}
 
 }  // namespace wetsilo::testing

@@ -79,7 +79,8 @@ TEST(StudyMpi, ResultCodecCarriesTheDetailsFieldByField) {
   // Every cut of the message, and a flag byte other than 0 or 1, is refused.
   for (std::size_t n = 0; n < bytes.size(); ++n) EXPECT_FALSE(decode_trial_result(bytes.substr(0, n))) << n;
   std::string bad_flag = bytes;
-  const std::size_t flag_at = bytes.size() - (7 * sizeof(double) + 1) - 1;  // before the details
+  // before the details, which the empty payload's length follows
+  const std::size_t flag_at = bytes.size() - sizeof(std::uint64_t) - (7 * sizeof(double) + 1) - 1;
   ASSERT_EQ(bad_flag[flag_at], 1);
   bad_flag[flag_at] = 2;
   EXPECT_FALSE(decode_trial_result(bad_flag));

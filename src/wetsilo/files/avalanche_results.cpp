@@ -2,14 +2,29 @@
 
 #include <fmt/format.h>
 
+#include "wetsilo/core/text.hpp"
+
 namespace wetsilo {
 
-std::string avalanches_csv(const AvalancheResult& r) {
-  std::string s =
-      "index,size,size_kg,start_s,duration_s,time_to_clog_s,arch_size,arch_span_m,unclog_attempts\n";
-  for (const AvalancheRecord& a : r.avalanches)
-    s += fmt::format("{},{},{},{},{},{},{},{},{}\n", a.index, a.size, a.mass, a.start, a.duration, a.time_to_clog,
+std::string avalanche_fields(const AvalancheRecord& a) {
+  return fmt::format("{},{},{},{},{},{},{},{},{}", a.index, a.size, a.mass, a.start, a.duration, a.time_to_clog,
                      a.arch_size, a.arch_span, a.unclog_attempts);
+}
+
+std::optional<AvalancheRecord> avalanche_from_fields(const std::vector<std::string_view>& f) {
+  AvalancheRecord a;
+  if (f.size() != avalanche_field_count) return std::nullopt;
+  if (!(parse_number(f[0], a.index) && parse_number(f[1], a.size) && parse_number(f[2], a.mass) && parse_number(f[3], a.start) &&
+        parse_number(f[4], a.duration) && parse_number(f[5], a.time_to_clog) && parse_number(f[6], a.arch_size) &&
+        parse_number(f[7], a.arch_span) && parse_number(f[8], a.unclog_attempts)))
+    return std::nullopt;
+  return a;
+}
+
+std::string avalanches_csv(const AvalancheResult& r) {
+  std::string s(avalanche_fields_header);
+  s += '\n';
+  for (const AvalancheRecord& a : r.avalanches) s += avalanche_fields(a) + '\n';
   return s;
 }
 

@@ -54,6 +54,43 @@ struct Range {
   bool empty() const { return !(hi >= lo); }
 };
 
+/// A value as the y axis places it: log10 on a log axis (nothing for v <= 0).
+void add_y(Range& r, const PlotOptions& o, double v) {
+  if (!o.log_y) r.add(v);
+  else if (v > 0.0) r.add(std::log10(v));
+}
+
+/// Whether a point can be drawn (finite, and y > 0 on a log axis).
+bool drawable(const PlotOptions& o, double x, double y) {
+  return std::isfinite(x) && std::isfinite(y) && (!o.log_y || y > 0.0);
+}
+
+/// A user's y limit in axis units.
+std::optional<double> axis_y(const PlotOptions& o, std::optional<double> v) {
+  if (!v || !o.log_y) return v;
+  if (!(*v > 0.0)) throw std::invalid_argument(fmt::format("plot: y limit {} on a log axis must be > 0", *v));
+  return std::log10(*v);
+}
+
+/// Tick values in data units on a log axis spanning [lo, hi] in decades.
+std::vector<double> log_ticks(double lo, double hi) {
+  std::vector<double> t;
+  const double k0 = std::ceil(lo - 1e-9), k1 = std::floor(hi + 1e-9);
+  const bool fine = k1 - k0 < 2.0;
+  for (double k = std::floor(lo); k <= k1 && t.size() < 200; k += 1.0)
+    for (double m : {1.0, 2.0, 5.0}) {
+      if (m != 1.0 && !fine) continue;
+      const double v = m * std::pow(10.0, k);
+      const double l = std::log10(v);
+      if (l >= lo - 1e-9 && l <= hi + 1e-9) t.push_back(v);
+    }
+  return t;
+}
+
+std::string y_tick_label(const PlotOptions& o, double v, const std::vector<double>& yt) {
+  return o.log_y ? fmt::format("{:g}", v) : format_tick(v, yt);
+}
+
 /// Final [lo, hi] from the data, the user's limits and a padding fraction.
 std::pair<double, double> resolve(Range r, std::optional<double> user_lo,
                                   std::optional<double> user_hi, double pad, const char* axis,
@@ -86,8 +123,12 @@ struct Axes {
   double x0, y0, x1, y1;  // box in pixels, y0 the top
   double xlo, xhi, ylo, yhi;
   double font_px;
+  bool log_y = false;
   double px(double x) const { return x0 + (x - xlo) / (xhi - xlo) * (x1 - x0); }
-  double py(double y) const { return y1 - (y - ylo) / (yhi - ylo) * (y1 - y0); }
+  double py(double y) const {
+    const double t = !log_y ? y : y > 0.0 ? std::log10(y) : ylo - (yhi - ylo);  // <= 0: below the axis
+    return y1 - (t - ylo) / (yhi - ylo) * (y1 - y0);
+  }
 };
 
 struct LegendEntry {
@@ -118,11 +159,12 @@ Axes lay_out_axes(cairo_t* cr, const PlotOptions& o, std::pair<double, double> x
                   std::pair<double, double> yr, const std::vector<double>& yt, double f) {
   const double m = frame_margin(f);
   double ytick_w = 0.0;
-  for (double v : yt) ytick_w = std::max(ytick_w, text_width(cr, format_tick(v, yt)));
+  for (double v : yt) ytick_w = std::max(ytick_w, text_width(cr, y_tick_label(o, v, yt)));
   const double tick = tick_length(f);
 
   Axes a{};
   a.font_px = f;
+  a.log_y = o.log_y;
   a.xlo = xr.first;
   a.xhi = xr.second;
   a.ylo = yr.first;
@@ -204,7 +246,7 @@ void draw_box_and_labels(cairo_t* cr, const PlotOptions& o, const Axes& a,
     cairo_move_to(cr, a.x0 - tick, y);
     cairo_line_to(cr, a.x0, y);
     cairo_stroke(cr);
-    draw_text(cr, a.x0 - tick - 0.3 * f, y, format_tick(v, yt), 1.0, 0.5);
+    draw_text(cr, a.x0 - tick - 0.3 * f, y, y_tick_label(o, v, yt), 1.0, 0.5);
   }
   if (!o.x_label.empty()) {
     draw_text(cr, 0.5 * (a.x0 + a.x1), o.height_px - m, o.x_label, 0.5, 1.0);
@@ -234,7 +276,7 @@ Axes draw_frame(cairo_t* cr, const PlotOptions& o, std::pair<double, double> xr,
   cairo_paint(cr);
 
   const auto xt = nice_ticks(xr.first, xr.second, 7);
-  const auto yt = nice_ticks(yr.first, yr.second, 6);
+  const auto yt = o.log_y ? log_ticks(yr.first, yr.second) : nice_ticks(yr.first, yr.second, 6);
   const Axes a = lay_out_axes(cr, o, xr, yr, yt, f);
   draw_bands_and_grid(cr, o, a, xt, yt);
   draw_box_and_labels(cr, o, a, xt, yt);
@@ -409,9 +451,9 @@ Image render_plot_lines(const std::vector<Series>& series, const PlotOptions& o)
                                               s.label, s.x.size(), s.y.size()));
     }
     for (std::size_t k = 0; k < s.x.size(); ++k) {
-      if (!std::isfinite(s.x[k]) || !std::isfinite(s.y[k])) continue;
+      if (!drawable(o, s.x[k], s.y[k])) continue;
       xr.add(s.x[k]);
-      yr.add(s.y[k]);
+      add_y(yr, o, s.y[k]);
     }
   }
   for (const auto& sh : o.shaded) {
@@ -420,10 +462,10 @@ Image render_plot_lines(const std::vector<Series>& series, const PlotOptions& o)
   }
   for (const auto& mk : o.marks) {
     xr.add(mk.x);
-    yr.add(mk.y);
+    add_y(yr, o, mk.y);
   }
   const auto xlim = resolve(xr, o.x_min, o.x_max, 0.0, "x");
-  const auto ylim = resolve(yr, o.y_min, o.y_max, 0.05, "y", top_pad(o));
+  const auto ylim = resolve(yr, axis_y(o, o.y_min), axis_y(o, o.y_max), 0.05, "y", top_pad(o));
   return render(o, [&](cairo_t* cr) {
     const Axes a = draw_frame(cr, o, xlim, ylim);
     std::vector<LegendEntry> legend;
@@ -438,7 +480,7 @@ Image render_plot_lines(const std::vector<Series>& series, const PlotOptions& o)
       cairo_set_line_width(cr, s.line_width_pt * o.dpi / 72.0);
       bool pen_down = false;
       for (std::size_t k = 0; k < s.x.size(); ++k) {
-        if (!std::isfinite(s.x[k]) || !std::isfinite(s.y[k])) {
+        if (!drawable(o, s.x[k], s.y[k])) {
           pen_down = false;
           continue;
         }
@@ -452,7 +494,7 @@ Image render_plot_lines(const std::vector<Series>& series, const PlotOptions& o)
       cairo_stroke(cr);
       if (s.markers) {
         for (std::size_t k = 0; k < s.x.size(); ++k) {
-          if (!std::isfinite(s.x[k]) || !std::isfinite(s.y[k])) continue;
+          if (!drawable(o, s.x[k], s.y[k])) continue;
           cairo_new_sub_path(cr);
           cairo_arc(cr, a.px(s.x[k]), a.py(s.y[k]), 0.25 * a.font_px, 0.0,
                     2.0 * std::numbers::pi);
@@ -480,19 +522,19 @@ Image render_points_with_error_bars(const std::vector<ErrorBarSeries>& series,
   Range xr, yr;
   for (std::size_t i = 0; i < series.size(); ++i) {
     for (const auto& p : series[i].points) {
-      if (!std::isfinite(p.x) || !std::isfinite(p.y)) continue;
+      if (!drawable(o, p.x, p.y)) continue;
       xr.add(p.x + shift(i));
-      yr.add(p.y);
-      yr.add(p.y_low);
-      yr.add(p.y_high);
+      add_y(yr, o, p.y);
+      add_y(yr, o, p.y_low);
+      add_y(yr, o, p.y_high);
     }
   }
   for (const auto& mk : o.marks) {
     xr.add(mk.x);
-    yr.add(mk.y);
+    add_y(yr, o, mk.y);
   }
   const auto xlim = resolve(xr, o.x_min, o.x_max, 0.06, "x");
-  const auto ylim = resolve(yr, o.y_min, o.y_max, 0.05, "y", top_pad(o));
+  const auto ylim = resolve(yr, axis_y(o, o.y_min), axis_y(o, o.y_max), 0.05, "y", top_pad(o));
   return render(o, [&](cairo_t* cr) {
     const Axes a = draw_frame(cr, o, xlim, ylim);
     const double f = a.font_px;
@@ -511,7 +553,7 @@ Image render_points_with_error_bars(const std::vector<ErrorBarSeries>& series,
         cairo_set_line_width(cr, 0.12 * f);
         bool first = true;
         for (const auto& p : pts) {
-          if (!std::isfinite(p.x) || !std::isfinite(p.y)) continue;
+          if (!drawable(o, p.x, p.y)) continue;
           if (first) cairo_move_to(cr, a.px(p.x + shift(i)), a.py(p.y));
           else cairo_line_to(cr, a.px(p.x + shift(i)), a.py(p.y));
           first = false;
@@ -520,7 +562,7 @@ Image render_points_with_error_bars(const std::vector<ErrorBarSeries>& series,
       }
       cairo_set_line_width(cr, 0.14 * f);
       for (const auto& p : pts) {
-        if (!std::isfinite(p.x) || !std::isfinite(p.y)) continue;
+        if (!drawable(o, p.x, p.y)) continue;
         const double x = a.px(p.x + shift(i));
         const double cap = 0.35 * f;
         cairo_move_to(cr, x, a.py(p.y_low));

@@ -70,6 +70,10 @@ struct PlotOptions {
   std::string y_label;
   std::optional<double> x_min = std::nullopt, x_max = std::nullopt, y_min = std::nullopt,
                         y_max = std::nullopt;  ///< default: data range (+5 % in y)
+  /// y on a logarithmic scale, ticks at the decades (and at 2 and 5 times
+  /// them when the range spans less than two); values <= 0 are not drawn
+  /// (a line breaks there, an error bar reaching them is cut at the axis).
+  bool log_y = false;
   bool legend = true;
   LegendPosition legend_position = LegendPosition::top_right;
   bool grid = true;

@@ -49,12 +49,9 @@ std::optional<ExponentialFit> fit_exponential(std::vector<double> sample, double
   return f;
 }
 
-AvalancheStats avalanche_statistics(const std::vector<AvalancheRecord>& a, std::size_t fit_min_size) {
+AvalancheStats size_statistics(const std::vector<double>& sizes, std::size_t fit_min_size) {
   AvalancheStats s;
-  s.count = a.size();
-  std::vector<double> sizes;
-  for (std::size_t k = 1; k < a.size(); ++k) sizes.push_back(static_cast<double>(a[k].size));
-  s.used = sizes.size();
+  s.count = s.used = sizes.size();
   if (sizes.empty()) return s;
   double sum = 0.0;
   for (double v : sizes) sum += v;
@@ -68,6 +65,14 @@ AvalancheStats avalanche_statistics(const std::vector<AvalancheRecord>& a, std::
     s.mean_size_stderr = std::sqrt(ss / (n - 1.0) / n);
   }
   s.fit = fit_exponential(sizes, static_cast<double>(fit_min_size));
+  return s;
+}
+
+AvalancheStats avalanche_statistics(const std::vector<AvalancheRecord>& a, std::size_t fit_min_size) {
+  std::vector<double> sizes;
+  for (std::size_t k = 1; k < a.size(); ++k) sizes.push_back(static_cast<double>(a[k].size));
+  AvalancheStats s = size_statistics(sizes, fit_min_size);
+  s.count = a.size();
   return s;
 }
 

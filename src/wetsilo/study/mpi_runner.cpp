@@ -92,6 +92,7 @@ std::string encode_trial_result(std::uint64_t spec_index, const TrialResult& r) 
                                               : std::string_view(r.message));
   put_flag(w, r.details.has_value());
   if (r.details) put_details(w, *r.details);
+  w.put_string(r.payload);
   return w.take();
 }
 
@@ -108,6 +109,7 @@ std::optional<std::pair<std::uint64_t, TrialResult>> decode_trial_result(std::st
     r.outcome = rd.get_string();
     r.message = rd.get_string();
     if (get_flag(rd)) r.details = get_details(rd);
+    r.payload = rd.get_string();
   } catch (const std::runtime_error&) {
     return std::nullopt;  // truncated, or a bad flag
   }
@@ -230,19 +232,7 @@ StudyRun run_worker(const std::vector<TrialSpec>& specs, const TrialFn& fn) {
 
 StudyRun run_master(const std::vector<TrialSpec>& specs, TrialLog& log, const RunOptions& opts, int size) {
   StudyRun run;
-  run.records.reserve(specs.size());
-  const auto previous = log.resume(specs, opts.retry_errors);
-  std::vector<std::size_t> pending;
-  for (std::size_t i = 0; i < specs.size(); ++i) {
-    if (previous[i]) {
-      run.records.push_back({specs[i], *previous[i]});
-    } else {
-      pending.push_back(i);
-    }
-  }
-  std::sort(pending.begin(), pending.end(),
-            [&](std::size_t a, std::size_t b) { return key_of(specs[a]) < key_of(specs[b]); });
-  run.resumed = run.records.size();
+  const std::vector<std::size_t> pending = split_logged(specs, log, opts, run);
   ProgressMeter meter(specs.size(), run.records);
 
   std::size_t next = 0;

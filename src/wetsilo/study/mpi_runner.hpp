@@ -61,7 +61,8 @@ StudyRun run_trials_mpi(const std::vector<TrialSpec>& specs, const TrialFn& fn, 
 //   u64 spec_index, u64 particles_discharged, u64 arch_size,
 //   f64 time_s, f64 wall_s (IEEE bits), u64 n + outcome, u64 n + message
 //   (at most 64 KiB of it), u8 has_details (0 or 1), then if 1 the
-//   TrialDetails in declaration order (f64 each, settled as u8 0 or 1).
+//   TrialDetails in declaration order (f64 each, settled as u8 0 or 1),
+//   then u64 n + payload.
 std::string encode_trial_result(std::uint64_t spec_index, const TrialResult& result);
 /// nullopt if the bytes are not a whole, well-formed message.
 std::optional<std::pair<std::uint64_t, TrialResult>> decode_trial_result(std::string_view bytes);

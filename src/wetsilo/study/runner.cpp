@@ -74,6 +74,24 @@ TrialResult run_one_trial(const TrialFn& fn, const TrialSpec& spec) {
   return r;
 }
 
+std::vector<std::size_t> split_logged(const std::vector<TrialSpec>& specs, const TrialLog& log, const RunOptions& opts,
+                                      StudyRun& run) {
+  run.records.reserve(specs.size());
+  const auto previous = log.resume(specs, opts.retry_errors);
+  std::vector<std::size_t> pending;  // indices into specs, canonical order
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    if (previous[i] && (!opts.is_saved || opts.is_saved(specs[i], *previous[i]))) {
+      run.records.push_back({specs[i], *previous[i]});
+    } else {
+      pending.push_back(i);
+    }
+  }
+  std::sort(pending.begin(), pending.end(),
+            [&](std::size_t a, std::size_t b) { return key_of(specs[a]) < key_of(specs[b]); });
+  run.resumed = run.records.size();
+  return pending;
+}
+
 void sort_canonical(std::vector<TrialRecord>& records) {
   std::sort(records.begin(), records.end(),
             [](const TrialRecord& a, const TrialRecord& b) { return key_of(a.spec) < key_of(b.spec); });
@@ -104,19 +122,7 @@ StudyProgress ProgressMeter::finished(const TrialRecord& record) {
 StudyRun run_trials(const std::vector<TrialSpec>& specs, const TrialFn& fn, TrialLog& log, const RunOptions& opts) {
   check_trial_specs(specs);
   StudyRun run;
-  run.records.reserve(specs.size());
-  const auto previous = log.resume(specs, opts.retry_errors);
-  std::vector<std::size_t> pending;  // indices into specs, canonical order
-  for (std::size_t i = 0; i < specs.size(); ++i) {
-    if (previous[i]) {
-      run.records.push_back({specs[i], *previous[i]});
-    } else {
-      pending.push_back(i);
-    }
-  }
-  std::sort(pending.begin(), pending.end(),
-            [&](std::size_t a, std::size_t b) { return key_of(specs[a]) < key_of(specs[b]); });
-  run.resumed = run.records.size();
+  const std::vector<std::size_t> pending = split_logged(specs, log, opts, run);
   ProgressMeter meter(specs.size(), run.records);
 
   std::atomic<std::size_t> next{0};

@@ -41,6 +41,11 @@ struct RunOptions {
   ProgressFn progress;                ///< may be empty
   bool retry_errors = true;           ///< rerun trials the log records as "error"
   bool rewrite_sorted = true;         ///< at the end, rewrite trials.csv in canonical order
+  /// For a trial that trials.csv lists as finished: whether what it returned
+  /// beyond its line (TrialResult::payload, saved by the progress callback,
+  /// after the line) was saved too; false runs it again. Empty: every listed
+  /// trial counts. (A crash between the line and the save loses nothing.)
+  std::function<bool(const TrialSpec&, const TrialResult&)> is_saved;
 };
 
 struct StudyRun {
@@ -71,6 +76,12 @@ void check_trial_specs(const std::vector<TrialSpec>& specs);
 TrialResult run_one_trial(const TrialFn& fn, const TrialSpec& spec);
 
 void sort_canonical(std::vector<TrialRecord>& records);
+
+/// The trials the log holds (and opts.is_saved accepts) go into run.records
+/// (run.resumed counts them); returns the indices of the others, to run, in
+/// canonical order.
+std::vector<std::size_t> split_logged(const std::vector<TrialSpec>& specs, const TrialLog& log, const RunOptions& opts,
+                                      StudyRun& run);
 
 /// Counts progress and estimates the remaining time from this run's rate.
 class ProgressMeter {

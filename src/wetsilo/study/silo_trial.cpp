@@ -1,22 +1,13 @@
 #include "wetsilo/study/silo_trial.hpp"
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <algorithm>
-#include <cerrno>
-#include <charconv>
-#include <cstring>
-#include <fstream>
 #include <limits>
-#include <sstream>
-#include <stdexcept>
 
 #include <fmt/format.h>
 
 #include "wetsilo/config/config_reader.hpp"
+#include "wetsilo/core/text.hpp"
 #include "wetsilo/study/seeds.hpp"
-#include "wetsilo/study/statistics.hpp"
 
 namespace wetsilo {
 
@@ -62,48 +53,24 @@ ResolvedTrial resolve_trial(const StudyConfig& study, const TrialRef& ref) {
 
 namespace {
 
-template <typename T>
-bool parse_field(std::string_view s, T& out) {
-  if (s.empty()) return false;
-  const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), out);
-  return ec == std::errc{} && p == s.data() + s.size();
-}
 
-std::vector<std::string_view> split(std::string_view s, char sep) {
-  std::vector<std::string_view> out;
-  std::size_t start = 0;
-  for (;;) {
-    const std::size_t i = s.find(sep, start);
-    out.push_back(s.substr(start, i == std::string_view::npos ? std::string_view::npos : i - start));
-    if (i == std::string_view::npos) return out;
-    start = i + 1;
-  }
-}
-
-/// The eight detail values, from the text fields of a trial_details.csv row.
+/// The eight detail values, from the text fields of a trial_details.csv row after condition, xi, trial.
 constexpr std::size_t kDetailFields = 8;
-bool parse_details(const std::vector<std::string_view>& f, std::size_t first, TrialDetails& d) {
-  if (f.size() != first + kDetailFields) return false;
+bool parse_details(const std::vector<std::string_view>& f, TrialDetails& d) {
+  if (f.size() != kDetailFields) return false;
   int settled = 0;
-  bool ok = parse_field(f[first], d.mean_radius) && parse_field(f[first + 1], d.outlet_width) &&
-            parse_field(f[first + 2], settled) && parse_field(f[first + 3], d.fill_height) &&
-            parse_field(f[first + 4], d.porosity) && parse_field(f[first + 5], d.p1_peak_fill) &&
-            parse_field(f[first + 6], d.p1_peak_settle) && parse_field(f[first + 7], d.p1_peak_discharge);
+  bool ok = parse_number(f[0], d.mean_radius) && parse_number(f[1], d.outlet_width) && parse_number(f[2], settled) &&
+            parse_number(f[3], d.fill_height) && parse_number(f[4], d.porosity) && parse_number(f[5], d.p1_peak_fill) &&
+            parse_number(f[6], d.p1_peak_settle) && parse_number(f[7], d.p1_peak_discharge);
   d.settled = settled != 0;
   return ok && (settled == 0 || settled == 1);
 }
 
-/// One row of trial_details.csv, with its newline (fmt "{}": the shortest
+/// The fields of a row after condition, xi, trial (fmt "{}": the shortest
 /// text that reads back to the same double).
-std::string details_row(std::string_view condition, double xi, std::size_t trial, const TrialDetails& d) {
-  return fmt::format("{},{},{},{},{},{},{},{},{},{},{}\n", condition, xi, trial, d.mean_radius, d.outlet_width,
-                     d.settled ? 1 : 0, d.fill_height, d.porosity, d.p1_peak_fill, d.p1_peak_settle,
-                     d.p1_peak_discharge);
-}
-
-[[noreturn]] void throw_errno(const std::string& what, const std::filesystem::path& path) {
-  throw std::runtime_error(
-      fmt::format("trial details: cannot {} '{}': {}", what, path.string(), std::strerror(errno)));
+std::string details_fields(const TrialDetails& d) {
+  return fmt::format("{},{},{},{},{},{},{},{}", d.mean_radius, d.outlet_width, d.settled ? 1 : 0, d.fill_height,
+                     d.porosity, d.p1_peak_fill, d.p1_peak_settle, d.p1_peak_discharge);
 }
 
 }  // namespace
@@ -142,84 +109,21 @@ TrialFn make_silo_trial_fn(const StudyConfig& study) {
   };
 }
 
-TrialDetailsLog::TrialDetailsLog(std::filesystem::path path) : path_(std::move(path)) {
-  std::ifstream in(path_, std::ios::binary);
-  if (in) {
-    std::stringstream ss;
-    ss << in.rdbuf();
-    const std::string text = ss.str();
-    std::size_t pos = 0;
-    bool first = true;
-    while (pos < text.size()) {
-      const std::size_t nl = text.find('\n', pos);
-      if (nl == std::string::npos) break;  // torn last line: dropped (the trial is redone or its details lost)
-      const std::string_view line(text.data() + pos, nl - pos);
-      pos = nl + 1;
-      if (first) {
-        first = false;
-        if (line != header)
-          throw std::runtime_error(fmt::format("trial details: '{}' has another header; it is not a wetsilo "
-                                               "trial_details.csv (move it away)",
-                                               path_.string()));
-        continue;
-      }
-      const auto f = split(line, ',');
-      TrialDetails d;
-      double xi = 0.0;
-      std::size_t trial = 0;
-      if (f.size() != 3 + kDetailFields || !parse_field(f[1], xi) || !parse_field(f[2], trial) || !parse_details(f, 3, d)) continue;
-      rows_[{std::string(f[0]), quantize_xi(xi), trial}] = {xi, d};
-    }
-  }
-  // Rewrite what was kept (drops a torn or malformed line), then append.
-  std::string out(header);
-  out += '\n';
-  for (const auto& [k, v] : rows_) out += details_row(std::get<0>(k), v.first, std::get<2>(k), v.second);
-  write_file_atomically(path_, out);
-  fd_ = ::open(path_.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
-  if (fd_ < 0) throw_errno("open", path_);
-}
+TrialDetailsLog::TrialDetailsLog(std::filesystem::path path)
+    : rows_(std::move(path), std::string(header),
+            [](const std::vector<std::string_view>& f) {
+              TrialDetails d;
+              return parse_details(f, d);
+            },
+            true) {}
 
-TrialDetailsLog::~TrialDetailsLog() {
-  if (fd_ >= 0) ::close(fd_);
-}
-
-void TrialDetailsLog::append(const TrialSpec& s, const TrialDetails& d) {
-  const std::string line = details_row(s.condition_name, s.xi, s.trial, d);
-  const std::lock_guard lock(mutex_);
-  std::size_t done = 0;
-  while (done < line.size()) {
-    const ssize_t n = ::write(fd_, line.data() + done, line.size() - done);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      throw_errno("write", path_);
-    }
-    done += static_cast<std::size_t>(n);
-  }
-  if (::fdatasync(fd_) != 0) throw_errno("fdatasync", path_);
-  rows_[{s.condition_name, quantize_xi(s.xi), s.trial}] = {s.xi, d};
-}
+void TrialDetailsLog::append(const TrialSpec& s, const TrialDetails& d) { rows_.append(s, {details_fields(d)}); }
 
 std::optional<TrialDetails> TrialDetailsLog::find(const TrialSpec& s) const {
-  const std::lock_guard lock(mutex_);
-  const auto it = rows_.find({s.condition_name, quantize_xi(s.xi), s.trial});
-  if (it == rows_.end()) return std::nullopt;
-  return it->second.second;
-}
-
-void TrialDetailsLog::rewrite(const std::vector<TrialSpec>& specs) {
-  const std::lock_guard lock(mutex_);
-  std::string out(header);
-  out += '\n';
-  for (const auto& s : specs) {
-    const auto it = rows_.find({s.condition_name, quantize_xi(s.xi), s.trial});
-    if (it != rows_.end()) out += details_row(s.condition_name, s.xi, s.trial, it->second.second);
-  }
-  if (fd_ >= 0) ::close(fd_);
-  fd_ = -1;
-  write_file_atomically(path_, out);
-  fd_ = ::open(path_.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
-  if (fd_ < 0) throw_errno("open", path_);
+  const auto rows = rows_.find(s);
+  TrialDetails d;
+  if (!rows || rows->empty() || !parse_details(split_fields(rows->back()), d)) return std::nullopt;
+  return d;
 }
 
 }  // namespace wetsilo

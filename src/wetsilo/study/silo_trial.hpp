@@ -11,8 +11,6 @@
 
 #include <cstdint>
 #include <filesystem>
-#include <map>
-#include <mutex>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -21,6 +19,7 @@
 #include "wetsilo/study/study_config.hpp"
 #include "wetsilo/silo/experiment.hpp"
 #include "wetsilo/study/trial.hpp"
+#include "wetsilo/study/trial_rows.hpp"
 
 namespace wetsilo {
 
@@ -56,23 +55,16 @@ class TrialDetailsLog {
   static constexpr std::string_view header =
       "condition,xi,trial,mean_radius_m,outlet_width_m,settled,fill_height_m,porosity,p1_peak_fill_pa,"
       "p1_peak_settle_pa,p1_peak_discharge_pa";
-  using Key = std::tuple<std::string, std::uint64_t, std::size_t>;  ///< name, quantize_xi, trial
 
   explicit TrialDetailsLog(std::filesystem::path path);
-  ~TrialDetailsLog();
-  TrialDetailsLog(const TrialDetailsLog&) = delete;
-  TrialDetailsLog& operator=(const TrialDetailsLog&) = delete;
 
   void append(const TrialSpec& spec, const TrialDetails& d);
   std::optional<TrialDetails> find(const TrialSpec& spec) const;
   /// Rewrites the file atomically with the rows of `specs` that have details, in that order.
-  void rewrite(const std::vector<TrialSpec>& specs);
+  void rewrite(const std::vector<TrialSpec>& specs) { rows_.rewrite(specs); }
 
  private:
-  std::filesystem::path path_;
-  int fd_ = -1;
-  mutable std::mutex mutex_;
-  std::map<Key, std::pair<double, TrialDetails>> rows_;  ///< key -> (xi, details)
+  TrialRowLog rows_;
 };
 
 }  // namespace wetsilo

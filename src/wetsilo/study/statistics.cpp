@@ -6,11 +6,14 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <fstream>
 #include <cmath>
 #include <cstring>
 #include <map>
 #include <stdexcept>
 #include <utility>
+
+#include "wetsilo/core/text.hpp"
 
 namespace wetsilo {
 
@@ -62,10 +65,35 @@ std::vector<JammingRow> jamming_table(const std::vector<TrialRecord>& records) {
   return rows;
 }
 
+namespace {
+constexpr std::string_view kJammingHeader = "condition,xi,n_trials,n_jammed,p_jam,wilson_lo,wilson_hi,n_timeout,n_error";
+
+}  // namespace
+
+std::vector<JammingRow> read_jamming_csv(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(fmt::format("cannot read '{}': {}", path.string(), std::strerror(errno)));
+  std::string line;
+  if (!std::getline(in, line) || line != kJammingHeader)
+    throw std::runtime_error(fmt::format("'{}' does not begin with the header {}", path.string(), kJammingHeader));
+  std::vector<JammingRow> rows;
+  for (std::size_t no = 2; std::getline(in, line); ++no) {
+    const auto f = split_fields(line);
+    JammingRow r;
+    if (f.size() != 9 || f[0].empty() || !parse_number(f[1], r.xi) || !parse_number(f[2], r.n_trials) ||
+        !parse_number(f[3], r.n_jammed) || !parse_number(f[4], r.p_jam) || !parse_number(f[5], r.wilson_lo) ||
+        !parse_number(f[6], r.wilson_hi) || !parse_number(f[7], r.n_timeout) || !parse_number(f[8], r.n_error) ||
+        r.n_jammed > r.n_trials)
+      throw std::runtime_error(fmt::format("'{}' line {}: not a row of 9 fields (condition, then numbers): {}",
+                                           path.string(), no, line));
+    r.condition_name = std::string(f[0]);
+    rows.push_back(std::move(r));
+  }
+  return rows;
+}
+
 void write_jamming_csv(const std::filesystem::path& path, const std::vector<JammingRow>& rows) {
-  std::string text =
-      "condition,xi,n_trials,n_jammed,p_jam,wilson_lo,wilson_hi,"
-      "n_timeout,n_error\n";
+  std::string text = std::string(kJammingHeader) + "\n";
   for (const auto& r : rows) {
     text += fmt::format("{},{},{},{},{},{},{},{},{}\n", r.condition_name, r.xi, r.n_trials, r.n_jammed, r.p_jam,
                         r.wilson_lo, r.wilson_hi, r.n_timeout, r.n_error);

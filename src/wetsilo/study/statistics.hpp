@@ -53,6 +53,10 @@ std::vector<JammingRow> jamming_table(const std::vector<TrialRecord>& records);
 /// Written to a temporary file in the same directory, fsync'd, then renamed
 /// over path, so a reader never sees half a table. Throws std::runtime_error.
 void write_jamming_csv(const std::filesystem::path& path, const std::vector<JammingRow>& rows);
+/// The rows of a jamming.csv (condition names and xi as written; `condition`
+/// and `xi_index` are 0). Throws std::runtime_error naming the file and the
+/// line for a file that cannot be read, another header or a bad row.
+std::vector<JammingRow> read_jamming_csv(const std::filesystem::path& path);
 
 /// Writes text to path atomically (temp file + fsync + rename + directory
 /// fsync). Shared by the trial log's sorted rewrite.

@@ -12,8 +12,10 @@
 
 #include <fmt/format.h>
 
+#include "wetsilo/config/avalanche_config.hpp"
 #include "wetsilo/config/config_reader.hpp"
 #include "wetsilo/config/silo_config.hpp"
+#include "wetsilo/study/statistics.hpp"
 
 namespace wetsilo {
 namespace {
@@ -224,6 +226,7 @@ std::optional<std::vector<double>> read_study_keys(toml::table study, StudyConfi
   }
   st.title = r.get_string("study.title", std::filesystem::path(st.source).stem().string(), "plot and report title");
   st.notes = r.get_string("study.notes", "", "text copied into report.md");
+  st.compare_jamming = r.get_string("study.compare_jamming", "", "a jamming study's jamming.csv");
   r.finish();
   return grid_xi;
 }
@@ -261,6 +264,7 @@ StudyCondition make_condition(RawCondition raw, const std::optional<std::vector<
 /// What read_silo_spec made of one condition at one xi, with the base seed.
 struct ConditionRead {
   SiloSpec spec;
+  std::optional<AvalancheSpec> avalanche;
   toml::table resolved;  ///< the reader's resolved config (defaults filled in)
 };
 
@@ -272,6 +276,7 @@ ConditionRead read_condition_at(const StudyConfig& st, std::size_t condition, do
   ConfigReader cr(std::move(t));
   ConditionRead out;
   out.spec = read_silo_spec(cr);
+  out.avalanche = read_avalanche_spec(cr, out.spec);
   cr.finish();
   out.resolved = cr.resolved();
   return out;
@@ -321,9 +326,35 @@ void check_every_condition_at_every_xi(StudyConfig& st) {
       first = false;
       if (xi == c.xi.front()) {
         c.spec = std::move(read.spec);
+        c.avalanche = read.avalanche;
         set_pairing_keys(c, read.resolved);
       }
     }
+  }
+  st.avalanches = st.conditions.front().avalanche.has_value();
+  for (const auto& c : st.conditions)
+    if (c.avalanche.has_value() != st.avalanches) {
+      const std::string& with = st.avalanches ? st.conditions.front().name : c.name;
+      const std::string& without = st.avalanches ? c.name : st.conditions.front().name;
+      throw ConfigError(fmt::format("config error: condition \"{}\" has an [avalanche] table and condition \"{}\" "
+                                    "has none: a study runs avalanche trials for every condition or for none (put "
+                                    "[avalanche] in the base config)",
+                                    with, without));
+    }
+}
+
+/// study.compare_jamming: only in an avalanche study, and a jamming.csv that reads.
+void check_compare_jamming(const StudyConfig& st) {
+  if (st.compare_jamming.empty()) return;
+  if (!st.avalanches)
+    ConfigReader::fail("study.compare_jamming", fmt::format("\"{}\"", st.compare_jamming),
+                       "no value in a jamming study (it sets an avalanche study's J(N) beside a jamming study's P_J; "
+                       "this study has no [avalanche] table)");
+  try {
+    (void)read_jamming_csv(st.compare_jamming);
+  } catch (const std::runtime_error& e) {
+    ConfigReader::fail("study.compare_jamming", fmt::format("\"{}\"", st.compare_jamming),
+                       fmt::format("the jamming.csv of a wetsilo study ({})", e.what()));
   }
 }
 
@@ -354,6 +385,7 @@ StudyConfig read_study_config(toml::table root, std::string source) {
     st.conditions.push_back(make_condition(std::move(raw[i]), grid_xi, st.base));
   }
   check_every_condition_at_every_xi(st);
+  check_compare_jamming(st);
   return st;
 }
 

@@ -8,6 +8,7 @@
 //   xi = [3.0, 4.0, 5.0, 6.0]    # xi = D / (2 R_ave)
 //   title = "..."                # optional: plot and report title
 //   notes = "..."                # optional: copied into report.md
+//   compare_jamming = "..."      # avalanche studies only: a jamming.csv to compare J(N) with
 //
 //   [[study.conditions]]         # explicit conditions ...
 //   name = "mono-dry"
@@ -27,6 +28,10 @@
 // the condition's radius range, (radius_min + radius_max) / 2: for the
 // paper's polydisperse sample, 1.025 mm, not its stated 1.00 mm (docs/physics.md §4).
 //
+// With an [avalanche] table in the base (or set by every condition) each
+// trial is an avalanche run (docs/avalanches.md §7), not a fresh-sample
+// discharge; a study is one or the other for all its conditions.
+//
 // A trial's config is: the file, then the command line's --set overrides,
 // then the condition's `set`, then silo.outlet_width and seed. Every
 // condition is checked at every xi through read_silo_spec before anything
@@ -44,6 +49,7 @@
 
 #include <toml++/toml.h>
 
+#include "wetsilo/silo/avalanche.hpp"
 #include "wetsilo/silo/spec.hpp"
 
 namespace wetsilo {
@@ -56,6 +62,7 @@ struct StudyCondition {
   SiloSpec spec;            ///< read at xi[0] (seed = base seed): the reports' and every trial's spec
   std::string size_key;     ///< the resolved [sample], as text: the report pairs dry and wet on it
   std::string model_key;    ///< the resolved [contact] less what the radii derive: pairs mono and poly
+  std::optional<AvalancheSpec> avalanche;  ///< its [avalanche] table (read at xi[0]): an avalanche study
 };
 
 struct StudyConfig {
@@ -66,6 +73,12 @@ struct StudyConfig {
   std::uint64_t base_seed = 1;
   std::string title;  ///< study.title, default the file's stem
   std::string notes;  ///< study.notes, copied into report.md (e.g. what a quick study relaxes)
+  /// Every condition has an [avalanche] table: each trial is an avalanche run
+  /// (docs/avalanches.md §7), not a fresh-sample discharge. All or none.
+  bool avalanches = false;
+  /// study.compare_jamming: a fresh-sample study's jamming.csv whose P_J the
+  /// avalanche study's J(N) is set beside in report.md ("" for none).
+  std::string compare_jamming;
 };
 
 /// Reads and validates a study from a parsed config (after --set). Throws

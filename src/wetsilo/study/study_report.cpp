@@ -291,7 +291,7 @@ void report_header(std::ostringstream& md, const StudyReportInput& in) {
   std::size_t errors = 0;
   for (const auto& r : in.records)
     if (r.result.outcome == trial_outcome::error) ++errors;
-  md << fmt::format("# Jamming study: {}\n\n", st.title);
+  md << fmt::format("# {} study: {}\n\n", st.avalanches ? "Avalanche" : "Jamming", st.title);
   if (done < in.total_trials)
     md << fmt::format("**Incomplete: {} of {} trials.** Resume with `{}`.\n\n", done, in.total_trials, in.command);
   md << fmt::format("- config: `{}`; command: `{}`\n", st.source, in.command);
@@ -519,6 +519,13 @@ void report_outputs(std::ostringstream& md, const StudyReportInput& in) {
 }
 
 }  // namespace
+
+std::string report_preamble(const StudyReportInput& in) {
+  std::ostringstream md;
+  report_header(md, in);
+  report_conditions(md, *in.study, describe_conditions(in, {}));
+  return md.str();
+}
 
 std::vector<std::filesystem::path> write_study_outputs(const std::filesystem::path& dir, const StudyReportInput& in) {
   const StudyConfig& st = *in.study;

@@ -77,6 +77,10 @@ ProportionComparison compare_jamming(const std::vector<JammingRow>& a, const std
 /// Standard normal CDF.
 double normal_cdf(double z);
 
+/// report.md's opening, as both kinds of study write it: the title, the
+/// command, the counts, the cost, the seed, the notes, and the conditions.
+std::string report_preamble(const StudyReportInput& in);
+
 /// Writes jamming.csv, jamming.png (every condition), jamming-MODEL.png for
 /// each wet model (its conditions and the matching dry ones: jamming-bond.png
 /// is the paper's Fig. 7, jamming-bridge_linear.png its Fig. 8), and

@@ -51,6 +51,10 @@ struct TrialResult {
   std::string message;        ///< error text; not written to trials.csv
   std::optional<TrialDetails> details;  ///< what the trial measured, if it ran to an end;
                                         ///< not in trials.csv (a resumed trial has none)
+  std::string payload;  ///< what a kind of trial returns beyond these fields, as bytes its study
+                        ///< encodes and decodes (an avalanche trial: its avalanches,
+                        ///< study/avalanche_study.hpp); the runners carry it back unread; not in
+                        ///< trials.csv (the study saves it, see RunOptions::is_saved)
 };
 
 namespace trial_outcome {

@@ -6,7 +6,6 @@
 #include <unistd.h>
 
 #include <cerrno>
-#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -16,6 +15,7 @@
 #include <tuple>
 #include <utility>
 
+#include "wetsilo/core/text.hpp"
 #include "wetsilo/study/seeds.hpp"
 #include "wetsilo/study/statistics.hpp"
 
@@ -48,14 +48,6 @@ std::string format_trial_line(const TrialSpec& spec, const TrialResult& result) 
 }
 
 namespace {
-
-template <typename T>
-bool parse_number(std::string_view field, T& out) {
-  if (field.empty()) return false;
-  const char* end = field.data() + field.size();
-  const auto [ptr, ec] = std::from_chars(field.data(), end, out);
-  return ec == std::errc() && ptr == end;
-}
 
 bool fail(std::string* why, std::string text) {
   if (why != nullptr) *why = std::move(text);
