@@ -20,6 +20,7 @@
 #include <thread>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "commands.hpp"
 #include "wetsilo/files/atomic_file.hpp"
@@ -28,6 +29,7 @@
 #include "wetsilo/study/study_config.hpp"
 #include "wetsilo/study/study_report.hpp"
 #include "wetsilo/study/mpi_runner.hpp"
+#include "wetsilo/study/reuse.hpp"
 #include "wetsilo/study/runner.hpp"
 #include "wetsilo/study/silo_trial.hpp"
 #include "wetsilo/study/trial_log.hpp"
@@ -384,6 +386,22 @@ int print_summary(const StudyRun& run, std::size_t total, const StudyPaths& path
   return kExitOk;
 }
 
+/// --reuse-from: the other folder's shared trials copied in (rank 0, before
+/// the run). Returns the refusal ("" to go on).
+std::string reuse_into(const StudyOptions& opt, const StudyConfig& st, const std::vector<TrialSpec>& specs,
+                       const StudyPaths& paths) {
+  if (st.avalanches) return "--reuse-from is for jamming studies (an avalanche study's trials carry more files)";
+  try {
+    const ReusedTrials r = reuse_trials(opt.reuse_from, paths.out, study_key(st), specs);
+    if (!opt.quiet)
+      fmt::print(stderr, "wetsilo study: reused {} trials of {} from {} ({} of them were here already)\n",
+                 r.copied + r.already, fmt::join(r.conditions, ", "), opt.reuse_from, r.already);
+    return "";
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+}
+
 }  // namespace
 
 CLI::App* add_study_command(CLI::App& app, StudyOptions& opt) {
@@ -395,6 +413,10 @@ CLI::App* add_study_command(CLI::App& app, StudyOptions& opt) {
   c->add_option("--jobs,-j", opt.jobs, "trials run at once (default: hardware threads; under mpirun: one per rank)");
   c->add_option("--set", opt.set, "override a config key, study.* included: --set study.trials=20 (repeatable)");
   c->add_flag("--quiet,-q", opt.quiet, "no progress output");
+  c->add_option("--reuse-from", opt.reuse_from,
+                "copy in first the finished trials of another study's folder that this study would run: the same "
+                "base config and seed, a condition of the same name and overrides (e.g. Fig. 8's poly-dry from "
+                "results/paper/fig7)");
   return c;
 }
 
@@ -433,7 +455,9 @@ int study_command(const StudyOptions& opt) {
   // Rank 0 checks the folder; on a refusal it still takes part in one
   // collective call (with no trials, so that every rank throws) to release
   // the workers.
-  const std::string refusal = root ? prepare_output_folder(paths.out, st, paths.command) : "";
+  // --reuse-from copies the other folder's shared trials in before the run.
+  std::string refusal = root ? prepare_output_folder(paths.out, st, paths.command) : "";
+  if (root && refusal.empty() && !opt.reuse_from.empty()) refusal = reuse_into(opt, st, specs, paths);
   if (!refusal.empty()) {
     fmt::print(stderr, "wetsilo study: {}\n", refusal);
     if (mpi_workers) {

@@ -18,6 +18,7 @@ struct StudyOptions {
   std::size_t jobs = 0;  ///< 0: hardware threads
   std::vector<std::string> set;
   bool quiet = false;
+  std::string reuse_from;  ///< a study folder whose shared trials are copied in first (--reuse-from)
 };
 
 CLI::App* add_study_command(CLI::App& app, StudyOptions& opt);

@@ -294,4 +294,71 @@ TEST(StudyCli, RefusesBadStudiesAndAForeignOutputFolder) {
   EXPECT_EQ(read_text(dir / "other" / "study-key.toml"), "# another study\n");
 }
 
+// --reuse-from: a study sharing a condition (same name, same overrides) and the
+// base config with another folder takes that condition's trials from it; they
+// are the trials it would have run itself.
+TEST(StudyCli, ReusesTheSharedConditionsTrialsOfAnotherFolder) {
+  const auto dir = fresh_dir("study_reuse");
+  const std::string base(kStudy, std::string_view(kStudy).find("[[study.conditions]]"));
+  const std::string poly = "[[study.conditions]]\nname = \"poly-dry\"\n"
+                           "set = { sample = { radius_min = 0.0008, radius_max = 0.00125 } }\n";
+  // mono-dry by name, but with other overrides: not the same trials.
+  const std::string other_mono = "[[study.conditions]]\nname = \"mono-dry\"\n"
+                                 "set = { \"contact.model\" = \"dry\", \"contact.friction\" = 0.4 }\n";
+  write_text(dir / "b.toml", base + other_mono + poly);
+  const fs::path a_cfg = write_study(dir);
+  const auto a = run_cli(study(a_cfg, dir / "a", "--jobs 2"));
+  ASSERT_EQ(a.exit_code, 0) << a.output;
+
+  const auto reused = run_cli("study " + (dir / "b.toml").string() + " --out " + (dir / "b").string() +
+                              " --jobs 2 --reuse-from " + (dir / "a").string());
+  ASSERT_EQ(reused.exit_code, 0) << reused.output;
+  EXPECT_NE(reused.output.find("reused 4 trials of poly-dry from " + (dir / "a").string() +
+                               " (0 of them were here already)"),
+            std::string::npos)
+      << reused.output;
+  const auto a_rows = rows_by_key(read_text(dir / "a" / "trials.csv"));
+  const auto b_rows = rows_by_key(read_text(dir / "b" / "trials.csv"));
+  std::size_t poly_rows = 0;
+  for (const auto& [k, row] : b_rows) {
+    if (std::get<0>(k) != "poly-dry") continue;
+    ++poly_rows;
+    ASSERT_EQ(a_rows.count(k), 1U) << row;
+    EXPECT_EQ(row, a_rows.at(k));
+  }
+  EXPECT_EQ(poly_rows, 4U);
+  // The copied rows are what this study computes for them.
+  const auto fresh = run_cli(study(dir / "b.toml", dir / "b-fresh", "--jobs 2"));
+  ASSERT_EQ(fresh.exit_code, 0) << fresh.output;
+  EXPECT_EQ(without_wall_time(read_text(dir / "b-fresh" / "trials.csv")),
+            without_wall_time(read_text(dir / "b" / "trials.csv")));
+  EXPECT_EQ(read_text(dir / "b-fresh" / "trial_details.csv"), read_text(dir / "b" / "trial_details.csv"));
+  // Again: nothing new to copy.
+  const auto again = run_cli("study " + (dir / "b.toml").string() + " --out " + (dir / "b").string() +
+                             " --jobs 2 --reuse-from " + (dir / "a").string());
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_NE(again.output.find("reused 4 trials of poly-dry from " + (dir / "a").string() +
+                              " (4 of them were here already)"),
+            std::string::npos)
+      << again.output;
+
+  // Another base config (the seed) is refused, and so is a folder without a study.
+  write_text(dir / "c.toml", "seed = 8\n" + base.substr(base.find('\n') + 1) + poly);
+  const auto other_base = run_cli(study(dir / "c.toml", dir / "c", "--reuse-from " + (dir / "a").string()));
+  EXPECT_EQ(other_base.exit_code, 1) << other_base.output;
+  EXPECT_NE(other_base.output.find("wetsilo study: --reuse-from " + (dir / "a").string() +
+                                   ": its base config differs from this study's (compare " +
+                                   (dir / "a" / "study-key.toml").string() +
+                                   " with this study's): only the trials of a study with the same base config and "
+                                   "seed can be reused"),
+            std::string::npos)
+      << other_base.output;
+  const auto no_study = run_cli(study(dir / "b.toml", dir / "d", "--reuse-from " + dir.string()));
+  EXPECT_EQ(no_study.exit_code, 1) << no_study.output;
+  EXPECT_NE(no_study.output.find("wetsilo study: --reuse-from " + dir.string() +
+                                 ": no study-key.toml there (not the output folder of a wetsilo study)"),
+            std::string::npos)
+      << no_study.output;
+}
+
 }  // namespace
