@@ -257,6 +257,11 @@ TEST(StudyCli, ReportStatesEachClaimAndDrawsBothPlots) {
   EXPECT_NE(md.find("- poly-wet-1N (bridge_linear, F_cmax = 1 N) jams more than poly-dry"), std::string::npos) << md;
   EXPECT_NE(md.find("| poly-wet-1N | 4 | "), std::string::npos) << md;  // a row of the jamming table
   EXPECT_NE(md.find("wetsilo run " + cfg.string() + " --trial"), std::string::npos) << md;
+  // (a) is read in the light of how the samples were made (here: the default fall).
+  EXPECT_NE(md.find("(filling and settling: the claim as worded; our samples are dropped from a loose random "
+                    "placement, so filling includes the impacts of a falling sample"),
+            std::string::npos)
+      << md;
 }
 
 TEST(StudyCli, RefusesBadStudiesAndAForeignOutputFolder) {

@@ -87,6 +87,7 @@ struct ConditionInfo {
   bool mono = true;
   bool wet = false;
   std::string model;
+  std::string generation;  ///< sample.generation: "fall" or "expansion"
   double fcmax = 0.0;
   std::string size_key;   ///< StudyCondition::size_key
   std::string model_key;  ///< StudyCondition::model_key
@@ -195,6 +196,7 @@ std::vector<ConditionInfo> describe_conditions(const StudyReportInput& in, const
     info.name = c.name;
     info.mono = c.spec.sample.radius_max == c.spec.sample.radius_min;
     info.model = c.spec.contact.model;
+    info.generation = c.spec.sample.generation;
     info.wet = is_wet_model(info.model);
     info.fcmax = c.spec.contact.params.number_or("max_bridge_force", 0.0);
     info.size_key = c.size_key;
@@ -336,13 +338,27 @@ void report_jamming_table(std::ostringstream& md, const StudyConfig& st, const s
 }
 
 /// (a): per condition and over all, how often the discharge peak is the higher one.
+/// How the conditions' samples were made, for the reading of (a).
+std::string generation_note(const std::vector<ConditionInfo>& conds) {
+  const bool fall = std::any_of(conds.begin(), conds.end(), [](const auto& c) { return c.generation == "fall"; });
+  const bool grown = std::any_of(conds.begin(), conds.end(), [](const auto& c) { return c.generation != "fall"; });
+  if (fall && grown)
+    return "some conditions' samples fall from a loose placement, whose impacts are part of filling, and some are "
+           "grown in place by radius expansion, as the paper's PFC samples are";
+  if (fall)
+    return "our samples are dropped from a loose random placement, so filling includes the impacts of a falling "
+           "sample, which the paper's in-place PFC generation does not have";
+  return "our samples are grown in place by radius expansion without gravity, as the paper's PFC samples are, so "
+         "filling has no falling impacts";
+}
+
 void report_peak_phase(std::ostringstream& md, const std::vector<ConditionInfo>& conds) {
   md << "### (a) The peak bottom-wall pressure occurs during discharge, not during filling\n\n"
-        "Two readings, per trial: the discharge peak against the peak of the whole time before the gate opens "
-        "(filling and settling: the claim as worded; our sample is dropped from a loose random placement, so "
-        "filling includes the impacts of a falling sample, which the paper's in-place PFC generation does not "
-        "have), and against the peak of the settling phase alone (the packing at rest).\n\n"
-        "| condition | trials | discharge > fill+settle peak [95 % Wilson] | discharge > settling peak [95 % Wilson] "
+     << fmt::format("Two readings, per trial: the discharge peak against the peak of the whole time before the gate "
+                    "opens (filling and settling: the claim as worded; {}), and against the peak of the settling "
+                    "phase alone (the packing at rest).\n\n",
+                    generation_note(conds))
+     << "| condition | trials | discharge > fill+settle peak [95 % Wilson] | discharge > settling peak [95 % Wilson] "
         "| mean fill+settle peak (Pa) | mean settling peak (Pa) | mean discharge peak (Pa) |\n"
         "|---|---|---|---|---|---|---|\n";
   std::size_t k_all = 0, k_settle_all = 0, n_all = 0;
