@@ -11,6 +11,7 @@
 
 #include "wetsilo/core/binary_io.hpp"
 #include "wetsilo/core/constants.hpp"
+#include "wetsilo/core/cpu_time.hpp"
 #include "wetsilo/core/rng.hpp"
 #include "wetsilo/silo/geometry.hpp"
 #include "wetsilo/silo/probes.hpp"
@@ -105,13 +106,6 @@ ArchInfo find_arch(const Simulation& sim, double outlet_width) {
 }
 
 namespace {
-
-/// CPU seconds of the calling thread.
-double thread_cpu_seconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
 
 /// Marks of (cpu, simulated time, particle-steps) at which each stretch of
 /// RunCosts starts, closed into it when the next one starts.

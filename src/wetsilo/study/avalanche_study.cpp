@@ -1,7 +1,5 @@
 #include "wetsilo/study/avalanche_study.hpp"
 
-#include <time.h>
-
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -9,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "wetsilo/core/binary_io.hpp"
+#include "wetsilo/core/cpu_time.hpp"
 #include "wetsilo/core/text.hpp"
 #include "wetsilo/files/avalanche_results.hpp"
 #include "wetsilo/pictures/plot.hpp"
@@ -42,12 +41,6 @@ void each_record_field(Record& a, Field&& field) {
 }
 
 constexpr std::string_view kPayloadTag = "wetsilo-avalanche-trial-1";
-
-double thread_cpu_seconds() {
-  timespec ts{};
-  ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
 
 
 /// The fields of an avalanche_trials.csv row after condition, xi, trial; n: its avalanche count.
