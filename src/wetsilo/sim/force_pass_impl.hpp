@@ -621,9 +621,19 @@ void ForcePass::lanes_way(const M& pm, const M& wm, const BlockFrame& frame, con
                                pdp.tangential};
   const SumArrays a = sum_arrays(in);
   std::size_t on = 0;
+  // The largest overlap in a local: through the reference (a double, which
+  // the force stores may alias) it was loaded and stored at every entry.
+  double mo = max_ov;
   for (std::size_t r0 = i0; r0 < i1; r0 += kChunkRows) {
     const std::size_t r1 = std::min(i1, r0 + kChunkRows);
     on += dense_chunk(p, pairs, pair_root_.data(), r0, r1, pm, kc, ev, chunk);
+    // The chunk's buffers through local pointers, as in dense_chunk.
+    const double* const cfx = chunk.fx.data();
+    const double* const cfy = chunk.fy.data();
+    const double* const ct = chunk.t.data();
+    const double* const cov = chunk.overlap.data();
+    const double* const crm = chunk.rmin.data();
+    const std::uint8_t* const con = chunk.on.data();
     std::uint32_t k = a.first[r0];
     const std::uint32_t k0 = k;
     for (std::size_t i = r0; i < r1; ++i) {
@@ -632,14 +642,14 @@ void ForcePass::lanes_way(const M& pm, const M& wm, const BlockFrame& frame, con
       const double ri = a.radius[i];
       for (const std::uint32_t end = a.first[i + 1]; k < end; ++k) {
         const std::size_t e = k - k0;
-        if (chunk.overlap[e] > max_ov * chunk.rmin[e]) max_ov = chunk.overlap[e] / chunk.rmin[e];
-        const Vec f{chunk.fx[e], chunk.fy[e]};
-        const double t = chunk.t[e];
+        if (cov[e] > mo * crm[e]) mo = cov[e] / crm[e];
+        const Vec f{cfx[e], cfy[e]};
+        const double t = ct[e];
         fi += f;
         ti += ri * t;
         const std::uint32_t j = a.partner[k];
         if (j < i0 || j >= i1) [[unlikely]] {  // the partner's block adds it in step 2
-          const bool hit = chunk.on[e] != 0;
+          const bool hit = con[e] != 0;
           a.cross_f[c] = hit ? f : Vec{};
           a.cross_t[c] = hit ? t : 0.0;
           ++c;
@@ -648,11 +658,12 @@ void ForcePass::lanes_way(const M& pm, const M& wm, const BlockFrame& frame, con
         a.force[j] -= f;
         a.torque[j] += a.radius[j] * t;
       }
-      add_walls(wm, frame, in, ev, max_ov, i, fi, ti);
+      add_walls(wm, frame, in, ev, mo, i, fi, ti);
       a.force[i] = fi;
       a.torque[i] = ti;
     }
   }
+  max_ov = mo;
   if constexpr (Count) in_reach += on;
 }
 
