@@ -157,6 +157,30 @@ TEST(Avalanche, RemoveLowestBreaksClogsToo) {
   EXPECT_EQ(out.particles_max, p.spec.sample.count);
 }
 
+// A kick too weak to break any arch (10^-6 m/s): the first clog ends the
+// first avalanche, and each break after it fails, one every quiet time, until
+// avalanche.max_time; no avalanche of size 0 is recorded, and nothing leaves
+// after the first clog.
+TEST(Avalanche, AFailedKickIsCountedAndStartsNoAvalanche) {
+  const Parsed p = parse(avalanche_toml(5, "kick_speed = 1e-6\n"));
+  AvalancheResult out;
+  const SiloResult res = run_avalanches(p.spec, p.aval, {}, out);
+  ASSERT_EQ(out.avalanches.size(), 1u) << "a kick of 1e-6 m/s broke an arch";
+  const AvalancheRecord& first = out.avalanches[0];
+  EXPECT_EQ(out.ended_by, "max_time");
+  EXPECT_EQ(out.unfinished_size, 0u);
+  EXPECT_EQ(first.size, res.exits.size());
+  EXPECT_EQ(first.unclog_attempts, 0u);  // it started at the gate opening, not at a break
+  // The breaks: the first at the first clog, then one each quiet time.
+  const double clogged_for = p.aval.max_time - (first.start + first.time_to_clog);
+  const double breaks = clogged_for / p.spec.jam.quiet_time;
+  ASSERT_GT(breaks, 3.0);
+  EXPECT_GE(static_cast<double>(out.failed_unclogs), std::floor(breaks) - 2.0);
+  EXPECT_LE(static_cast<double>(out.failed_unclogs), std::floor(breaks));
+  EXPECT_EQ(out.particles_min, p.spec.sample.count);
+  EXPECT_EQ(out.particles_max, p.spec.sample.count);
+}
+
 TEST(Avalanche, SameSeedSameAvalanchesAndSummaryAgreesWithTheCsv) {
   const auto dir = testing::fresh_dir("avalanche_cli");
   testing::write_text(dir / "a.toml", avalanche_toml(7, "") + "[output]\nplots = false\nframes = false\n");
