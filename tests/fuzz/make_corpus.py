@@ -23,8 +23,8 @@ def put(name, data):
 
 
 examples = sorted((root / "examples").rglob("*.toml"))
-for p in examples:
-    put(f"example-{p.stem}.toml", p.read_bytes())
+for p in examples:  # named by folder too: examples/avalanches/study-quick.toml is not examples/paper/study-quick.toml
+    put(f"example-{p.parent.name}-{p.stem}.toml", p.read_bytes())
 dry = (root / "examples/paper/dry.toml").read_text()
 wet = (root / "examples/paper/wet-1N.toml").read_text()
 
@@ -44,6 +44,21 @@ put("time-fraction.toml", small + "[time]\ndt_fraction = 0.05\n[neighbor]\nskin 
 put("all-sections.toml", small + "[physics]\ngravity = 0\n[settle]\nmin_time = 0\nmax_time = 1\nke_per_particle = 1e-9\n"
     "fill_end_ke_ratio = 0.5\n[discharge]\nmax_time = 1\nremoval_depth = 0.01\n[jam]\nquiet_time = 0.1\n"
     "ke_per_particle = 1e-7\n[safety]\nmax_overlap_fraction = 1.0\n[sample.x]\n")
+
+# Avalanche runs (docs/avalanches.md): valid tables, then the refusals.
+aval = small + "[jam]\nquiet_time = 0.15\n"
+put("avalanche-kick.toml", aval + "[avalanche]\ncount = 4\nmax_time = 3.0\nkick_speed = 0.5\nkick_radius = 0.004\n"
+    "fit_min_size = 2\n")
+put("avalanche-remove-lowest.toml", aval + "[avalanche]\ncount = 4\nmax_time = 3.0\nunclog = \"remove_lowest\"\n")
+put("avalanche-kick-key-with-remove.toml", aval + "[avalanche]\nunclog = \"remove_lowest\"\nkick_speed = 0.5\n")
+put("avalanche-max-time-below-quiet.toml", aval + "[avalanche]\nmax_time = 0.1\n")
+put("avalanche-with-discharge-max-time.toml", aval + "[discharge]\nmax_time = 5\n[avalanche]\ncount = 3\n")
+put("avalanche-bad-unclog.toml", aval + "[avalanche]\nunclog = \"blow\"\n")
+for i, (k, v) in enumerate([("avalanche.count", "0"), ("avalanche.count", "1e7"), ("avalanche.kick_speed", "0"),
+                            ("avalanche.kick_speed", "11"), ("avalanche.kick_radius", "-1"),
+                            ("avalanche.kick_radius", "1"), ("avalanche.max_time", "nan"),
+                            ("avalanche.fit_min_size", "-3"), ("avalanche.count", '"many"')]):
+    put(f"avalanche-set-{i}.toml", aval + "[avalanche]\ncount = 2\n" + "\0" + f"{k}={v}")
 
 # Wrong types.
 for i, (k, v) in enumerate([("silo.outlet_width", '"wide"'), ("sample.count", "10.5"), ("contact.model", "3"),
