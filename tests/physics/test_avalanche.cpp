@@ -1,7 +1,8 @@
 // The avalanche run (docs/avalanches.md) on the small silo: the sizes account
-// for every exit, the refill keeps the particle count, a seed repeats its
-// avalanches, summary.json agrees with avalanches.csv; the statistics
-// against a sample of known rate; the [avalanche] config errors.
+// for every exit, the refill keeps the particle count, each avalanche's
+// longest pause is that of its exit events and below the quiet time, a seed
+// repeats its avalanches, summary.json agrees with avalanches.csv; the
+// statistics against a sample of known rate; the [avalanche] config errors.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -145,6 +146,62 @@ TEST(Avalanche, SizesCountEveryExitAndRefillKeepsTheCount) {
   EXPECT_LE(failed, out.failed_unclogs);
 }
 
+// The longest pause of each avalanche, recomputed from the exit events the
+// run's on_exits sees (one call per removal step that removed something):
+// the largest gap between consecutive events of the same avalanche, neither
+// the wait from its start (the gate opening or a break) to its first exit nor
+// anything across a clog or a failed break counted. It is within the
+// avalanche's duration, and in this run below the quiet time: a pause that long
+// with the pile still is a clog. (Not a law: the clog also needs the kinetic
+// energy below jam.ke_per_particle, so a pause while the pile still moves may
+// outlast the quiet time; the study CLI test's silo has one. Should this run
+// show one, the quiet time of avalanche_toml is too short for it.)
+TEST(Avalanche, LongestPauseIsTheLargestGapBetweenItsExitEvents) {
+  const Parsed p = parse(avalanche_toml(5));
+  std::vector<double> events;               // the exit events since the last recorded avalanche
+  std::vector<std::vector<double>> per;     // those of each recorded avalanche
+  std::vector<std::size_t> exits_per_event;
+  SiloCallbacks cb;
+  cb.on_exits = [&](Simulation& sim, const std::vector<std::pair<ParticleId, double>>& e) {
+    ASSERT_FALSE(e.empty());
+    events.push_back(sim.time());
+    exits_per_event.push_back(e.size());
+  };
+  AvalancheResult out;
+  const SiloResult res = run_avalanches(p.spec, p.aval, cb, out, [&](const AvalancheRecord&) {
+    per.push_back(events);
+    events.clear();
+  });
+  ASSERT_GE(out.avalanches.size(), 3u) << "the small silo should clog often at xi = 3";
+  ASSERT_EQ(per.size(), out.avalanches.size());
+  std::size_t exits = 0;
+  for (std::size_t n : exits_per_event) exits += n;
+  EXPECT_EQ(exits, res.exits.size()) << "on_exits missed exit events";
+  EXPECT_EQ(out.quiet_time, p.spec.jam.quiet_time);
+  std::size_t with_pause = 0;
+  for (std::size_t k = 0; k < out.avalanches.size(); ++k) {
+    const AvalancheRecord& a = out.avalanches[k];
+    const std::vector<double>& ev = per[k];
+    ASSERT_FALSE(ev.empty()) << "avalanche " << k << " recorded without an exit event";
+    double gap = 0.0;
+    for (std::size_t i = 1; i < ev.size(); ++i) gap = std::max(gap, ev[i] - ev[i - 1]);
+    EXPECT_EQ(a.longest_pause, gap) << "avalanche " << k;
+    EXPECT_GE(a.longest_pause, 0.0) << "avalanche " << k;
+    EXPECT_LT(a.longest_pause, p.spec.jam.quiet_time) << "avalanche " << k << ": a pause that long is a clog";
+    EXPECT_LE(a.longest_pause, a.duration) << "avalanche " << k;
+    // From the first exit event to the last, never more than the duration (start to the last exit).
+    EXPECT_LE(ev.back() - ev.front(), a.duration + 1e-12) << "avalanche " << k;
+    if (ev.size() == 1) {
+      EXPECT_EQ(a.longest_pause, 0.0) << "avalanche " << k << ": one exit event, no pause";
+    }
+    if (a.size >= 2 && ev.size() >= 2) {
+      ++with_pause;
+      EXPECT_GT(a.longest_pause, 0.0) << "avalanche " << k << ": exits at " << ev.size() << " removal steps";
+    }
+  }
+  EXPECT_GT(with_pause, 0u) << "no avalanche with exits at two removal steps: the test says nothing";
+}
+
 TEST(Avalanche, RemoveLowestBreaksClogsToo) {
   const Parsed p = parse(avalanche_toml(5, "unclog = \"remove_lowest\"\n"));
   AvalancheResult out;
@@ -194,6 +251,9 @@ TEST(Avalanche, SameSeedSameAvalanchesAndSummaryAgreesWithTheCsv) {
   run_avalanches(p.spec, p.aval, {}, out);
   EXPECT_EQ(avalanches_csv(out), csv);
 
+  ASSERT_EQ(csv.substr(0, csv.find('\n')),
+            "index,size,size_kg,start_s,duration_s,time_to_clog_s,arch_size,arch_span_m,unclog_attempts,"
+            "longest_pause_s");
   const auto rows = read_csv(csv);
   ASSERT_GE(rows.size(), 3u);
   std::vector<double> s;
@@ -209,6 +269,16 @@ TEST(Avalanche, SameSeedSameAvalanchesAndSummaryAgreesWithTheCsv) {
   EXPECT_NEAR(j["mean_size"].get<double>(), mean, 1e-12 * mean);
   EXPECT_NEAR(j["mean_size_stderr"].get<double>(), std::sqrt(ss / (n - 1.0) / n), 1e-9 * mean);
   EXPECT_NEAR(j["clog_probability"].get<double>(), 1.0 / mean, 1e-12 / mean);
+  // The longest pause over every avalanche (the first included), beside the quiet time.
+  double longest = 0.0;
+  for (const auto& r : rows) {
+    ASSERT_EQ(r.size(), 10u);
+    longest = std::max(longest, std::stod(r[9]));
+  }
+  EXPECT_GT(longest, 0.0);
+  EXPECT_EQ(j["longest_pause_s"].get<double>(), longest);
+  EXPECT_EQ(j["quiet_time_s"].get<double>(), p.spec.jam.quiet_time);
+  EXPECT_LT(longest, p.spec.jam.quiet_time);
   if (std::any_of(s.begin(), s.end(), [&](double v) { return v != s.front(); }) || s.front() > 0.0) {
     // The exponential over s >= 0: rate 1/<s>, KS distance recomputed from the sorted sizes.
     ASSERT_TRUE(j["exponential_fit"].is_object());

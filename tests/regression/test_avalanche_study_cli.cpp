@@ -1,11 +1,13 @@
 // wetsilo study with avalanche trials end to end (docs/avalanches.md §7), on a
 // 60-disk silo, 2 xi x 2 trials of 5 avalanches: the per-point statistics are
-// those of the per-avalanche rows; 1 and 2 threads give the same files (the
+// those of the per-avalanche rows (the longest pause too, and the report's
+// warning about it); 1 and 2 threads give the same files (the
 // CPU and wall columns aside); a trial alone gives its rows; a study resumed
 // after a partial run, and after a crash that lost a trial's avalanches,
 // gives the same files as one run straight through.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -98,14 +100,19 @@ TEST(AvalancheStudyCli, PointsAreThoseOfTheRowsWhateverTheThreads) {
   // Recompute each point from avalanches.csv: every trial's first avalanche left out.
   using Point = std::pair<std::string, std::string>;  // condition, xi
   std::map<Point, std::vector<double>> sizes;
+  std::map<Point, double> longest_pause;  // over every avalanche, each trial's first included
   std::map<std::tuple<std::string, std::string, std::string>, std::size_t> rows_per_trial;
   const auto rows = split(read_text(dir / "j1" / "avalanches.csv"), '\n');
   ASSERT_EQ(rows[0], "condition,xi,trial,index,size,size_kg,start_s,duration_s,time_to_clog_s,arch_size,arch_span_m,"
-                     "unclog_attempts");
+                     "unclog_attempts,longest_pause_s");
   for (std::size_t i = 1; i < rows.size(); ++i) {
     const auto f = split(rows[i], ',');
-    ASSERT_EQ(f.size(), 12U) << rows[i];
+    ASSERT_EQ(f.size(), 13U) << rows[i];
     ++rows_per_trial[{f[0], f[1], f[2]}];
+    const double pause = std::stod(f[12]);
+    EXPECT_GE(pause, 0.0) << rows[i];
+    EXPECT_LE(pause, std::stod(f[7])) << rows[i];  // within the duration
+    longest_pause[{f[0], f[1]}] = std::max(longest_pause[{f[0], f[1]}], pause);
     if (f[3] != "0") sizes[{f[0], f[1]}].push_back(std::stod(f[4]));
   }
   const auto trials = split(read_text(dir / "j1" / "avalanche_trials.csv"), '\n');
@@ -116,9 +123,24 @@ TEST(AvalancheStudyCli, PointsAreThoseOfTheRowsWhateverTheThreads) {
   }
   const auto points = split(read_text(dir / "j1" / "avalanche_points.csv"), '\n');
   ASSERT_EQ(points.size(), 3U);
+  const auto columns = split(points[0], ',');
+  ASSERT_GE(columns.size(), 2U);
+  ASSERT_EQ(columns[columns.size() - 2], "longest_pause_s") << points[0];
+  ASSERT_EQ(columns[columns.size() - 1], "quiet_time_s") << points[0];
+  const std::string report = read_text(dir / "j1" / "report.md");
+  EXPECT_NE(report.find("| longest pause (s) | quiet time (s) |"), std::string::npos) << report;
+  bool near_quiet_time = false;
   std::size_t with_mean = 0;
   for (std::size_t i = 1; i < points.size(); ++i) {
     const auto f = split(points[i] + ",", ',');
+    ASSERT_EQ(f.size(), columns.size()) << points[i];
+    // The point's longest pause: the largest of its avalanches', each trial's first included.
+    const Point point{f[0], f[1]};
+    ASSERT_EQ(longest_pause.count(point), 1U) << points[i];
+    ASSERT_FALSE(f[f.size() - 2].empty()) << points[i];
+    EXPECT_EQ(std::stod(f[f.size() - 2]), longest_pause[point]) << points[i];
+    EXPECT_EQ(f[f.size() - 1], "0.1") << points[i];  // jam.quiet_time
+    near_quiet_time = near_quiet_time || longest_pause[point] > 0.5 * 0.1;
     const auto& s = sizes[{f[0], f[1]}];
     ASSERT_EQ(f[4], std::to_string(s.size())) << points[i];  // avalanches_used
     if (s.size() < 2) continue;
@@ -135,6 +157,7 @@ TEST(AvalancheStudyCli, PointsAreThoseOfTheRowsWhateverTheThreads) {
     EXPECT_NEAR(std::stod(f[11]), 1.0 / mean, 1e-12 / mean) << points[i];  // the exponential's rate over s >= 0
   }
   EXPECT_GT(with_mean, 0U) << "no point has two avalanches: the test says nothing";
+  EXPECT_EQ(report.find("the quiet time may split avalanches") != std::string::npos, near_quiet_time) << report;
 
   const auto two = run_cli(study(cfg, dir / "j2", "--jobs 2"));
   ASSERT_EQ(two.exit_code, 0) << two.output;
@@ -143,7 +166,8 @@ TEST(AvalancheStudyCli, PointsAreThoseOfTheRowsWhateverTheThreads) {
   // One trial alone: its avalanches.csv holds the study's rows of that trial.
   const auto alone = run_cli("run " + cfg.string() + " --trial dry/0/1 --out " + (dir / "alone").string() + " --quiet");
   ASSERT_EQ(alone.exit_code, 0) << alone.output;
-  std::string expected = "index,size,size_kg,start_s,duration_s,time_to_clog_s,arch_size,arch_span_m,unclog_attempts\n";
+  std::string expected =
+      "index,size,size_kg,start_s,duration_s,time_to_clog_s,arch_size,arch_span_m,unclog_attempts,longest_pause_s\n";
   for (std::size_t i = 1; i < rows.size(); ++i)
     if (rows[i].rfind("dry,2,1,", 0) == 0) expected += rows[i].substr(8) + "\n";
   EXPECT_EQ(read_text(dir / "alone" / "avalanches.csv"), expected);

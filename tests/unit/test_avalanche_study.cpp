@@ -126,6 +126,7 @@ AvalancheTrial sample_trial() {
     a.arch_size = 4;
     a.arch_span = 0.00712345678901;
     a.unclog_attempts = k ? 1 : 0;
+    a.longest_pause = k ? 0.1 / 7.0 * static_cast<double>(k) : 0.0;  // 17 significant digits to carry
     t.avalanches.push_back(a);
   }
   t.ended_by = "count";
@@ -145,6 +146,7 @@ void expect_same(const AvalancheTrial& a, const AvalancheTrial& b) {
     EXPECT_EQ(a.avalanches[k].start, b.avalanches[k].start);
     EXPECT_EQ(a.avalanches[k].arch_span, b.avalanches[k].arch_span);
     EXPECT_EQ(a.avalanches[k].unclog_attempts, b.avalanches[k].unclog_attempts);
+    EXPECT_EQ(a.avalanches[k].longest_pause, b.avalanches[k].longest_pause) << k;  // bit for bit
   }
   EXPECT_EQ(a.ended_by, b.ended_by);
   EXPECT_EQ(a.failed_unclogs, b.failed_unclogs);
@@ -154,6 +156,7 @@ void expect_same(const AvalancheTrial& a, const AvalancheTrial& b) {
 
 TEST(AvalancheStudy, PayloadTravelsWholeThroughTheMpiWireForm) {
   const AvalancheTrial t = sample_trial();
+  ASSERT_EQ(t.avalanches[2].longest_pause, 0.2 / 7.0);
   TrialResult r;
   r.outcome = trial_outcome::jammed;
   r.payload = encode_avalanche_trial(t);
@@ -166,6 +169,37 @@ TEST(AvalancheStudy, PayloadTravelsWholeThroughTheMpiWireForm) {
   EXPECT_FALSE(decode_avalanche_trial(r.payload.substr(0, r.payload.size() - 1)).has_value());
   EXPECT_FALSE(decode_avalanche_trial(r.payload + "x").has_value());
   EXPECT_FALSE(decode_avalanche_trial("").has_value());
+}
+
+// avalanche_points.csv ends with the longest pause (empty without an
+// avalanche) and the quiet time; the report warns for the points whose longest
+// pause is above half their quiet time, and only for those.
+TEST(AvalancheStudy, PointsShowTheLongestPauseBesideTheQuietTime) {
+  std::vector<AvalanchePoint> points(3);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    points[i].condition_name = "dry";
+    points[i].xi = 2.0 + 0.5 * static_cast<double>(i);
+    points[i].quiet_time = 0.1;
+  }
+  points[0].recorded = 4;
+  points[0].longest_pause = 0.05;  // half: not above it
+  points[1].recorded = 3;
+  points[1].longest_pause = 0.1 / 7.0 * 4.0;  // 0.0571...: above half
+  const std::string csv = avalanche_points_csv(points);
+  const auto lines = testing::split(csv, '\n');
+  ASSERT_EQ(lines.size(), 4u) << csv;
+  const std::string tail = ",cpu_s,cpu_s_per_avalanche,longest_pause_s,quiet_time_s";
+  ASSERT_EQ(lines[0].substr(lines[0].size() - tail.size()), tail);
+  const auto last_two = [](const std::string& line) {
+    const auto f = testing::split(line + ",", ',');
+    return std::make_pair(f[f.size() - 2], f[f.size() - 1]);
+  };
+  EXPECT_EQ(last_two(lines[1]), std::make_pair(std::string("0.05"), std::string("0.1")));
+  EXPECT_EQ(std::stod(last_two(lines[2]).first), 0.1 / 7.0 * 4.0);  // shortest round trip: every bit
+  EXPECT_EQ(last_two(lines[3]), std::make_pair(std::string(""), std::string("0.1")));
+  const auto near = points_near_their_quiet_time(points);
+  ASSERT_EQ(near.size(), 1u);
+  EXPECT_EQ(near[0], &points[1]);
 }
 
 TEST(AvalancheStudy, LogKeepsTheLastWholeRunOfATrialsRows) {

@@ -1,5 +1,7 @@
 #include "wetsilo/files/avalanche_results.hpp"
 
+#include <algorithm>
+
 #include <fmt/format.h>
 
 #include "wetsilo/core/text.hpp"
@@ -7,8 +9,8 @@
 namespace wetsilo {
 
 std::string avalanche_fields(const AvalancheRecord& a) {
-  return fmt::format("{},{},{},{},{},{},{},{},{}", a.index, a.size, a.mass, a.start, a.duration, a.time_to_clog,
-                     a.arch_size, a.arch_span, a.unclog_attempts);
+  return fmt::format("{},{},{},{},{},{},{},{},{},{}", a.index, a.size, a.mass, a.start, a.duration, a.time_to_clog,
+                     a.arch_size, a.arch_span, a.unclog_attempts, a.longest_pause);
 }
 
 std::optional<AvalancheRecord> avalanche_from_fields(const std::vector<std::string_view>& f) {
@@ -16,7 +18,8 @@ std::optional<AvalancheRecord> avalanche_from_fields(const std::vector<std::stri
   if (f.size() != avalanche_field_count) return std::nullopt;
   if (!(parse_number(f[0], a.index) && parse_number(f[1], a.size) && parse_number(f[2], a.mass) && parse_number(f[3], a.start) &&
         parse_number(f[4], a.duration) && parse_number(f[5], a.time_to_clog) && parse_number(f[6], a.arch_size) &&
-        parse_number(f[7], a.arch_span) && parse_number(f[8], a.unclog_attempts)))
+        parse_number(f[7], a.arch_span) && parse_number(f[8], a.unclog_attempts) &&
+        parse_number(f[9], a.longest_pause)))
     return std::nullopt;
   return a;
 }
@@ -45,6 +48,12 @@ nlohmann::json avalanches_json(const AvalancheResult& r, const AvalancheSpec& a)
   j["unfinished_mass_kg"] = r.unfinished_mass;
   j["particles_min"] = r.particles_min;
   j["particles_max"] = r.particles_max;
+  // Side by side: a flowing avalanche must never pause for the quiet time
+  // (docs/avalanches.md section 1); the first avalanche is included.
+  double longest_pause = 0.0;
+  for (const AvalancheRecord& rec : r.avalanches) longest_pause = std::max(longest_pause, rec.longest_pause);
+  j["longest_pause_s"] = longest_pause;
+  j["quiet_time_s"] = r.quiet_time;
   if (st.fit) {
     j["exponential_fit"] = {{"min_size", st.fit->min},
                             {"n", st.fit->n},

@@ -17,8 +17,8 @@ namespace wetsilo {
 
 /// The columns of one avalanche, as avalanches.csv names them.
 inline constexpr std::string_view avalanche_fields_header =
-    "index,size,size_kg,start_s,duration_s,time_to_clog_s,arch_size,arch_span_m,unclog_attempts";
-inline constexpr std::size_t avalanche_field_count = 9;
+    "index,size,size_kg,start_s,duration_s,time_to_clog_s,arch_size,arch_span_m,unclog_attempts,longest_pause_s";
+inline constexpr std::size_t avalanche_field_count = 10;
 
 /// One avalanche's fields, comma-separated, no newline; numbers in shortest
 /// round-trip form, so that avalanche_from_fields reads back the same bits.

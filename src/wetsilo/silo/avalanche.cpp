@@ -95,6 +95,7 @@ struct AvalancheRun {
   double start = 0.0, last_exit = 0.0;
   std::size_t exits = 0, attempts = 0;
   double mass = 0.0;
+  double longest_pause = 0.0;  // of the avalanche running: between its exit events
 
   AvalancheRun(const SiloSpec& s, const AvalancheSpec& av, AvalancheResult& o,
                const std::function<void(const AvalancheRecord&)>& on)
@@ -144,6 +145,12 @@ struct AvalancheRun {
   }
 
   void exited(Simulation& sim, const std::vector<std::pair<ParticleId, double>>& removed) {
+    if (removed.empty()) return;
+    const double now = sim.time();
+    // A pause is between two exit events of the same avalanche: exits > 0
+    // means one exit came since the last record, at last_exit. The first exit
+    // after the gate opening or a break (exits == 0) ends no pause.
+    if (exits > 0) longest_pause = std::max(longest_pause, now - last_exit);
     for (const auto& [id, m] : removed) {
       ++exits;
       mass += m;
@@ -151,7 +158,7 @@ struct AvalancheRun {
       radius_of.erase(id);
       put_back(sim, r);
     }
-    last_exit = sim.time();
+    last_exit = now;
   }
 
   void row(const Simulation& sim) {
@@ -174,6 +181,7 @@ struct AvalancheRun {
       rec.time_to_clog = now - start;
       rec.arch_size = arch.particles.size();
       rec.unclog_attempts = attempts;
+      rec.longest_pause = longest_pause;
       if (!slots.empty()) {
         double lo = std::numeric_limits<double>::infinity(), hi = -lo;
         for (std::size_t i : slots) {
@@ -186,6 +194,7 @@ struct AvalancheRun {
       if (on_avalanche) on_avalanche(rec);
       exits = 0;
       mass = 0.0;
+      longest_pause = 0.0;
       attempts = 0;
       if (out.avalanches.size() >= a.count) {
         out.ended_by = "count";
@@ -280,10 +289,15 @@ SiloResult run_avalanches(const SiloSpec& spec_in, const AvalancheSpec& a, const
     if (r.phase == Phase::discharge) run.row(sim);
     if (row) row(sim, r);
   };
-  cb.on_exits = [&run](Simulation& sim, const std::vector<std::pair<ParticleId, double>>& e) { run.exited(sim, e); };
+  const auto exits = cb_in.on_exits;
+  cb.on_exits = [&run, exits](Simulation& sim, const std::vector<std::pair<ParticleId, double>>& e) {
+    run.exited(sim, e);
+    if (exits) exits(sim, e);
+  };
   cb.on_jam = [&run](Simulation& sim, const ArchInfo& arch) { return run.clogged(sim, arch); };
   SiloResult res = run_silo(spec, cb);
   if (out.ended_by.empty()) out.ended_by = "max_time";
+  out.quiet_time = spec.jam.quiet_time;
   out.unfinished_size = run.exits;
   out.unfinished_mass = run.mass;
   out.stats = avalanche_statistics(out.avalanches, a.fit_min_size);

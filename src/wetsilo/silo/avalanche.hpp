@@ -36,6 +36,11 @@ struct AvalancheRecord {
   std::size_t arch_size = 0;  ///< particles in the arch (0: find_arch found none)
   double arch_span = 0.0;     ///< m, horizontal extent of the arch's disks
   std::size_t unclog_attempts = 0;  ///< breaks of the clog before it that let nothing out, plus one (0 for the first)
+  /// s, the longest interval between two consecutive exit events (removal
+  /// steps that removed something) from its first exit to its last; 0 with
+  /// one exit event. The wait from its start to its first exit is not counted.
+  /// Near jam.quiet_time, the quiet time may be splitting flowing avalanches.
+  double longest_pause = 0.0;
 };
 
 /// Maximum-likelihood exponential p(x) = rate exp(-rate (x - min)) over x >= min,
@@ -76,12 +81,14 @@ struct AvalancheResult {
   std::size_t reinserted = 0;       ///< particles put back at the top
   std::size_t particles_min = 0, particles_max = 0;  ///< particles simulated, over the rows after the gate opened
   std::string ended_by;             ///< "count" | "max_time"
+  double quiet_time = 0.0;          ///< s, the jam.quiet_time in force (a clog: no exit for this long)
   AvalancheStats stats;
 };
 
 /// Runs the avalanche experiment: the normal run's filling and settling, then
 /// the discharge with the refill, clogs broken until a.count avalanches or
-/// a.max_time. `cb` as for run_silo (checkpoints are not taken);
+/// a.max_time. `cb` as for run_silo (checkpoints are not taken; its on_jam
+/// is replaced, its on_exits called after the refill of each exit event);
 /// on_avalanche is called as each avalanche ends.
 SiloResult run_avalanches(const SiloSpec& spec, const AvalancheSpec& a, const SiloCallbacks& cb,
                           AvalancheResult& out, const std::function<void(const AvalancheRecord&)>& on_avalanche = {});

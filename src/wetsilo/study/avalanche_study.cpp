@@ -38,9 +38,10 @@ void each_record_field(Record& a, Field&& field) {
   field(a.arch_size);
   field(a.arch_span);
   field(a.unclog_attempts);
+  field(a.longest_pause);
 }
 
-constexpr std::string_view kPayloadTag = "wetsilo-avalanche-trial-1";
+constexpr std::string_view kPayloadTag = "wetsilo-avalanche-trial-2";  // 2: with longest_pause
 
 
 /// The fields of an avalanche_trials.csv row after condition, xi, trial; n: its avalanche count.
@@ -198,7 +199,10 @@ std::vector<AvalanchePoint> avalanche_points(const StudyConfig& study, const std
         p.trials_cut += t.ended_by == "max_time";
         p.unfinished_size += t.unfinished_size;
         p.cpu_s += t.cpu_s;
+        for (const AvalancheRecord& a : t.avalanches)
+          p.longest_pause = std::max(p.longest_pause.value_or(0.0), a.longest_pause);
       }
+      p.quiet_time = cond.spec.jam.quiet_time;
       p.stats = size_statistics(sizes, cond.avalanche ? cond.avalanche->fit_min_size : 0);
       if (p.stats.mean_size)
         p.mean_size_censored = *p.stats.mean_size + static_cast<double>(p.unfinished_size) / static_cast<double>(p.stats.used);
@@ -218,19 +222,27 @@ std::string avalanche_points_csv(const std::vector<AvalanchePoint>& points) {
   std::string s =
       "condition,xi,trials,avalanches_recorded,avalanches_used,mean_size,mean_size_stderr,clog_probability,"
       "clog_probability_stderr,fit_min_size,fit_n,fit_rate,ks_statistic,ks_p_value,failed_unclogs,trials_cut,"
-      "unfinished_size,mean_size_censored,cpu_s,cpu_s_per_avalanche\n";
+      "unfinished_size,mean_size_censored,cpu_s,cpu_s_per_avalanche,longest_pause_s,quiet_time_s\n";
   for (const auto& p : points) {
     const auto& f = p.stats.fit;
-    s += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", p.condition_name, p.xi, p.trials,
-                     p.recorded, p.stats.used, opt_field(p.stats.mean_size), opt_field(p.stats.mean_size_stderr),
+    s += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", p.condition_name, p.xi,
+                     p.trials, p.recorded, p.stats.used, opt_field(p.stats.mean_size), opt_field(p.stats.mean_size_stderr),
                      opt_field(p.stats.clog_probability), opt_field(p.clog_probability_stderr),
                      f ? fmt::format("{}", f->min) : "", f ? fmt::format("{}", f->n) : "",
                      f ? fmt::format("{}", f->rate) : "", f ? fmt::format("{}", f->ks_statistic) : "",
                      f ? fmt::format("{}", f->ks_p_value) : "", p.failed_unclogs, p.trials_cut, p.unfinished_size,
                      opt_field(p.mean_size_censored), p.cpu_s,
-                     p.recorded ? fmt::format("{}", p.cpu_s / static_cast<double>(p.recorded)) : "");
+                     p.recorded ? fmt::format("{}", p.cpu_s / static_cast<double>(p.recorded)) : "",
+                     opt_field(p.longest_pause), p.quiet_time);
   }
   return s;
+}
+
+std::vector<const AvalanchePoint*> points_near_their_quiet_time(const std::vector<AvalanchePoint>& points) {
+  std::vector<const AvalanchePoint*> near;
+  for (const auto& p : points)
+    if (p.longest_pause && *p.longest_pause > 0.5 * p.quiet_time) near.push_back(&p);
+  return near;
 }
 
 std::optional<JammingComparison> compare_with_jamming(const AvalanchePoint& point, std::size_t particles,
@@ -375,22 +387,39 @@ void report_points(std::ostringstream& md, const StudyConfig& st, const std::vec
         "avalanche.max_time cut, with the particles of their unfinished last avalanches and <s> counting those as "
         "censored sizes (sum of sizes and unfinished over the avalanches used: when it is well above <s>, the time "
         "limit cuts off large avalanches and <s> is biased low: raise avalanche.max_time); the CPU time of the "
-        "trials and per avalanche recorded.\n\n";
+        "trials and per avalanche recorded; the longest pause between two exits inside one avalanche (each "
+        "trial's first included) beside jam.quiet_time: a clog is no exit for the quiet time, so a flowing "
+        "avalanche must never pause that long, and a longest pause above half of it says the quiet time may be "
+        "splitting avalanches (raise jam.quiet_time).\n\n";
   if (distributions) md << "![P(S >= s), one panel per condition](avalanches.png)\n\n";
   if (means) md << "![<s> vs xi](mean-avalanche.png)\n\n";
   md << "| condition | xi | D (mm) | trials | avalanches (used) | <s> | p = 1/<s> | fitted rate | KS D | KS p | failed "
-        "kicks | cut (unfinished) | <s> censored | CPU s | CPU s / avalanche |\n"
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+        "kicks | cut (unfinished) | <s> censored | CPU s | CPU s / avalanche | longest pause (s) | quiet time (s) |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& p : points) {
     const auto& f = p.stats.fit;
-    md << fmt::format("| {} | {} | {:.3f} | {} | {} ({}) | {} | {} | {} | {} | {} | {} | {} ({}) | {} | {:.0f} | {} |\n",
+    md << fmt::format("| {} | {} | {:.3f} | {} | {} ({}) | {} | {} | {} | {} | {} | {} | {} ({}) | {} | {:.0f} | {} "
+                      "| {} | {} |\n",
                       p.condition_name, p.xi, outlet_width(st.conditions[p.condition], p.xi) * 1e3, p.trials,
                       p.recorded, p.stats.used, pm(p.stats.mean_size, p.stats.mean_size_stderr),
                       pm(p.stats.clog_probability, p.clog_probability_stderr, "{:.3g}"),
                       f ? fmt::format("{:.3g}", f->rate) : "-", f ? fmt::format("{:.3f}", f->ks_statistic) : "-",
                       f ? fmt_p_value(f->ks_p_value) : "-", p.failed_unclogs, p.trials_cut, p.unfinished_size,
                       pm(p.mean_size_censored, std::nullopt), p.cpu_s,
-                      p.recorded ? fmt::format("{:.1f}", p.cpu_s / static_cast<double>(p.recorded)) : "-");
+                      p.recorded ? fmt::format("{:.1f}", p.cpu_s / static_cast<double>(p.recorded)) : "-",
+                      pm(p.longest_pause, std::nullopt, "{:.3g}"), p.quiet_time);
+  }
+  const auto near = points_near_their_quiet_time(points);
+  if (!near.empty()) {
+    std::string list;
+    for (const AvalanchePoint* p : near)
+      list += fmt::format("{}{} xi = {} (longest pause {:.3g} s, quiet time {} s)", list.empty() ? "" : "; ",
+                          p->condition_name, p->xi, *p->longest_pause, p->quiet_time);
+    md << fmt::format("\n**Warning**: the quiet time may split avalanches: an avalanche paused between two exits "
+                      "for more than half of jam.quiet_time at {}. A pause of the quiet time with the pile still is "
+                      "taken for a clog and cuts the avalanche in two (smaller sizes, a larger p): raise "
+                      "jam.quiet_time and compare.\n",
+                      list);
   }
 }
 
@@ -496,8 +525,8 @@ void report_files(std::ostringstream& md, const StudyReportInput& in) {
   md << "\n## Outputs and re-running a trial\n\n"
         "- `avalanches.csv`: every avalanche of every trial (condition, xi, trial, then the columns of a run's "
         "avalanches.csv: index, size, size_kg, start_s, duration_s, time_to_clog_s, arch_size, arch_span_m, "
-        "unclog_attempts); `avalanche_trials.csv`: per trial the avalanches recorded, what ended it, failed kicks, "
-        "refills, the unfinished avalanche's size and the CPU s; `avalanche_points.csv`: the table above with every "
+        "unclog_attempts, longest_pause_s); `avalanche_trials.csv`: per trial the avalanches recorded, what ended "
+        "it, failed kicks, refills, the unfinished avalanche's size and the CPU s; `avalanche_points.csv`: the table above with every "
         "digit; `trials.csv`, `trial_details.csv` as in any study.\n"
         "- Any trial alone, with the same overrides and seed (its avalanches.csv has that trial's rows):\n\n"
      << fmt::format("      {} --trial CONDITION/XI_INDEX/TRIAL --out DIR\n", in.rerun_prefix);

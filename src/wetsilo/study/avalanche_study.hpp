@@ -93,6 +93,10 @@ struct AvalanchePoint {
   /// when the unfinished avalanches count as right-censored sizes (docs/avalanches.md §7).
   std::optional<double> mean_size_censored;
   double cpu_s = 0.0;  ///< summed over the trials
+  /// s, the longest pause between two exits inside one avalanche, over all
+  /// its avalanches (each trial's first included); nullopt: none recorded.
+  std::optional<double> longest_pause;
+  double quiet_time = 0.0;  ///< s, the condition's jam.quiet_time (docs/avalanches.md section 1)
 };
 
 /// Every (condition, xi) of the study in its order, from the trials in `data`.
@@ -100,6 +104,9 @@ std::vector<AvalanchePoint> avalanche_points(const StudyConfig& study, const std
                                              const std::map<TrialKey, AvalancheTrial>& data);
 /// avalanche_points.csv (header and one row per point; an empty field for a value that does not exist).
 std::string avalanche_points_csv(const std::vector<AvalanchePoint>& points);
+/// The points whose longest pause exceeds half their quiet time: there the
+/// quiet time may split flowing avalanches in two (report.md warns).
+std::vector<const AvalanchePoint*> points_near_their_quiet_time(const std::vector<AvalanchePoint>& points);
 
 /// J(N) = 1 - (1 - p)^N with SE_J = N (1 - p)^(N-1) SE_p, beside the
 /// fresh-sample P_J of the same condition name and xi; they agree when the
