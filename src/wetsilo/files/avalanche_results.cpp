@@ -1,7 +1,5 @@
 #include "wetsilo/files/avalanche_results.hpp"
 
-#include <algorithm>
-
 #include <fmt/format.h>
 
 #include "wetsilo/core/text.hpp"
@@ -50,9 +48,7 @@ nlohmann::json avalanches_json(const AvalancheResult& r, const AvalancheSpec& a)
   j["particles_max"] = r.particles_max;
   // Side by side: a flowing avalanche must never pause for the quiet time
   // (docs/avalanches.md section 1); the first avalanche is included.
-  double longest_pause = 0.0;
-  for (const AvalancheRecord& rec : r.avalanches) longest_pause = std::max(longest_pause, rec.longest_pause);
-  j["longest_pause_s"] = longest_pause;
+  j["longest_pause_s"] = longest_pause(r.avalanches);
   j["quiet_time_s"] = r.quiet_time;
   if (st.fit) {
     j["exponential_fit"] = {{"min_size", st.fit->min},

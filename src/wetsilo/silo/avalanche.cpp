@@ -68,6 +68,12 @@ AvalancheStats size_statistics(const std::vector<double>& sizes, std::size_t fit
   return s;
 }
 
+double longest_pause(const std::vector<AvalancheRecord>& a) {
+  double longest = 0.0;
+  for (const AvalancheRecord& r : a) longest = std::max(longest, r.longest_pause);
+  return longest;
+}
+
 AvalancheStats avalanche_statistics(const std::vector<AvalancheRecord>& a, std::size_t fit_min_size) {
   std::vector<double> sizes;
   for (std::size_t k = 1; k < a.size(); ++k) sizes.push_back(static_cast<double>(a[k].size));

@@ -69,6 +69,8 @@ struct AvalancheStats {
 /// The statistics of the recorded avalanches, the first (which starts from
 /// the settled packing, not from a broken arch) left out.
 AvalancheStats avalanche_statistics(const std::vector<AvalancheRecord>& a, std::size_t fit_min_size);
+/// The largest longest_pause of the avalanches (each first included; 0 for none).
+double longest_pause(const std::vector<AvalancheRecord>& a);
 /// The same statistics of sizes already chosen (none left out: count = used =
 /// sizes.size()), e.g. those of several runs pooled (study/avalanche_study.cpp).
 AvalancheStats size_statistics(const std::vector<double>& sizes, std::size_t fit_min_size);

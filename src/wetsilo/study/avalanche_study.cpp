@@ -199,8 +199,8 @@ std::vector<AvalanchePoint> avalanche_points(const StudyConfig& study, const std
         p.trials_cut += t.ended_by == "max_time";
         p.unfinished_size += t.unfinished_size;
         p.cpu_s += t.cpu_s;
-        for (const AvalancheRecord& a : t.avalanches)
-          p.longest_pause = std::max(p.longest_pause.value_or(0.0), a.longest_pause);
+        if (!t.avalanches.empty())
+          p.longest_pause = std::max(p.longest_pause.value_or(0.0), longest_pause(t.avalanches));
       }
       p.quiet_time = cond.spec.jam.quiet_time;
       p.stats = size_statistics(sizes, cond.avalanche ? cond.avalanche->fit_min_size : 0);
