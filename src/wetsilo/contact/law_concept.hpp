@@ -1,4 +1,4 @@
-// What a cohesion law provides (docs/architecture.md, "Adding a law"). The
+// What a cohesion law provides (docs/architecture.md, "Adding a cohesion law"). The
 // engine's registry (sim/laws.cpp) accepts any type that satisfies it; a law
 // names itself, lists and reads its own parameters, and gives the pipeline
 // (contact/pipeline.hpp) its reach, its per-contact update and its failure.

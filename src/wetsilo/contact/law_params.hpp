@@ -1,4 +1,4 @@
-// How a contact law reads its own parameters (docs/architecture.md, "Adding a
+// How a contact law reads its own parameters (docs/architecture.md §3, "Adding a cohesion
 // law"). A law's file names its keys and reads them through LawParams, which
 // knows nothing of TOML: the config reader implements it over the config's
 // `contact.*` keys (config/silo_config.cpp), ParamMap over a plain map (tests,

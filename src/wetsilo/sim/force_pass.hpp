@@ -1,4 +1,4 @@
-// The force pass (docs/architecture.md, "The engine's rooms"): the contact
+// The force pass (docs/architecture.md §1, "The rooms"): the contact
 // forces of the current state, in blocks of consecutive slots, with the
 // cross-block index that makes the sums the same for any thread count. It
 // owns what only the pass needs (the cross-block slots, the entries' mass

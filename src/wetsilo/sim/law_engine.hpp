@@ -1,4 +1,4 @@
-// A contact model as the engine sees it (docs/architecture.md, "Adding a
+// A contact model as the engine sees it (docs/architecture.md §3, "Adding a cohesion
 // law"): one interface, implemented once for every law by LawEngineOf
 // (law_engine_impl.hpp), so that Simulation, checkpoints and pictures never
 // name a model. The force pass inside is still a template over the model,

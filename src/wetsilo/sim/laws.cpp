@@ -1,4 +1,4 @@
-// The one list of the built-in contact laws (docs/architecture.md, "Adding a
+// The one list of the built-in contact laws (docs/architecture.md §3, "Adding a cohesion
 // law"): each law's file holds its keyword, parameters, reading and formula;
 // adding one here is one line. The force pass is instantiated for each.
 #include "wetsilo/sim/laws.hpp"

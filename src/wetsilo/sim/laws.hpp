@@ -1,4 +1,4 @@
-// The contact laws the program knows (docs/architecture.md, "Adding a law"):
+// The contact laws the program knows (docs/architecture.md, "Adding a cohesion law"):
 // the built-in ones, from one list of law types in laws.cpp, and any that a
 // program or a test registers (register_law, law_engine_impl.hpp). Nothing
 // else names a model: the config reader asks here for keywords, keys and

@@ -31,7 +31,7 @@ inline double read_rupture_distance(LawParams& p) {
   return p.number("rupture_distance", std::nullopt, Range::positive(), "m, delta_n");
 }
 
-/// The keys of a toroidal F_cmax (docs/physics.md §3.3), for a law's key list.
+/// The keys of a toroidal F_cmax (docs/physics.md §3.1), for a law's key list.
 inline constexpr std::string_view kWhenToroidal = "with max_bridge_force = \"toroidal\"";
 
 /// F_cmax (N) of the bond and the paper's bridge: a number, or "toroidal":
