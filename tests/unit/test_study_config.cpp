@@ -320,5 +320,48 @@ TEST(StudyReport, FisherExactMatchesTheHypergeometric) {
   EXPECT_NEAR(fisher_greater(3, 5, 1, 5) + fisher_greater(1, 5, 3, 5), 1.0 + 60.0 / 252.0, 1e-12);
 }
 
+
+TEST(StudyReport, DryWetPressurePoolsOnlyTheXiBothConditionsHave) {
+  // The dry condition runs xi 3.0 and 4.5, the wet one also 9.0, where its
+  // peaks are far lower (a wide outlet). Claim (b) compares the discharge
+  // peaks over the xi both have, where they are equal: not shown. Pooled
+  // over every trial, the wet's extra xi would make dry look higher.
+  const StudyConfig st = mono_and("wet",
+                                  R"({ "contact.model" = "bridge_linear", "contact.max_bridge_force" = 1.0, )"
+                                  R"("contact.rupture_distance" = 2e-5 })",
+                                  "[3.0, 4.5, 9.0]");
+  StudyReportInput in;
+  in.study = &st;
+  in.command = "wetsilo study s.toml";
+  in.rerun_prefix = "wetsilo run s.toml";
+  const double peaks[3] = {1000.0, 1010.0, 990.0};
+  for (std::size_t c = 0; c < st.conditions.size(); ++c)
+    for (std::size_t x = 0; x < st.conditions[c].xi.size(); ++x)
+      for (std::size_t t = 0; t < 3; ++t) {
+        TrialRecord r;
+        r.spec = {c, st.conditions[c].name, x, st.conditions[c].xi[x], t, 100 * c + 10 * x + t};
+        r.result.outcome = trial_outcome::discharged;
+        r.result.particles_discharged = 50;
+        TrialDetails d;
+        d.settled = true;
+        d.p1_peak_fill = d.p1_peak_settle = 500.0;
+        d.p1_peak_discharge = st.conditions[c].xi[x] > 5.0 ? peaks[t] / 10.0 : peaks[t];
+        in.details[key_of(r.spec)] = d;
+        in.records.push_back(r);
+      }
+  in.total_trials = in.records.size();
+  in.ran = in.records.size();
+  const auto dir = std::filesystem::temp_directory_path() / "wetsilo_test_report_shared_xi";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  (void)write_study_outputs(dir, in);
+  std::ifstream f(dir / "report.md");
+  const std::string md((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  EXPECT_NE(md.find("- mono (dry) vs wet (wet, bridge_linear): mean discharge peak 1000 ± 4 Pa vs 1000 ± 4 Pa "
+                    "(mean ± standard error; 6 and 6 trials, pooled over the 2 xi both have, 3 trials at the other xi "
+                    "left out; difference +0.0 %): **not shown** at 95 %"),
+            std::string::npos)
+      << md;
+}
 }  // namespace
 }  // namespace wetsilo

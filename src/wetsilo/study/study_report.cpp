@@ -93,6 +93,7 @@ struct ConditionInfo {
   std::string model_key;  ///< StudyCondition::model_key
   std::vector<JammingRow> rows;
   std::vector<const TrialDetails*> details;
+  std::vector<double> detail_xi;  ///< the xi of each of `details`
   double realised_mean_radius = 0.0;  ///< mean over trials (0 if no details)
 };
 
@@ -209,6 +210,7 @@ std::vector<ConditionInfo> describe_conditions(const StudyReportInput& in, const
       const auto it = in.details.find(key_of(rec.spec));
       if (it == in.details.end()) continue;
       info.details.push_back(&it->second);
+      info.detail_xi.push_back(rec.spec.xi);
       sum += it->second.mean_radius;
     }
     if (!info.details.empty()) info.realised_mean_radius = sum / static_cast<double>(info.details.size());
@@ -409,9 +411,24 @@ void report_dry_wet_pressure(std::ostringstream& md, const std::vector<Condition
   md << "### (b) The peak bottom-wall pressure is higher for dry than for wet particles\n\n";
   if (dry_wet.empty()) md << "Not tested: the study has no dry and wet conditions of the same size distribution.\n";
   for (const auto& p : dry_wet) {
-    std::vector<double> da, db;
-    for (const auto* t : conds[p.a].details) da.push_back(t->p1_peak_discharge);
-    for (const auto* t : conds[p.b].details) db.push_back(t->p1_peak_discharge);
+    // The peak depends on xi: pooled over the xi both conditions have, so
+    // that a condition with a longer xi list is not weighted by its extra xi.
+    std::set<std::uint64_t> xa, shared;
+    for (double x : conds[p.a].detail_xi) xa.insert(quantize_xi(x));
+    for (double x : conds[p.b].detail_xi)
+      if (xa.count(quantize_xi(x)) != 0) shared.insert(quantize_xi(x));
+    std::size_t left_out = 0;
+    const auto peaks = [&](const ConditionInfo& c) {
+      std::vector<double> v;
+      for (std::size_t k = 0; k < c.details.size(); ++k) {
+        if (shared.count(quantize_xi(c.detail_xi[k])) != 0)
+          v.push_back(c.details[k]->p1_peak_discharge);
+        else
+          ++left_out;
+      }
+      return v;
+    };
+    const std::vector<double> da = peaks(conds[p.a]), db = peaks(conds[p.b]);
     const MeanSd ma = mean_sd(da), mb = mean_sd(db);
     if (ma.n < 2 || mb.n < 2) {
       md << fmt::format("- {} vs {}: not tested (too few trials with details)\n", conds[p.a].name, conds[p.b].name);
@@ -425,10 +442,12 @@ void report_dry_wet_pressure(std::ostringstream& md, const std::vector<Condition
                               ? fmt::format("**contradicted**: wet significantly higher (Welch z = {:.2f})", z)
                               : fmt::format("**not shown** at 95 % (Welch z = {:.2f}, one-sided p = {})", z, fmt_p(pg));
     md << fmt::format("- {} (dry) vs {} (wet, {}): mean discharge peak {:.0f} ± {:.0f} Pa vs {:.0f} ± {:.0f} Pa "
-                      "(mean ± standard error; {} and {} trials, pooled over xi; difference {:+.1f} %): {}\n",
+                      "(mean ± standard error; {} and {} trials, pooled over the {} xi both have{}; difference "
+                      "{:+.1f} %): {}\n",
                       conds[p.a].name, conds[p.b].name, conds[p.b].model, ma.mean,
                       std::sqrt(ma.var / static_cast<double>(ma.n)), mb.mean,
-                      std::sqrt(mb.var / static_cast<double>(mb.n)), ma.n, mb.n,
+                      std::sqrt(mb.var / static_cast<double>(mb.n)), ma.n, mb.n, shared.size(),
+                      left_out == 0 ? "" : fmt::format(", {} trials at the other xi left out", left_out),
                       mb.mean > 0 ? 100.0 * (ma.mean - mb.mean) / mb.mean : 0.0, v);
   }
   md << "\n";
