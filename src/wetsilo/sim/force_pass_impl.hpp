@@ -80,7 +80,6 @@ class BlockEnds {
 /// The force of one pair entry (on the owner i; -f on the partner) and the
 /// torque factor t (torque on i is R_i t, on j R_j t). on = false: out of
 /// reach, nothing acts. The same code serves the serial and threaded loops.
-inline constexpr std::uint32_t kSameBlock = ~std::uint32_t{0};
 inline constexpr std::size_t kChunkRows = 64;
 
 #if defined(__AVX2__)
@@ -685,25 +684,31 @@ void ForcePass::screen_way(const M& pm, const M& wm, const BlockFrame& frame, co
   const PairArrays pa(p, pairs);
   std::uint32_t c = frame.c;  // the block's cross slots, in entry order
   // Screen buffers, one per thread, grown to the largest chunk seen: the
-  // entries in reach (index, owner's slot, cross slot or kSameBlock), and the
-  // owner of each entry of the chunk. The AVX2 screen stores four lanes at a
-  // time, and each row writes eight owners, so the buffers have room for more.
-  static thread_local std::vector<std::uint32_t> on_k, on_owner, on_slot, owner_of;
+  // entries in reach, the owner of each entry of the chunk, and the entries
+  // with a partner in another block with their cross slots (rare: a side
+  // list, walked beside the entries in reach, both by ascending entry). The
+  // AVX2 screen stores four lanes at a time, and each row writes eight
+  // owners, so the buffers have room for more. One packed store per four
+  // entries, not three (owner and slot beside each entry), keeps the
+  // screen's pointers in registers: BM_ContactLoopWays/n:10000/screen:1 went
+  // from 0.94x to 1.05x 6e7904e's speed (docs/performance.md).
+  static thread_local std::vector<std::uint32_t> on_k, owner_of, cross_k, cross_slot;
   for (std::size_t r0 = i0; r0 < i1; r0 += kChunkRows) {
     const std::size_t r1 = std::min(i1, r0 + kChunkRows);
     const std::uint32_t k0 = pairs.first[r0], k1 = pairs.first[r1];
     const std::size_t m = k1 - k0;
     if (on_k.size() < m + 8) {
       on_k.resize(m + 8);
-      on_owner.resize(m + 8);
-      on_slot.resize(m + 8);
       owner_of.resize(m + 8);
+      cross_k.resize(m + 1);
+      cross_slot.resize(m + 1);
     }
     // Local pointers: the stores below cannot then be taken to move them.
     std::uint32_t* const own_of = owner_of.data();
     std::uint32_t* const ok = on_k.data();
-    std::uint32_t* const oo = on_owner.data();
-    std::uint32_t* const os = on_slot.data();
+    std::uint32_t* const xk = cross_k.data();
+    std::uint32_t* const xs = cross_slot.data();
+    std::size_t n_x = 0;
     // The owner of each entry without a branch on the row lengths: each row,
     // in order, writes its slot over the eight entries from its first (a
     // shorter row's excess is then written over by the rows after it); a row
@@ -777,21 +782,18 @@ void ForcePass::screen_way(const M& pm, const M& wm, const BlockFrame& frame, co
         // compare with the sign bits flipped.
         const __m128i off = _mm_xor_si128(_mm_sub_epi32(j4, first4), sign4);
         const int other = ~_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpgt_epi32(width4, off))) & 0xf;
-        alignas(16) std::uint32_t slot[4] = {kSameBlock, kSameBlock, kSameBlock, kSameBlock};
         if (other != 0) [[unlikely]]
-          for (int l = 0; l < 4; ++l)
+          for (std::uint32_t l = 0; l < 4; ++l)
             if (other >> l & 1) {  // zero unless evaluated below
               cross_f_[c] = {};
               cross_t_[c] = 0.0;
-              slot[l] = c++;
+              xk[n_x] = k + l;
+              xs[n_x++] = c++;
             }
         // The lanes in reach, packed to the front and stored.
         const __m128i perm = _mm_load_si128(reinterpret_cast<const __m128i*>(kPack4[hit]));
         _mm_storeu_si128(reinterpret_cast<__m128i*>(ok + n_on),
                          pack4(_mm_add_epi32(_mm_set1_epi32(static_cast<int>(k)), lane4), perm));
-        _mm_storeu_si128(reinterpret_cast<__m128i*>(oo + n_on), pack4(own, perm));
-        _mm_storeu_si128(reinterpret_cast<__m128i*>(os + n_on),
-                         pack4(_mm_load_si128(reinterpret_cast<const __m128i*>(slot)), perm));
         n_on += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(hit)));
       }
     }
@@ -806,31 +808,32 @@ void ForcePass::screen_way(const M& pm, const M& wm, const BlockFrame& frame, co
       hit = hit || (h.flags & M::live_flags) != 0;  // folds away for live_flags = 0
       if (!hit & (h.shear != Tangent{})) [[unlikely]]
         h.shear = Tangent{};  // a contact just opened (most entries out of reach are clear already)
-      std::uint32_t slot = kSameBlock;
       if (j < i0 || j >= i1) [[unlikely]] {  // zero unless evaluated below
         cross_f_[c] = {};
         cross_t_[c] = 0.0;
-        slot = c++;
+        xk[n_x] = k;
+        xs[n_x++] = c++;
       }
       ok[n_on] = k;
-      oo[n_on] = owner;
-      os[n_on] = slot;
       n_on += hit ? 1 : 0;
     }
     in_reach += n_on;
+    xk[n_x] = k1;  // a sentinel past the chunk's entries: the walk below stops there
+    std::size_t x = 0;
     for (std::size_t e = 0; e < n_on; ++e) {
-      const std::size_t i = oo[e];
-      const std::uint32_t sk = ok[e], slot = os[e];
+      const std::uint32_t sk = ok[e];
+      const std::size_t i = own_of[sk - k0];
       // In reach by the same test as the screen's: r.on is true.
       const PairResult r = pair_entry(pa, i, sk, pm, pdp, pair_reach, dt, ev, max_ov);
       p.force[i] += r.f;
       p.torque[i] += p.radius[i] * r.t;
-      if (slot != kSameBlock) {  // the partner's block adds it in step 2
-        cross_f_[slot] = r.f;
-        cross_t_[slot] = r.t;
+      const std::uint32_t j = pairs.partner[sk];
+      if (j < i0 || j >= i1) [[unlikely]] {  // the partner's block adds it in step 2
+        while (xk[x] < sk) ++x;               // its slot: the side list is in entry order too
+        cross_f_[xs[x]] = r.f;
+        cross_t_[xs[x]] = r.t;
         continue;
       }
-      const std::uint32_t j = pairs.partner[sk];
       p.force[j] -= r.f;
       p.torque[j] += p.radius[j] * r.t;
     }
