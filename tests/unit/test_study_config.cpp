@@ -321,15 +321,14 @@ TEST(StudyReport, FisherExactMatchesTheHypergeometric) {
 }
 
 
-TEST(StudyReport, DryWetPressurePoolsOnlyTheXiBothConditionsHave) {
-  // The dry condition runs xi 3.0 and 4.5, the wet one also 9.0, where its
-  // peaks are far lower (a wide outlet). Claim (b) compares the discharge
-  // peaks over the xi both have, where they are equal: not shown. Pooled
-  // over every trial, the wet's extra xi would make dry look higher.
+// report.md of a study of "mono" (dry, xi 3.0 and 4.5) and "wet" (a 1 N
+// bridge at wet_xi), three discharged trials a point whose discharge peaks
+// are 1000, 1010 and 990 Pa, a tenth of that above xi = 5 (a wide outlet).
+std::string dry_wet_report(const std::string& wet_xi, const std::string& dir_name) {
   const StudyConfig st = mono_and("wet",
                                   R"({ "contact.model" = "bridge_linear", "contact.max_bridge_force" = 1.0, )"
                                   R"("contact.rupture_distance" = 2e-5 })",
-                                  "[3.0, 4.5, 9.0]");
+                                  wet_xi);
   StudyReportInput in;
   in.study = &st;
   in.command = "wetsilo study s.toml";
@@ -351,17 +350,33 @@ TEST(StudyReport, DryWetPressurePoolsOnlyTheXiBothConditionsHave) {
       }
   in.total_trials = in.records.size();
   in.ran = in.records.size();
-  const auto dir = std::filesystem::temp_directory_path() / "wetsilo_test_report_shared_xi";
+  const auto dir = std::filesystem::temp_directory_path() / dir_name;
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   (void)write_study_outputs(dir, in);
   std::ifstream f(dir / "report.md");
-  const std::string md((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  return {(std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>()};
+}
+
+TEST(StudyReport, DryWetPressurePoolsOnlyTheXiBothConditionsHave) {
+  // The wet condition also runs xi = 9.0, where its peaks are far lower.
+  // Claim (b) compares the discharge peaks over the xi both have, where they
+  // are equal: not shown. Pooled over every trial, the wet's extra xi would
+  // make dry look higher.
+  const std::string md = dry_wet_report("[3.0, 4.5, 9.0]", "wetsilo_test_report_shared_xi");
   EXPECT_NE(md.find("- mono (dry) vs wet (wet, bridge_linear): mean discharge peak 1000 ± 4 Pa vs 1000 ± 4 Pa "
                     "(mean ± standard error; 6 and 6 trials, pooled over the 2 xi both have, 3 trials at the other xi "
                     "left out; difference +0.0 %): **not shown** at 95 %"),
             std::string::npos)
       << md;
+}
+
+TEST(StudyReport, DryWetPressureIsNotTestedWithoutACommonXi) {
+  // Disjoint xi lists: nothing to compare, and the report says why instead
+  // of blaming missing trial details.
+  const std::string md = dry_wet_report("[6.0, 9.0]", "wetsilo_test_report_no_shared_xi");
+  EXPECT_NE(md.find("- mono vs wet: not tested (the two conditions have no xi in common)\n"), std::string::npos) << md;
+  EXPECT_EQ(md.find("mean discharge peak 1000"), std::string::npos) << md;
 }
 }  // namespace
 }  // namespace wetsilo

@@ -77,9 +77,7 @@ class BlockEnds {
   std::atomic<std::uint64_t> ends_;
 };
 
-/// The force of one pair entry (on the owner i; -f on the partner) and the
-/// torque factor t (torque on i is R_i t, on j R_j t). on = false: out of
-/// reach, nothing acts. The same code serves the serial and threaded loops.
+/// Rows per chunk of the lanes and screen ways.
 inline constexpr std::size_t kChunkRows = 64;
 
 #if defined(__AVX2__)
@@ -129,6 +127,9 @@ struct PairArrays {
         partner(pairs.partner.data()), history(pairs.history.data()) {}
 };
 
+/// The force of one pair entry (on the owner i; -f on the partner) and the
+/// torque factor t (torque on i is R_i t, on j R_j t). on = false: out of
+/// reach, nothing acts. The same code serves the serial and threaded loops.
 template <class M>
 [[gnu::always_inline]] inline PairResult pair_entry(const PairArrays& p, std::size_t i, std::uint32_t k, const M& pm,
                                                     const LinearSpringDashpot::Dashpots& dp, double pair_reach,
@@ -274,7 +275,7 @@ inline void record_events(ContactHistory& h, bool broke, bool formed, bool ruptu
 /// for every sum here, as none is ever -0: they start at +0 or a weight, and
 /// a sum of IEEE round-to-nearest is -0 only if both terms are), an overlap of
 /// -inf (never the largest). Returns the count in reach.
-/// One function of 150 lines, for a reason: the four-lane loop and its scalar
+/// One function of 162 lines, for a reason: the four-lane loop and its scalar
 /// tail must run the same operations in the same order (the bits), and they
 /// share the law's constants, loaded once into lane registers at the top.
 template <class M>
@@ -667,7 +668,7 @@ void ForcePass::lanes_way(const M& pm, const M& wm, const BlockFrame& frame, con
 }
 
 // The screen way: per chunk of rows, the entries in reach found without a
-// branch on the geometry, then only they evaluated. One function, 160 lines:
+// branch on the geometry, then only they evaluated. One function, 177 lines:
 // the screen's buffers, counters and cursors stay in registers across its
 // AVX2 and scalar parts, which a split would pass through memory.
 template <class M>

@@ -430,8 +430,14 @@ void report_dry_wet_pressure(std::ostringstream& md, const std::vector<Condition
     };
     const std::vector<double> da = peaks(conds[p.a]), db = peaks(conds[p.b]);
     const MeanSd ma = mean_sd(da), mb = mean_sd(db);
+    if (shared.empty() && !conds[p.a].details.empty() && !conds[p.b].details.empty()) {
+      md << fmt::format("- {} vs {}: not tested (the two conditions have no xi in common)\n", conds[p.a].name,
+                        conds[p.b].name);
+      continue;
+    }
     if (ma.n < 2 || mb.n < 2) {
-      md << fmt::format("- {} vs {}: not tested (too few trials with details)\n", conds[p.a].name, conds[p.b].name);
+      md << fmt::format("- {} vs {}: not tested (too few trials with details at the {} xi both have: {} and {})\n",
+                        conds[p.a].name, conds[p.b].name, shared.size(), ma.n, mb.n);
       continue;
     }
     const double se = std::sqrt(ma.var / static_cast<double>(ma.n) + mb.var / static_cast<double>(mb.n));
@@ -443,12 +449,14 @@ void report_dry_wet_pressure(std::ostringstream& md, const std::vector<Condition
                               : fmt::format("**not shown** at 95 % (Welch z = {:.2f}, one-sided p = {})", z, fmt_p(pg));
     md << fmt::format("- {} (dry) vs {} (wet, {}): mean discharge peak {:.0f} ± {:.0f} Pa vs {:.0f} ± {:.0f} Pa "
                       "(mean ± standard error; {} and {} trials, pooled over the {} xi both have{}; difference "
-                      "{:+.1f} %): {}\n",
+                      "{}): {}\n",
                       conds[p.a].name, conds[p.b].name, conds[p.b].model, ma.mean,
                       std::sqrt(ma.var / static_cast<double>(ma.n)), mb.mean,
                       std::sqrt(mb.var / static_cast<double>(mb.n)), ma.n, mb.n, shared.size(),
                       left_out == 0 ? "" : fmt::format(", {} trials at the other xi left out", left_out),
-                      mb.mean > 0 ? 100.0 * (ma.mean - mb.mean) / mb.mean : 0.0, v);
+                      mb.mean > 0 ? fmt::format("{:+.1f} %", 100.0 * (ma.mean - mb.mean) / mb.mean)
+                                  : std::string("undefined, the wet mean is 0"),
+                      v);
   }
   md << "\n";
 }
