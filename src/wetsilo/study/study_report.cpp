@@ -417,6 +417,11 @@ void report_dry_wet_pressure(std::ostringstream& md, const std::vector<Condition
     for (double x : conds[p.a].detail_xi) xa.insert(quantize_xi(x));
     for (double x : conds[p.b].detail_xi)
       if (xa.count(quantize_xi(x)) != 0) shared.insert(quantize_xi(x));
+    if (shared.empty() && !conds[p.a].details.empty() && !conds[p.b].details.empty()) {
+      md << fmt::format("- {} vs {}: not tested (the two conditions have no xi in common)\n", conds[p.a].name,
+                        conds[p.b].name);
+      continue;
+    }
     std::size_t left_out = 0;
     const auto peaks = [&](const ConditionInfo& c) {
       std::vector<double> v;
@@ -430,11 +435,6 @@ void report_dry_wet_pressure(std::ostringstream& md, const std::vector<Condition
     };
     const std::vector<double> da = peaks(conds[p.a]), db = peaks(conds[p.b]);
     const MeanSd ma = mean_sd(da), mb = mean_sd(db);
-    if (shared.empty() && !conds[p.a].details.empty() && !conds[p.b].details.empty()) {
-      md << fmt::format("- {} vs {}: not tested (the two conditions have no xi in common)\n", conds[p.a].name,
-                        conds[p.b].name);
-      continue;
-    }
     if (ma.n < 2 || mb.n < 2) {
       md << fmt::format("- {} vs {}: not tested (too few trials with details at the {} xi both have: {} and {})\n",
                         conds[p.a].name, conds[p.b].name, shared.size(), ma.n, mb.n);
