@@ -191,6 +191,23 @@ TEST(Threads, EntriesBeyondTheNextBlockGiveTheSerialBits) {
   expect_identical(one, run_with_threads(2, linear_bridges(), 1500, 16, 0, true));
 }
 
+// The lanes way gathers each particle's sums from the entries whose partner
+// it is (split into the rows before its own and after it) instead of
+// scattering them: with blocks of 16 and ids in random order, where entries
+// join rows on both sides and blocks two and more apart, it must give the
+// rows way's bits, on one thread and on two.
+TEST(Threads, LanesWayGivesTheRowsWaysBitsAcrossBlocks) {
+  const FinalState rows = run_with_threads(1, linear_bridges(), 1500, 16, 0, true, ForceWay::rows);
+  ASSERT_GT(rows.cross, 300u);
+  ASSERT_GT(rows.events.bridges_ruptured, 0u);
+  expect_identical(rows, run_with_threads(1, linear_bridges(), 1500, 16, 0, true, ForceWay::lanes));
+  expect_identical(rows, run_with_threads(2, linear_bridges(), 1500, 16, 0, true, ForceWay::lanes));
+  // One block of all 700: no cross entry, every partner in the block.
+  const FinalState rows1 = run_with_threads(1, linear_bridges(), 1500, 1024, 0, true, ForceWay::rows);
+  ASSERT_EQ(rows1.cross, 0u);
+  expect_identical(rows1, run_with_threads(1, linear_bridges(), 1500, 1024, 0, true, ForceWay::lanes));
+}
+
 // Fixed-volume capillary bridges between unequal spheres: the law keeps a
 // cache of the last radii seen, so each thread needs its own copy of it.
 TEST(Threads, CapillaryLawCacheIsNotShared) {

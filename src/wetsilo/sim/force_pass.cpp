@@ -39,6 +39,34 @@ void ForcePass::refresh_pair_roots(const Particles& p, const ContactList& pairs)
     }
 }
 
+void ForcePass::refresh_gather(const ContactList& pairs, std::size_t n, std::size_t block) {
+  // Rows by ascending k: the entries a partner receives come in ascending k,
+  // the order in which the rows way's scattered sums add them.
+  const auto same_block = [block](std::size_t i, std::size_t j) { return i / block == j / block; };
+  const auto each_entry = [&](auto&& fn) {
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::uint32_t k = pairs.first[i]; k < pairs.first[i + 1]; ++k) fn(i, k, pairs.partner[k]);
+  };
+  fill_rows(n, before_first_, before_, [&](auto&& put) {
+    each_entry([&](std::size_t i, std::uint32_t k, std::uint32_t j) {
+      if (i < j && same_block(i, j)) put(j, k);
+    });
+  });
+  fill_rows(n, after_first_, after_, [&](auto&& put) {
+    each_entry([&](std::size_t i, std::uint32_t k, std::uint32_t j) {
+      if (i > j && same_block(i, j)) put(j, k);
+    });
+  });
+  entry_owner_.resize(pairs.size());
+  each_entry([&](std::size_t i, std::uint32_t k, std::uint32_t) { entry_owner_[k] = static_cast<std::uint32_t>(i); });
+  cross_entry_.clear();
+  if (n > block)
+    each_entry([&](std::size_t i, std::uint32_t k, std::uint32_t j) {
+      if (!same_block(i, j)) cross_entry_.push_back(k);
+    });
+  gather_stale_ = false;
+}
+
 void ForcePass::add_cross(Particles& p, std::size_t j) const {
   Vec f = p.force[j];
   double t = p.torque[j];
@@ -99,7 +127,8 @@ void ForcePass::index(const ContactList& pairs, std::size_t n, const SimulationP
 std::size_t ForcePass::memory_bytes() const {
   const auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
   return bytes(cross_block_first_) + bytes(cross_in_first_) + bytes(cross_in_) +
-         bytes(cross_receivers_) + bytes(cross_f_) + bytes(cross_t_);
+         bytes(cross_receivers_) + bytes(cross_f_) + bytes(cross_t_) + bytes(pair_root_) + bytes(before_first_) +
+         bytes(before_) + bytes(after_first_) + bytes(after_) + bytes(entry_owner_) + bytes(cross_entry_);
 }
 
 }  // namespace wetsilo

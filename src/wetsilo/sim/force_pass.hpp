@@ -66,7 +66,10 @@ class ForcePass {
   /// The cross-block index of freshly built or compacted lists.
   void index(const ContactList& pairs, std::size_t n, const SimulationParams& params);
   /// The lists changed (build, compaction, load): the per-entry mass roots are stale.
-  void lists_changed() { pair_root_.clear(); }
+  void lists_changed() {
+    pair_root_.clear();
+    gather_stale_ = true;
+  }
 
   [[nodiscard]] double max_overlap() const { return max_overlap_; }
   void set_max_overlap(double v) { max_overlap_ = v; }
@@ -104,6 +107,7 @@ class ForcePass {
   /// Step 2 of the pass for particle j: the cross-block entries whose partner it is.
   void add_cross(Particles& p, std::size_t j) const;
   void refresh_pair_roots(const Particles& p, const ContactList& pairs);
+  void refresh_gather(const ContactList& pairs, std::size_t n, std::size_t block);
   [[nodiscard]] bool lanes_next(const SimulationParams& params, std::size_t entries) const;
   [[nodiscard]] bool screen_next(const SimulationParams& params, std::size_t entries) const;
   [[nodiscard]] static bool counts_in_reach(const SimulationParams& params, std::size_t entries);
@@ -121,6 +125,14 @@ class ForcePass {
   // way; cleared whenever the lists change, refilled by the next pass that
   // needs it (a size that differs from the lists': stale).
   std::vector<double> pair_root_;
+  // The lanes way's sums, gathered per particle instead of scattered to the
+  // partners: per particle the entries of its own block whose partner it is,
+  // by ascending entry, split into those of rows before its own and after
+  // it; the row of each pair entry; the entry of each cross slot, in slot
+  // order. Derived from the lists like pair_root_, rebuilt by the next lanes
+  // pass after a change.
+  std::vector<std::uint32_t> before_first_, before_, after_first_, after_, entry_owner_, cross_entry_;
+  bool gather_stale_ = true;
   // Pair entries whose partner lies in another force block: per block its
   // first slot (slots run row after row), per partner the slots it receives,
   // and the slots' force on the owner and torque factor; the particles that

@@ -77,7 +77,7 @@ class BlockEnds {
   std::atomic<std::uint64_t> ends_;
 };
 
-/// Rows per chunk of the lanes and screen ways.
+/// Rows per chunk of the screen way.
 inline constexpr std::size_t kChunkRows = 64;
 
 #if defined(__AVX2__)
@@ -236,16 +236,12 @@ bool batch_way(const M& m) {
     return kBatchLaw<M>;
 }
 
-/// One chunk of rows' pair entries, evaluated (dense_chunk), by entry - first.
+/// A run of rows' pair entries, evaluated (dense_chunk), by entry - first.
 struct DenseChunk {
   std::vector<double> fx, fy, t, overlap, rmin;
-  std::vector<std::uint32_t> owner;
-  std::vector<std::uint8_t> on;
   void reserve(std::size_t n) {
     if (fx.size() >= n) return;
     for (auto* v : {&fx, &fy, &t, &overlap, &rmin}) v->resize(n);
-    owner.resize(n);
-    on.resize(n);
   }
 };
 
@@ -274,12 +270,14 @@ inline void record_events(ContactHistory& h, bool broke, bool formed, bool ruptu
 /// leave every sum they join unchanged (x + -0 = x; and x - -0 = x + 0 = x
 /// for every sum here, as none is ever -0: they start at +0 or a weight, and
 /// a sum of IEEE round-to-nearest is -0 only if both terms are), an overlap of
-/// -inf (never the largest). Returns the count in reach.
+/// -inf (never the largest). owner: the row of each entry, by k. Returns the
+/// count in reach.
 /// One function of 162 lines, for a reason: the four-lane loop and its scalar
 /// tail must run the same operations in the same order (the bits), and they
 /// share the law's constants, loaded once into lane registers at the top.
 template <class M>
-inline std::size_t dense_chunk(const Particles& p, ContactList& pairs, const double* roots, std::size_t r0, std::size_t r1,
+inline std::size_t dense_chunk(const Particles& p, ContactList& pairs, const double* roots,
+                               const std::uint32_t* owner, std::size_t r0, std::size_t r1,
                         const M& model, const lanes::DryConstants& kc, ContactEvents& ev, DenseChunk& ch) {
   constexpr bool kBond = std::is_same_v<M, BondModel>;
   constexpr bool kBridge = std::is_same_v<M, LinearBridgeModel>;
@@ -299,10 +297,6 @@ inline std::size_t dense_chunk(const Particles& p, ContactList& pairs, const dou
   double* const tq = ch.t.data();
   double* const ov = ch.overlap.data();
   double* const rm = ch.rmin.data();
-  std::uint32_t* const owner = ch.owner.data();
-  std::uint8_t* const onf = ch.on.data();
-  for (std::size_t i = r0; i < r1; ++i)
-    for (std::uint32_t k = pairs.first[i]; k < pairs.first[i + 1]; ++k) owner[k - k0] = static_cast<std::uint32_t>(i);
   const Vec* x = p.position.data();
   const Vec* v = p.velocity.data();
   const double* r = p.radius.data();
@@ -339,7 +333,7 @@ inline std::size_t dense_chunk(const Particles& p, ContactList& pairs, const dou
     for (; k + 4 <= k1; k += 4) {
       const std::size_t e = k - k0;
       alignas(16) std::uint32_t o[4], j[4];
-      _mm_store_si128(reinterpret_cast<__m128i*>(o), _mm_loadu_si128(reinterpret_cast<const __m128i*>(&owner[e])));
+      _mm_store_si128(reinterpret_cast<__m128i*>(o), _mm_loadu_si128(reinterpret_cast<const __m128i*>(owner + k)));
       _mm_store_si128(reinterpret_cast<__m128i*>(j), _mm_loadu_si128(reinterpret_cast<const __m128i*>(partner + k)));
       Lanes4 xo, yo, xj, yj, vxo, vyo, vxj, vyj;
       load_xy(x, o, xo, yo);
@@ -391,17 +385,14 @@ inline std::size_t dense_chunk(const Particles& p, ContactList& pairs, const dou
       alignas(32) double sh[4];
       _mm256_store_pd(sh, select(hit, out.shear, zero).v);
       const int bits = _mm256_movemask_pd(hit.m);
-      for (int l = 0; l < 4; ++l) {
-        h[k + static_cast<std::uint32_t>(l)].shear = sh[l];
-        onf[e + static_cast<std::size_t>(l)] = static_cast<std::uint8_t>(bits >> l & 1);
-      }
+      for (std::uint32_t l = 0; l < 4; ++l) h[k + l].shear = sh[l];
       on += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(bits)));
     }
   }
 #endif
   for (; k < k1; ++k) {
     const std::size_t e = k - k0;
-    const std::uint32_t i = owner[e], j = partner[k];
+    const std::uint32_t i = owner[k], j = partner[k];
     lanes::DryIn<double> in;
     in.dx = x[j].x - x[i].x;
     in.dy = x[j].y - x[i].y;
@@ -436,7 +427,6 @@ inline std::size_t dense_chunk(const Particles& p, ContactList& pairs, const dou
     ov[e] = hit ? out.overlap : -kInf;
     rm[e] = out.rmin;
     h[k].shear = hit ? out.shear : 0.0;
-    onf[e] = hit ? 1 : 0;
     on += hit ? 1 : 0;
   }
   return on;
@@ -484,6 +474,7 @@ struct ForcePass::BlockFrame {
   double dt, pair_reach, wall_reach;
   LinearSpringDashpot::Dashpots pdp, wdp;
   std::uint32_t c;  ///< the block's first cross slot
+  std::size_t block;  ///< its index
 };
 
 template <class M, bool Screen, bool Count>
@@ -500,7 +491,7 @@ void ForcePass::pass_block(const M& pm, const M& wm, std::size_t b, bool lanes, 
     }
   }
   const BlockFrame frame{i0, i1, in.params.dt, pm.reach(), wm.reach(), pm.dry.dashpots(), wm.dry.dashpots(),
-                         cross_block_first_[b]};
+                         cross_block_first_[b], b};
   if constexpr (Screen) {
     screen_way<M>(pm, wm, frame, in, ev, max_ov, in_reach);
   } else {
@@ -597,10 +588,14 @@ void ForcePass::rows_way(const M& pm, const M& wm, const BlockFrame& frame, cons
   in_reach += on;
 }
 
-// The lanes way (a law of lanes.hpp): every entry of a chunk of rows
-// evaluated four at a time in entry order, those out of reach with the spring
-// cleared and a force that changes no sum, then the sums row by row as the
-// rows way has them (see dense_chunk); the same bits.
+// The lanes way (a law of lanes.hpp): every entry of the block evaluated
+// four at a time in entry order, those out of reach with the spring cleared
+// and a force that changes no sum (dense_chunk); then each particle's sums
+// gathered from the entries it owns and those whose partner it is, in the
+// order in which the rows way adds them (refresh_gather); the same bits.
+// Gathering rather than scattering to the partners, with each entry's row
+// stored (not refilled per pass) and no in-reach byte per entry:
+// BM_SettledSiloForces/lanes:1 1.09x faster (docs/performance.md).
 template <class M, bool Count>
 void ForcePass::lanes_way(const M& pm, const M& wm, const BlockFrame& frame, const ForceInputs& in, ContactEvents& ev,
                       double& max_ov, std::size_t& in_reach) {
@@ -610,11 +605,9 @@ void ForcePass::lanes_way(const M& pm, const M& wm, const BlockFrame& frame, con
   const std::size_t i0 = frame.i0, i1 = frame.i1;
   const double dt = frame.dt;
   const LinearSpringDashpot::Dashpots pdp = frame.pdp;
-  std::uint32_t c = frame.c;  // the block's cross slots, in entry order
-  // The rows way for a law of lanes.hpp: every entry of a chunk of rows
-  // evaluated four at a time in entry order, those out of reach with the
-  // spring cleared and a force that changes no sum, then the sums row by
-  // row as the rows way has them (see dense_rows_chunk); the same bits.
+  const std::uint32_t c = frame.c;  // the block's first cross slot
+  // The block's evaluated entries, one buffer per thread, grown to the
+  // largest block seen.
   static thread_local DenseChunk chunk;
   const LinearSpringDashpot& lin = pm.dry;
   const lanes::DryConstants kc{lin.normal_stiffness, lin.tangential_stiffness * dt, lin.friction, pdp.normal,
@@ -624,44 +617,54 @@ void ForcePass::lanes_way(const M& pm, const M& wm, const BlockFrame& frame, con
   // The largest overlap in a local: through the reference (a double, which
   // the force stores may alias) it was loaded and stored at every entry.
   double mo = max_ov;
-  for (std::size_t r0 = i0; r0 < i1; r0 += kChunkRows) {
-    const std::size_t r1 = std::min(i1, r0 + kChunkRows);
-    on += dense_chunk(p, pairs, pair_root_.data(), r0, r1, pm, kc, ev, chunk);
-    // The chunk's buffers through local pointers, as in dense_chunk.
-    const double* const cfx = chunk.fx.data();
-    const double* const cfy = chunk.fy.data();
-    const double* const ct = chunk.t.data();
-    const double* const cov = chunk.overlap.data();
-    const double* const crm = chunk.rmin.data();
-    const std::uint8_t* const con = chunk.on.data();
-    std::uint32_t k = a.first[r0];
-    const std::uint32_t k0 = k;
-    for (std::size_t i = r0; i < r1; ++i) {
-      Vec fi = a.force[i];
-      double ti = a.torque[i];
-      const double ri = a.radius[i];
-      for (const std::uint32_t end = a.first[i + 1]; k < end; ++k) {
-        const std::size_t e = k - k0;
-        if (cov[e] > mo * crm[e]) mo = cov[e] / crm[e];
-        const Vec f{cfx[e], cfy[e]};
-        const double t = ct[e];
-        fi += f;
-        ti += ri * t;
-        const std::uint32_t j = a.partner[k];
-        if (j < i0 || j >= i1) [[unlikely]] {  // the partner's block adds it in step 2
-          const bool hit = con[e] != 0;
-          a.cross_f[c] = hit ? f : Vec{};
-          a.cross_t[c] = hit ? t : 0.0;
-          ++c;
-          continue;
-        }
-        a.force[j] -= f;
-        a.torque[j] += a.radius[j] * t;
-      }
-      add_walls(wm, frame, in, ev, mo, i, fi, ti);
-      a.force[i] = fi;
-      a.torque[i] = ti;
+  // The whole block evaluated, then the sums gathered per particle: each
+  // particle's force and torque as the scattered sums had them (the entries
+  // of earlier rows whose partner it is, its own row's entries, its walls,
+  // then those of later rows, each group by ascending k), with no store to
+  // a partner.
+  on += dense_chunk(p, pairs, pair_root_.data(), entry_owner_.data(), i0, i1, pm, kc, ev, chunk);
+  const std::uint32_t k0 = a.first[i0];
+  // The chunk's buffers through local pointers, as in dense_chunk (an entry
+  // k at [k - k0]).
+  const double* const cfx = chunk.fx.data();
+  const double* const cfy = chunk.fy.data();
+  const double* const ct = chunk.t.data();
+  const double* const cov = chunk.overlap.data();
+  const double* const crm = chunk.rmin.data();
+  // The block's cross slots (partner in another block), in slot order. An
+  // entry out of reach gives -0 where the other ways store +0: the same
+  // sums, as no sum it joins is -0 (dense_chunk).
+  for (std::uint32_t s = c, s1 = cross_block_first_[frame.block + 1]; s < s1; ++s) {
+    const std::uint32_t e = cross_entry_[s] - k0;
+    a.cross_f[s] = Vec{cfx[e], cfy[e]};
+    a.cross_t[s] = ct[e];
+  }
+  const std::uint32_t* const bf = before_first_.data();
+  const std::uint32_t* const bk = before_.data();
+  const std::uint32_t* const af = after_first_.data();
+  const std::uint32_t* const ak = after_.data();
+  for (std::size_t i = i0; i < i1; ++i) {
+    Vec fi = a.force[i];
+    double ti = a.torque[i];
+    const double ri = a.radius[i];
+    for (std::uint32_t q = bf[i]; q < bf[i + 1]; ++q) {
+      const std::uint32_t e = bk[q] - k0;
+      fi -= Vec{cfx[e], cfy[e]};
+      ti += ri * ct[e];
     }
+    for (std::uint32_t e = a.first[i] - k0, end = a.first[i + 1] - k0; e < end; ++e) {
+      if (cov[e] > mo * crm[e]) mo = cov[e] / crm[e];
+      fi += Vec{cfx[e], cfy[e]};
+      ti += ri * ct[e];
+    }
+    add_walls(wm, frame, in, ev, mo, i, fi, ti);
+    for (std::uint32_t q = af[i]; q < af[i + 1]; ++q) {
+      const std::uint32_t e = ak[q] - k0;
+      fi -= Vec{cfx[e], cfy[e]};
+      ti += ri * ct[e];
+    }
+    a.force[i] = fi;
+    a.torque[i] = ti;
   }
   max_ov = mo;
   if constexpr (Count) in_reach += on;
@@ -869,6 +872,7 @@ ContactEvents ForcePass::run(const ModelSet<M>& models, const ForceInputs& in) {
   if constexpr (kBatchLaw<M>) {
     lanes = !screen && batch_way(models.particle) && lanes_next(params, pairs.size());
     if (lanes && pair_root_.size() != pairs.size()) refresh_pair_roots(p, pairs);
+    if (lanes && gather_stale_) refresh_gather(pairs, n, block);
   }
   const auto run_block = [&](const M& pm, const M& wm, std::size_t b, ContactEvents& e, double& mo, std::size_t& on) {
     if (screen)
