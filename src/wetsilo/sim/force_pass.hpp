@@ -65,7 +65,8 @@ class ForcePass {
 
   /// The cross-block index of freshly built or compacted lists.
   void index(const ContactList& pairs, std::size_t n, const SimulationParams& params);
-  /// The lists changed (build, compaction, load): the per-entry mass roots are stale.
+  /// The lists changed (build, compaction, load): the per-entry mass roots
+  /// and the lanes way's gather lists are stale.
   void lists_changed() {
     pair_root_.clear();
     gather_stale_ = true;
