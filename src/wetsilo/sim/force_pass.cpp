@@ -59,11 +59,6 @@ void ForcePass::refresh_gather(const ContactList& pairs, std::size_t n, std::siz
   });
   entry_owner_.resize(pairs.size());
   each_entry([&](std::size_t i, std::uint32_t k, std::uint32_t) { entry_owner_[k] = static_cast<std::uint32_t>(i); });
-  cross_entry_.clear();
-  if (n > block)
-    each_entry([&](std::size_t i, std::uint32_t k, std::uint32_t j) {
-      if (!same_block(i, j)) cross_entry_.push_back(k);
-    });
   gather_stale_ = false;
 }
 
@@ -108,12 +103,17 @@ void ForcePass::index(const ContactList& pairs, std::size_t n, const SimulationP
     cross_adjacent_ = cross_adjacent_ && adjacent;
   });
   for (std::size_t b = 1; b < cross_block_first_.size(); ++b) cross_block_first_[b] += cross_block_first_[b - 1];
+  // Per slot its entry as well (the lanes way reads the slots from there).
+  cross_entry_.resize(cross_block_first_.back());
   fill_rows(n, cross_in_first_, cross_in_, [&](auto&& put) {
     std::uint32_t c = 0;
     each_block([&](std::size_t, std::size_t i0, std::size_t i1) {
       for (std::uint32_t k = pairs.first[i0]; k < pairs.first[i1]; ++k) {
         const std::uint32_t j = pairs.partner[k];
-        if (j < i0 || j >= i1) put(j, c++);
+        if (j < i0 || j >= i1) {
+          cross_entry_[c] = k;
+          put(j, c++);
+        }
       }
     });
   });

@@ -129,16 +129,16 @@ class ForcePass {
   // The lanes way's sums, gathered per particle instead of scattered to the
   // partners: per particle the entries of its own block whose partner it is,
   // by ascending entry, split into those of rows before its own and after
-  // it; the row of each pair entry; the entry of each cross slot, in slot
-  // order. Derived from the lists like pair_root_, rebuilt by the next lanes
-  // pass after a change.
-  std::vector<std::uint32_t> before_first_, before_, after_first_, after_, entry_owner_, cross_entry_;
+  // it; the row of each pair entry. Derived from the lists like pair_root_,
+  // rebuilt by the next lanes pass after a change.
+  std::vector<std::uint32_t> before_first_, before_, after_first_, after_, entry_owner_;
   bool gather_stale_ = true;
   // Pair entries whose partner lies in another force block: per block its
   // first slot (slots run row after row), per partner the slots it receives,
   // and the slots' force on the owner and torque factor; the particles that
   // receive any (step 2 of the pass visits only these).
   std::vector<std::uint32_t> cross_block_first_, cross_in_first_, cross_in_, cross_receivers_;
+  std::vector<std::uint32_t> cross_entry_;  // the pair entry of each slot, in slot order
   bool cross_adjacent_ = true;  // every cross entry joins neighbouring blocks (b and b +- 1)
   std::vector<Vec> cross_f_;
   std::vector<double> cross_t_;
