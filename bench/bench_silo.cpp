@@ -71,6 +71,7 @@ void counters(benchmark::State& state, const wetsilo::Simulation& sim) {
   state.counters["particle_steps_per_s"] =
       benchmark::Counter(n * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["pair_entries_per_particle"] = static_cast<double>(sim.pair_contacts().size()) / n;
+  state.counters["wall_entries_per_particle"] = static_cast<double>(sim.wall_contacts().size()) / n;
   state.counters["particles"] = n;
 }
 

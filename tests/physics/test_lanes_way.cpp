@@ -10,6 +10,8 @@
 #include <string>
 
 #include "support/silo_fixture.hpp"
+#include "wetsilo/core/constants.hpp"
+#include "wetsilo/sim/laws.hpp"
 #include "wetsilo/silo/experiment.hpp"
 #include "wetsilo/silo/geometry.hpp"
 #include "wetsilo/silo/sample.hpp"
@@ -85,6 +87,55 @@ TEST(LanesWay, LiquidBridgeSiloGivesTheRowsWaysBits) {
       "[contact]\nmodel = \"bridge_linear\"\nmax_bridge_force = 0.002\nrupture_distance = 2.0e-5\n"
       "wetting_start = \"discharge\"\n",
       false, true);
+}
+
+// The lanes way evaluates only the entries that can come within reach
+// before a particle moves past its bound (the live entries, ForcePass); a
+// pair that closes a gap larger than that margin but smaller than half the
+// skin must be picked again before it touches, with no rebuild of the lists
+// in between. Eight pairs of disks, no gravity, each closing a gap of 0.3 to
+// 0.48 of the skin (each disk moves less than a quarter of the skin to
+// touch: no rebuild), collide and part; the lanes way must give the rows
+// way's bits, and each pair must bounce.
+TEST(LanesWay, LiveEntriesFollowApproachesWithinTheSkin) {
+  constexpr double kR = 1e-3, kRho = 2000.0;
+  const double mass = kRho * kPi * kR * kR;
+  const auto run = [&](ForceWay way) {
+    ContactSpec spec;
+    spec.particle.normal_stiffness = spec.particle.tangential_stiffness = 1e6;
+    spec.particle.normal_damping = spec.particle.tangential_damping = 0.3;
+    spec.particle.friction = 0.5;
+    spec.wall = spec.particle;
+    SimulationParams params;
+    params.gravity = {0.0, 0.0};
+    params.dt = 0.02 * contact_period(mass / 2, 1e6);
+    params.skin = 0.5 * kR;
+    Simulation sim(params, make_law(spec));
+    sim.set_force_way(way);
+    for (int k = 0; k < 8; ++k) {
+      const double gap = (0.30 + 0.025 * k) * params.skin, y = 10.0 * kR * k;
+      sim.add_particle({-kR - 0.5 * gap, y}, kR, mass, 0.5);
+      sim.add_particle({kR + 0.5 * gap, y + 0.2 * kR}, kR, mass, 0.5);  // off centre: spin too
+    }
+    for (std::size_t i = 0; i < sim.particles().size(); ++i)
+      sim.particles().velocity[i] = {i % 2 == 0 ? 0.05 : -0.05, 0.0};
+    sim.initialize();
+    sim.advance(2000, {});
+    return sim;
+  };
+  const Simulation rows = run(ForceWay::rows), lanes = run(ForceWay::lanes);
+  const Particles &a = rows.particles(), &b = lanes.particles();
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(bits(a.position[i].x), bits(b.position[i].x)) << "particle " << i;
+    EXPECT_EQ(bits(a.velocity[i].x), bits(b.velocity[i].x)) << "particle " << i;
+    EXPECT_EQ(bits(a.angular_velocity[i]), bits(b.angular_velocity[i])) << "particle " << i;
+    // Bounced: the left disk of each pair moves left again.
+    if (i % 2 == 0) {
+      EXPECT_LT(b.velocity[i].x, 0.0) << "particle " << i;
+    }
+  }
+  EXPECT_EQ(lanes.list_builds(), 1u);  // no rebuild: the live entries alone saw the approaches
 }
 
 }  // namespace

@@ -1,6 +1,8 @@
 #include "wetsilo/sim/force_pass.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 
 #include "wetsilo/neighbor/compressed_rows.hpp"
 #include "wetsilo/sim/lanes.hpp"
@@ -39,27 +41,90 @@ void ForcePass::refresh_pair_roots(const Particles& p, const ContactList& pairs)
     }
 }
 
-void ForcePass::refresh_gather(const ContactList& pairs, std::size_t n, std::size_t block) {
-  // Rows by ascending k: the entries a partner receives come in ascending k,
-  // the order in which the rows way's scattered sums add them.
+// The live entries (force_pass.hpp) for the current positions, with the
+// gather lists over them and each particle's allowed move. An entry is left
+// out when it is at least the margin beyond reach; then it stays out of reach
+// while the sum of its two particles' moves is below its gap beyond reach,
+// hence half the smallest such gap per particle (less a part in 10^6, so that
+// rounding cannot matter). The margin follows how long the last pick lasted
+// (kLiveShort, kLiveLong: run() ends a pick that lasts kLiveLong passes). It
+// changes the cost of a pass, never its result.
+void ForcePass::pick_live(const Particles& p, ContactList& pairs, const Vec* built_at, double reach, double grown,
+                          double skin, std::size_t block) {
+  if (live_skin_ <= 0.0 || live_skin_ > skin) {
+    live_skin_ = kLiveFirst * skin;
+  } else if (live_moved_ && live_passes_ < kLiveShort) {
+    live_skin_ = std::min(skin, 2.0 * live_skin_);
+  } else if (live_passes_ >= kLiveLong) {
+    live_skin_ = std::max(kLiveLeast * skin, 0.5 * live_skin_);
+  }
+  const std::size_t n = p.size();
+  live_k_.clear();
+  live_owner_.clear();
+  live_partner_.clear();
+  live_root_.clear();
+  live_first_.assign(n + 1, 0);
+  std::vector<std::uint32_t> live_of(pairs.size(), kNotLive);
+  live_allow_.assign(n, std::numeric_limits<double>::infinity());
+  constexpr std::uint32_t kKept = ContactHistory::kBonded | ContactHistory::kBridge;
+  for (std::size_t i = 0; i < n; ++i) {
+    live_first_[i] = static_cast<std::uint32_t>(live_k_.size());
+    const Vec xi = p.position[i];
+    const double ri = p.radius[i];
+    for (std::uint32_t k = pairs.first[i]; k < pairs.first[i + 1]; ++k) {
+      const std::uint32_t j = pairs.partner[k];
+      ContactHistory& h = pairs.history[k];
+      const double reach_ij = (ri + p.radius[j]) + reach, cut = reach_ij + live_skin_;
+      const double d2 = norm2(p.position[j] - xi);
+      const bool live = !(d2 >= cut * cut) || (h.flags & kKept) != 0;
+      if (!live) {
+        h.shear = Tangent{};  // out of reach now: what this pass would do
+        const double allow = (0.5 - 0.5e-6) * (std::sqrt(d2) - reach_ij);
+        live_allow_[i] = std::min(live_allow_[i], allow);
+        live_allow_[j] = std::min(live_allow_[j], allow);
+        continue;
+      }
+      live_of[k] = static_cast<std::uint32_t>(live_k_.size());
+      live_k_.push_back(k);
+      live_owner_.push_back(static_cast<std::uint32_t>(i));
+      live_partner_.push_back(j);
+      live_root_.push_back(pair_root_[k]);
+    }
+  }
+  live_first_[n] = static_cast<std::uint32_t>(live_k_.size());
+  live_cross_.resize(cross_entry_.size());
+  for (std::size_t c = 0; c < cross_entry_.size(); ++c) live_cross_[c] = live_of[cross_entry_[c]];
+  // Rows by ascending entry: the entries a partner receives come in
+  // ascending order, the order in which the rows way's scattered sums add them.
   const auto same_block = [block](std::size_t i, std::size_t j) { return i / block == j / block; };
-  const auto each_entry = [&](auto&& fn) {
-    for (std::size_t i = 0; i < n; ++i)
-      for (std::uint32_t k = pairs.first[i]; k < pairs.first[i + 1]; ++k) fn(i, k, pairs.partner[k]);
+  const auto each_live = [&](auto&& fn) {
+    for (std::uint32_t q = 0; q < live_k_.size(); ++q) fn(live_owner_[q], q, live_partner_[q]);
   };
   fill_rows(n, before_first_, before_, [&](auto&& put) {
-    each_entry([&](std::size_t i, std::uint32_t k, std::uint32_t j) {
-      if (i < j && same_block(i, j)) put(j, k);
+    each_live([&](std::size_t i, std::uint32_t q, std::uint32_t j) {
+      if (i < j && same_block(i, j)) put(j, q);
     });
   });
   fill_rows(n, after_first_, after_, [&](auto&& put) {
-    each_entry([&](std::size_t i, std::uint32_t k, std::uint32_t j) {
-      if (i > j && same_block(i, j)) put(j, k);
+    each_live([&](std::size_t i, std::uint32_t q, std::uint32_t j) {
+      if (i > j && same_block(i, j)) put(j, q);
     });
   });
-  entry_owner_.resize(pairs.size());
-  each_entry([&](std::size_t i, std::uint32_t k, std::uint32_t) { entry_owner_[k] = static_cast<std::uint32_t>(i); });
-  gather_stale_ = false;
+  live_at_ = p.position;
+  live_grown_ = grown;
+  // The one test for both bounds (LiveBounds::filter): within r of here and
+  // r <= (half the skin less the growth) - (the distance from the build)
+  // means within half the skin less the growth of the build (a part in 10^7
+  // spared, so that the exact test of Simulation::advance agrees).
+  live_filter_.resize(n);
+  const double outer = 0.5 * skin - grown;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double r = std::min(live_allow_[i], (1.0 - 1e-7) * (outer - norm(live_at_[i] - built_at[i])));
+    live_filter_[i] = r > 1e-3 * skin ? r * r : 0.0;  // else the exact tests, every step
+  }
+  live_passes_ = 0;
+  live_stale_ = false;
+  live_moved_ = false;
 }
 
 void ForcePass::add_cross(Particles& p, std::size_t j) const {
@@ -128,7 +193,9 @@ std::size_t ForcePass::memory_bytes() const {
   const auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
   return bytes(cross_block_first_) + bytes(cross_in_first_) + bytes(cross_in_) +
          bytes(cross_receivers_) + bytes(cross_f_) + bytes(cross_t_) + bytes(pair_root_) + bytes(before_first_) +
-         bytes(before_) + bytes(after_first_) + bytes(after_) + bytes(entry_owner_) + bytes(cross_entry_);
+         bytes(before_) + bytes(after_first_) + bytes(after_) + bytes(cross_entry_) + bytes(live_k_) +
+         bytes(live_first_) + bytes(live_owner_) + bytes(live_partner_) + bytes(live_cross_) + bytes(live_root_) +
+         bytes(live_at_) + bytes(live_allow_);
 }
 
 }  // namespace wetsilo

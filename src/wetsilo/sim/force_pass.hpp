@@ -51,6 +51,10 @@ struct ForceInputs {
   /// Every force already holds its particle's weight and every torque 0
   /// (advance's kick-drift sweep sets them just before): the pass need not.
   bool weights_set = false;
+  /// The largest radius growth since the lists were built (m).
+  double grown = 0.0;
+  /// The positions at the last build of the lists (Simulation's), n long.
+  const Vec* built_at = nullptr;
 };
 
 class ForcePass {
@@ -66,10 +70,34 @@ class ForcePass {
   /// The cross-block index of freshly built or compacted lists.
   void index(const ContactList& pairs, std::size_t n, const SimulationParams& params);
   /// The lists changed (build, compaction, load): the per-entry mass roots
-  /// and the lanes way's gather lists are stale.
+  /// and the lanes way's live entries and gather lists are stale.
   void lists_changed() {
     pair_root_.clear();
-    gather_stale_ = true;
+    live_stale_ = true;
+    live_moved_ = false;
+  }
+
+  /// The lanes way's live entries (below) hold while each particle i stays
+  /// within allow[i] - (g - grown) of at[i], where they were picked, with g
+  /// the radius growth since the lists were built (Simulation's); at is
+  /// nullptr when none are kept (stale, or never picked), else n long.
+  /// While g = grown, a particle within sqrt(filter[i]) of at[i] (strictly)
+  /// is both within its bound and within half the skin of where the lists
+  /// were built: one test for the two.
+  struct LiveBounds {
+    const Vec* at;
+    const double* allow;
+    const double* filter;
+    double grown;
+  };
+  [[nodiscard]] LiveBounds live_bounds(std::size_t n) const {
+    if (live_stale_ || live_at_.size() != n) return {nullptr, nullptr, nullptr, 0.0};
+    return {live_at_.data(), live_allow_.data(), live_filter_.data(), live_grown_};
+  }
+  /// A particle moved past its bound: the next lanes pass picks them anew.
+  void positions_moved() {
+    live_stale_ = true;
+    live_moved_ = true;
   }
 
   [[nodiscard]] double max_overlap() const { return max_overlap_; }
@@ -108,7 +136,8 @@ class ForcePass {
   /// Step 2 of the pass for particle j: the cross-block entries whose partner it is.
   void add_cross(Particles& p, std::size_t j) const;
   void refresh_pair_roots(const Particles& p, const ContactList& pairs);
-  void refresh_gather(const ContactList& pairs, std::size_t n, std::size_t block);
+  void pick_live(const Particles& p, ContactList& pairs, const Vec* built_at, double reach, double grown, double skin,
+                 std::size_t block);
   [[nodiscard]] bool lanes_next(const SimulationParams& params, std::size_t entries) const;
   [[nodiscard]] bool screen_next(const SimulationParams& params, std::size_t entries) const;
   [[nodiscard]] static bool counts_in_reach(const SimulationParams& params, std::size_t entries);
@@ -126,13 +155,39 @@ class ForcePass {
   // way; cleared whenever the lists change, refilled by the next pass that
   // needs it (a size that differs from the lists': stale).
   std::vector<double> pair_root_;
+  // The lanes way's live entries: those of the lists within the margin
+  // live_skin_ beyond reach at live_at_, where they were picked (pick_live),
+  // and those a bond or bridge keeps in reach. Every
+  // other entry is out of reach until a particle moves past live_allow_: a pass would only clear its
+  // spring (done when it is left out) and add -0 to the sums, so leaving it
+  // out changes no bit. By ascending entry: the entry, its row and partner,
+  // its mass root; per row the first live entry; per cross slot the live
+  // entry (kNotLive: none). Derived data, like pair_root_: picked again by
+  // the next lanes pass after a change of the lists or a move
+  // (positions_moved()); not kept in checkpoints.
+  std::vector<std::uint32_t> live_k_, live_first_, live_owner_, live_partner_, live_cross_;
+  std::vector<double> live_root_;
+  std::vector<Vec> live_at_;
+  // Per particle how far it may move: half the smallest gap beyond reach of
+  // its entries left out (each at least half the margin), +inf for none.
+  std::vector<double> live_allow_;
+  std::vector<double> live_filter_;  // LiveBounds::filter
+  double live_skin_ = 0.0;   ///< the margin beyond reach of the last pick (m)
+  double live_grown_ = 0.0;  ///< the lists' radius growth at the last pick
+  std::uint64_t live_passes_ = 0;  ///< lanes passes since the last pick
+  bool live_stale_ = true;
+  bool live_moved_ = false;  ///< the last pick ended by a move, not a change of the lists
+  static constexpr std::uint32_t kNotLive = 0xffffffffu;
+  // The margin's rule (pick_live): a pick ended by a move within kLiveShort
+  // passes doubles it, one that lasts kLiveLong passes halves it; from
+  // kLiveFirst of the skin, within [kLiveLeast, 1] of it.
+  static constexpr std::uint64_t kLiveShort = 64, kLiveLong = 1024;
+  static constexpr double kLiveFirst = 1.0 / 8.0, kLiveLeast = 1.0 / 32.0;
   // The lanes way's sums, gathered per particle instead of scattered to the
-  // partners: per particle the entries of its own block whose partner it is,
-  // by ascending entry, split into those of rows before its own and after
-  // it; the row of each pair entry. Derived from the lists like pair_root_,
-  // rebuilt by the next lanes pass after a change.
-  std::vector<std::uint32_t> before_first_, before_, after_first_, after_, entry_owner_;
-  bool gather_stale_ = true;
+  // partners: per particle the live entries of its own block whose partner
+  // it is, by ascending entry, split into those of rows before its own and
+  // after it (as live indices). Picked with the live entries.
+  std::vector<std::uint32_t> before_first_, before_, after_first_, after_;
   // Pair entries whose partner lies in another force block: per block its
   // first slot (slots run row after row), per partner the slots it receives,
   // and the slots' force on the owner and torque factor; the particles that

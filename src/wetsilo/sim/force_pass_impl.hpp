@@ -236,12 +236,22 @@ bool batch_way(const M& m) {
     return kBatchLaw<M>;
 }
 
+/// One evaluated pair entry: its force on the owner, its torque factor (the
+/// torque on a particle is its radius times t) and its overlap. One record
+/// of 32 bytes, so that a particle's sums read one cache line an entry and
+/// add it as one four-lane vector (lanes_way).
+struct alignas(32) ChunkEntry {
+  double fx, fy, t, overlap;
+};
+
 /// A run of rows' pair entries, evaluated (dense_chunk), by entry - first.
 struct DenseChunk {
-  std::vector<double> fx, fy, t, overlap, rmin;
+  std::vector<ChunkEntry> f;
+  std::vector<double> rmin;
   void reserve(std::size_t n) {
-    if (fx.size() >= n) return;
-    for (auto* v : {&fx, &fy, &t, &overlap, &rmin}) v->resize(n);
+    if (f.size() >= n) return;
+    f.resize(n);
+    rmin.resize(n);
   }
 };
 
@@ -263,22 +273,31 @@ inline void record_events(ContactHistory& h, bool broke, bool formed, bool ruptu
   }
 }
 
-/// The dry law of every pair entry of rows [r0, r1), in entry order: for an
+/// The lanes way's live pair entries (ForcePass): by live index q, the entry
+/// of the lists, its row, its partner and its mass root.
+struct LiveEntries {
+  const std::uint32_t* entry;
+  const std::uint32_t* owner;
+  const std::uint32_t* partner;
+  const double* root;
+};
+
+/// The dry law of the live pair entries [k0, k1) (LiveEntries; their
+/// histories h[entry[k]]), in order: for an
 /// entry in reach (the rows way's test, !(d^2 >= cut^2)) what pair_entry
 /// gives, bit for bit, and its spring stored; for one out of reach the spring
 /// cleared, as pair_entry does, and a force and torque factor of -0, which
 /// leave every sum they join unchanged (x + -0 = x; and x - -0 = x + 0 = x
 /// for every sum here, as none is ever -0: they start at +0 or a weight, and
 /// a sum of IEEE round-to-nearest is -0 only if both terms are), an overlap of
-/// -inf (never the largest). owner: the row of each entry, by k. Returns the
-/// count in reach.
+/// -inf (never the largest). Returns the count in reach.
 /// One function of 162 lines, for a reason: the four-lane loop and its scalar
 /// tail must run the same operations in the same order (the bits), and they
 /// share the law's constants, loaded once into lane registers at the top.
 template <class M>
-inline std::size_t dense_chunk(const Particles& p, ContactList& pairs, const double* roots,
-                               const std::uint32_t* owner, std::size_t r0, std::size_t r1,
-                        const M& model, const lanes::DryConstants& kc, ContactEvents& ev, DenseChunk& ch) {
+inline std::size_t dense_chunk(const Particles& p, ContactHistory* h, const LiveEntries& live, std::uint32_t k0,
+                               std::uint32_t k1, const M& model, const lanes::DryConstants& kc, ContactEvents& ev,
+                               DenseChunk& ch) {
   constexpr bool kBond = std::is_same_v<M, BondModel>;
   constexpr bool kBridge = std::is_same_v<M, LinearBridgeModel>;
   const double reach = model.reach();
@@ -288,21 +307,19 @@ inline std::size_t dense_chunk(const Particles& p, ContactList& pairs, const dou
   if constexpr (kBridge)
     bridge_law = {model.cohesion.max_force, model.cohesion.rupture_distance, model.cohesion.rupture_fraction,
                   model.cohesion.active};
-  const std::uint32_t k0 = pairs.first[r0], k1 = pairs.first[r1];
   ch.reserve(k1 - k0 + 8);
   // The buffers through local pointers: a store to `on` (a byte, which may
   // alias anything) would else reload every vector's data pointer.
-  double* const fx = ch.fx.data();
-  double* const fy = ch.fy.data();
-  double* const tq = ch.t.data();
-  double* const ov = ch.overlap.data();
+  ChunkEntry* const cf = ch.f.data();
   double* const rm = ch.rmin.data();
   const Vec* x = p.position.data();
   const Vec* v = p.velocity.data();
   const double* r = p.radius.data();
   const double* w = p.angular_velocity.data();
-  ContactHistory* h = pairs.history.data();
-  const std::uint32_t* partner = pairs.partner.data();
+  const std::uint32_t* const lk = live.entry;
+  const std::uint32_t* const owner = live.owner;
+  const std::uint32_t* const partner = live.partner;
+  const double* const roots = live.root;
   constexpr double kInf = std::numeric_limits<double>::infinity();
   std::size_t on = 0;
   std::uint32_t k = k0;
@@ -310,9 +327,9 @@ inline std::size_t dense_chunk(const Particles& p, ContactList& pairs, const dou
   {
     using lanes::Lanes4;
     // The flag of each of four entries as a lane mask.
-    [[maybe_unused]] const auto flag4 = [h](std::uint32_t k4, std::uint32_t flag) {
-      const __m128i f4 = _mm_setr_epi32(static_cast<int>(h[k4].flags), static_cast<int>(h[k4 + 1].flags),
-                                        static_cast<int>(h[k4 + 2].flags), static_cast<int>(h[k4 + 3].flags));
+    [[maybe_unused]] const auto flag4 = [h, lk](std::uint32_t k4, std::uint32_t flag) {
+      const __m128i f4 = _mm_setr_epi32(static_cast<int>(h[lk[k4]].flags), static_cast<int>(h[lk[k4 + 1]].flags),
+                                        static_cast<int>(h[lk[k4 + 2]].flags), static_cast<int>(h[lk[k4 + 3]].flags));
       const __m128i b4 = _mm_cmpeq_epi32(_mm_and_si128(f4, _mm_set1_epi32(static_cast<int>(flag))),
                                          _mm_set1_epi32(static_cast<int>(flag)));
       return lanes::Mask4{_mm256_castsi256_pd(_mm256_cvtepi32_epi64(b4))};
@@ -349,7 +366,7 @@ inline std::size_t dense_chunk(const Particles& p, ContactList& pairs, const dou
       in.dvy = vyo - vyj;
       in.spin = get(w, o) * in.ri + get(w, j) * in.rj;
       in.root = {_mm256_loadu_pd(roots + k)};
-      in.shear = {_mm256_setr_pd(h[k].shear, h[k + 1].shear, h[k + 2].shear, h[k + 3].shear)};
+      in.shear = {_mm256_setr_pd(h[lk[k]].shear, h[lk[k + 1]].shear, h[lk[k + 2]].shear, h[lk[k + 3]].shear)};
       const Lanes4 cut = (in.ri + in.rj) + reach4;
       const Lanes4 d2 = in.dx * in.dx + in.dy * in.dy;
       lanes::Mask4 hit{_mm256_cmp_pd(d2.v, (cut * cut).v, _CMP_NGE_UQ)};
@@ -361,7 +378,7 @@ inline std::size_t dense_chunk(const Particles& p, ContactList& pairs, const dou
         const auto bo = lanes::bond_contact(in, bonded, kc, strengths);
         out = bo.dry;
         if (const int broke = _mm256_movemask_pd(mand(bo.broke, hit).m); broke != 0) [[unlikely]]
-          for (std::uint32_t l = 0; l < 4; ++l) record_events(h[k + l], (broke >> l & 1) != 0, false, false, ev);
+          for (std::uint32_t l = 0; l < 4; ++l) record_events(h[lk[k + l]], (broke >> l & 1) != 0, false, false, ev);
       } else if constexpr (kBridge) {
         // A living bridge is in reach at any distance, to rupture it (LinearBridge::live_flags).
         const lanes::Mask4 bridge = flag4(k, ContactHistory::kBridge);
@@ -372,20 +389,27 @@ inline std::size_t dense_chunk(const Particles& p, ContactList& pairs, const dou
         const int ruptured = _mm256_movemask_pd(mand(bo.ruptured, hit).m);
         if ((formed | ruptured) != 0) [[unlikely]]
           for (std::uint32_t l = 0; l < 4; ++l)
-            record_events(h[k + l], false, (formed >> l & 1) != 0, (ruptured >> l & 1) != 0, ev);
+            record_events(h[lk[k + l]], false, (formed >> l & 1) != 0, (ruptured >> l & 1) != 0, ev);
       } else {
         out = lanes::dry_contact(in, kc);
       }
       const Lanes4 neg0{_mm256_set1_pd(-0.0)}, zero{_mm256_setzero_pd()};
-      _mm256_storeu_pd(&fx[e], select(hit, out.fx, neg0).v);
-      _mm256_storeu_pd(&fy[e], select(hit, out.fy, neg0).v);
-      _mm256_storeu_pd(&tq[e], select(hit, out.t, neg0).v);
-      _mm256_storeu_pd(&ov[e], select(hit, out.overlap, Lanes4{_mm256_set1_pd(-kInf)}).v);
+      // The four records (fx, fy, t, overlap) from the four lane vectors: a
+      // 4 x 4 transpose.
+      const __m256d fx4 = select(hit, out.fx, neg0).v, fy4 = select(hit, out.fy, neg0).v;
+      const __m256d t4 = select(hit, out.t, neg0).v;
+      const __m256d ov4 = select(hit, out.overlap, Lanes4{_mm256_set1_pd(-kInf)}).v;
+      const __m256d xy02 = _mm256_unpacklo_pd(fx4, fy4), xy13 = _mm256_unpackhi_pd(fx4, fy4);
+      const __m256d to02 = _mm256_unpacklo_pd(t4, ov4), to13 = _mm256_unpackhi_pd(t4, ov4);
+      _mm256_store_pd(&cf[e].fx, _mm256_permute2f128_pd(xy02, to02, 0x20));
+      _mm256_store_pd(&cf[e + 1].fx, _mm256_permute2f128_pd(xy13, to13, 0x20));
+      _mm256_store_pd(&cf[e + 2].fx, _mm256_permute2f128_pd(xy02, to02, 0x31));
+      _mm256_store_pd(&cf[e + 3].fx, _mm256_permute2f128_pd(xy13, to13, 0x31));
       _mm256_storeu_pd(&rm[e], out.rmin.v);
       alignas(32) double sh[4];
       _mm256_store_pd(sh, select(hit, out.shear, zero).v);
       const int bits = _mm256_movemask_pd(hit.m);
-      for (std::uint32_t l = 0; l < 4; ++l) h[k + l].shear = sh[l];
+      for (std::uint32_t l = 0; l < 4; ++l) h[lk[k + l]].shear = sh[l];
       on += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(bits)));
     }
   }
@@ -402,31 +426,28 @@ inline std::size_t dense_chunk(const Particles& p, ContactList& pairs, const dou
     in.dvy = v[i].y - v[j].y;
     in.spin = w[i] * in.ri + w[j] * in.rj;
     in.root = roots[k];
-    in.shear = h[k].shear;
+    in.shear = h[lk[k]].shear;
     const double cut = (in.ri + in.rj) + reach;
     bool hit = !(in.dx * in.dx + in.dy * in.dy >= cut * cut);
     lanes::DryOut<double> out;
     if constexpr (kBond) {
-      const bool bonded = h[k].has(ContactHistory::kBonded);
+      const bool bonded = h[lk[k]].has(ContactHistory::kBonded);
       hit = hit || bonded;
       const auto bo = lanes::bond_contact(in, bonded, kc, strengths);
       out = bo.dry;
-      record_events(h[k], bo.broke && hit, false, false, ev);
+      record_events(h[lk[k]], bo.broke && hit, false, false, ev);
     } else if constexpr (kBridge) {
-      const bool bridge = h[k].has(ContactHistory::kBridge);
+      const bool bridge = h[lk[k]].has(ContactHistory::kBridge);
       hit = hit || bridge;
       const auto bo = lanes::bridge_contact(in, bridge, kc, bridge_law);
       out = bo.dry;
-      record_events(h[k], false, bo.formed && hit, bo.ruptured && hit, ev);
+      record_events(h[lk[k]], false, bo.formed && hit, bo.ruptured && hit, ev);
     } else {
       out = lanes::dry_contact(in, kc);
     }
-    fx[e] = hit ? out.fx : -0.0;
-    fy[e] = hit ? out.fy : -0.0;
-    tq[e] = hit ? out.t : -0.0;
-    ov[e] = hit ? out.overlap : -kInf;
+    cf[e] = {hit ? out.fx : -0.0, hit ? out.fy : -0.0, hit ? out.t : -0.0, hit ? out.overlap : -kInf};
     rm[e] = out.rmin;
-    h[k].shear = hit ? out.shear : 0.0;
+    h[lk[k]].shear = hit ? out.shear : 0.0;
     on += hit ? 1 : 0;
   }
   return on;
@@ -622,50 +643,85 @@ void ForcePass::lanes_way(const M& pm, const M& wm, const BlockFrame& frame, con
   // of earlier rows whose partner it is, its own row's entries, its walls,
   // then those of later rows, each group by ascending k), with no store to
   // a partner.
-  on += dense_chunk(p, pairs, pair_root_.data(), entry_owner_.data(), i0, i1, pm, kc, ev, chunk);
-  const std::uint32_t k0 = a.first[i0];
-  // The chunk's buffers through local pointers, as in dense_chunk (an entry
-  // k at [k - k0]).
-  const double* const cfx = chunk.fx.data();
-  const double* const cfy = chunk.fy.data();
-  const double* const ct = chunk.t.data();
-  const double* const cov = chunk.overlap.data();
+  // The block's live entries [k0, k1); the others are out of reach (pick_live).
+  const std::uint32_t* const lf = live_first_.data();
+  const std::uint32_t k0 = lf[i0], k1 = lf[i1];
+  const LiveEntries live{live_k_.data(), live_owner_.data(), live_partner_.data(), live_root_.data()};
+  on += dense_chunk(p, pairs.history.data(), live, k0, k1, pm, kc, ev, chunk);
+  // Record k1 - k0: an entry out of reach, for the cross slots of entries not live.
+  chunk.f[k1 - k0] = ChunkEntry{-0.0, -0.0, -0.0, -std::numeric_limits<double>::infinity()};
+  // The chunk's records through a local pointer, as in dense_chunk (an
+  // entry k at [k - k0]).
+  const ChunkEntry* const cf = chunk.f.data();
   const double* const crm = chunk.rmin.data();
   // The block's cross slots (partner in another block), in slot order. An
   // entry out of reach gives -0 where the other ways store +0: the same
   // sums, as no sum it joins is -0 (dense_chunk).
   for (std::uint32_t s = c, s1 = cross_block_first_[frame.block + 1]; s < s1; ++s) {
-    const std::uint32_t e = cross_entry_[s] - k0;
-    a.cross_f[s] = Vec{cfx[e], cfy[e]};
-    a.cross_t[s] = ct[e];
+    const std::uint32_t q = live_cross_[s];
+    const ChunkEntry& ce = cf[q == kNotLive ? k1 - k0 : q - k0];
+    a.cross_f[s] = Vec{ce.fx, ce.fy};
+    a.cross_t[s] = ce.t;
   }
   const std::uint32_t* const bf = before_first_.data();
   const std::uint32_t* const bk = before_.data();
   const std::uint32_t* const af = after_first_.data();
   const std::uint32_t* const ak = after_.data();
+  const std::uint32_t* const wf = in.walls.first.data();
+#if defined(__AVX2__)
+  // Each particle's force and torque as the lanes (f.x, f.y, torque, -) of
+  // one vector, each record added times (+-1, +-1, r_i, 0): the sums of the
+  // scalar code below, lane by lane, in its order, so the same bits (times
+  // -1 and +1 are exact, x - f = x + (-f), and r_i t = t r_i). The fourth
+  // lane is never read.
+  for (std::size_t i = i0; i < i1; ++i) {
+    const double ri = a.radius[i];
+    const __m256d plus = _mm256_setr_pd(1.0, 1.0, ri, 0.0), minus = _mm256_setr_pd(-1.0, -1.0, ri, 0.0);
+    __m256d acc = _mm256_setr_pd(a.force[i].x, a.force[i].y, a.torque[i], 0.0);
+    for (std::uint32_t q = bf[i]; q < bf[i + 1]; ++q)
+      acc = _mm256_add_pd(acc, _mm256_mul_pd(_mm256_load_pd(&cf[bk[q] - k0].fx), minus));
+    for (std::uint32_t e = lf[i] - k0, end = lf[i + 1] - k0; e < end; ++e) {
+      if (cf[e].overlap > mo * crm[e]) mo = cf[e].overlap / crm[e];
+      acc = _mm256_add_pd(acc, _mm256_mul_pd(_mm256_load_pd(&cf[e].fx), plus));
+    }
+    if (wf[i] != wf[i + 1]) {
+      alignas(32) double s4[4];
+      _mm256_store_pd(s4, acc);
+      Vec fi{s4[0], s4[1]};
+      double ti = s4[2];
+      add_walls(wm, frame, in, ev, mo, i, fi, ti);
+      acc = _mm256_setr_pd(fi.x, fi.y, ti, 0.0);
+    }
+    for (std::uint32_t q = af[i]; q < af[i + 1]; ++q)
+      acc = _mm256_add_pd(acc, _mm256_mul_pd(_mm256_load_pd(&cf[ak[q] - k0].fx), minus));
+    _mm_storeu_pd(&a.force[i].x, _mm256_castpd256_pd128(acc));
+    a.torque[i] = _mm_cvtsd_f64(_mm256_extractf128_pd(acc, 1));
+  }
+#else
   for (std::size_t i = i0; i < i1; ++i) {
     Vec fi = a.force[i];
     double ti = a.torque[i];
     const double ri = a.radius[i];
     for (std::uint32_t q = bf[i]; q < bf[i + 1]; ++q) {
-      const std::uint32_t e = bk[q] - k0;
-      fi -= Vec{cfx[e], cfy[e]};
-      ti += ri * ct[e];
+      const ChunkEntry& ce = cf[bk[q] - k0];
+      fi -= Vec{ce.fx, ce.fy};
+      ti += ri * ce.t;
     }
-    for (std::uint32_t e = a.first[i] - k0, end = a.first[i + 1] - k0; e < end; ++e) {
-      if (cov[e] > mo * crm[e]) mo = cov[e] / crm[e];
-      fi += Vec{cfx[e], cfy[e]};
-      ti += ri * ct[e];
+    for (std::uint32_t e = lf[i] - k0, end = lf[i + 1] - k0; e < end; ++e) {
+      if (cf[e].overlap > mo * crm[e]) mo = cf[e].overlap / crm[e];
+      fi += Vec{cf[e].fx, cf[e].fy};
+      ti += ri * cf[e].t;
     }
-    add_walls(wm, frame, in, ev, mo, i, fi, ti);
+    if (wf[i] != wf[i + 1]) add_walls(wm, frame, in, ev, mo, i, fi, ti);
     for (std::uint32_t q = af[i]; q < af[i + 1]; ++q) {
-      const std::uint32_t e = ak[q] - k0;
-      fi -= Vec{cfx[e], cfy[e]};
-      ti += ri * ct[e];
+      const ChunkEntry& ce = cf[ak[q] - k0];
+      fi -= Vec{ce.fx, ce.fy};
+      ti += ri * ce.t;
     }
     a.force[i] = fi;
     a.torque[i] = ti;
   }
+#endif
   max_ov = mo;
   if constexpr (Count) in_reach += on;
 }
@@ -872,7 +928,11 @@ ContactEvents ForcePass::run(const ModelSet<M>& models, const ForceInputs& in) {
   if constexpr (kBatchLaw<M>) {
     lanes = !screen && batch_way(models.particle) && lanes_next(params, pairs.size());
     if (lanes && pair_root_.size() != pairs.size()) refresh_pair_roots(p, pairs);
-    if (lanes && gather_stale_) refresh_gather(pairs, n, block);
+    // A pick that lasted kLiveLong passes ends, for a smaller margin (pick_live).
+    if (lanes && live_passes_ >= kLiveLong && live_skin_ > kLiveLeast * params.skin) live_stale_ = true;
+    if (lanes && live_stale_)
+      pick_live(p, in.pairs, in.built_at, models.particle.reach(), in.grown, params.skin, block);
+    if (lanes) ++live_passes_;
   }
   const auto run_block = [&](const M& pm, const M& wm, std::size_t b, ContactEvents& e, double& mo, std::size_t& on) {
     if (screen)

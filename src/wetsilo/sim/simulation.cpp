@@ -167,11 +167,22 @@ namespace {
 // start of the next force pass's sums (its weight, no torque) while their
 // lines are in the cache, and the force pass does not sweep them again: at
 // 10^6 disks that pass read them back from memory (see ForcePass::pass_block).
-template <bool Close>
+//
+// Check says what the sweep tests (ForcePass::LiveBounds):
+//   kBuild:  bit 1 as above;
+//   kFilter: bit 2 when a particle is not within the filter's distance of
+//            where the force pass's live entries were picked (then the
+//            caller runs both exact tests, check_bounds);
+//   kBoth:   bit 1 as above, bit 2 when a particle left the bounds of the
+//            live entries (xl, allow; grown: the radius growth since they
+//            were picked).
+enum class Check { kBuild, kFilter, kBoth };
+
+template <bool Close, Check C>
 int kick_drift(std::size_t a, std::size_t b, double half, double dt, double skin_half2, Vec g, Vec* __restrict v,
                double* __restrict w, Vec* __restrict x, Vec* __restrict f, double* __restrict t,
                const double* __restrict m, const double* __restrict inv_m, const double* __restrict inv_i,
-               const Vec* __restrict x0) {
+               const Vec* __restrict x0, const Vec* __restrict xl, const double* __restrict bound, double grown) {
   int need = 0;
   for (std::size_t i = a; i < b; ++i) {
     const Vec dv = (half * inv_m[i]) * f[i];
@@ -185,7 +196,27 @@ int kick_drift(std::size_t a, std::size_t b, double half, double dt, double skin
     v[i] += dv;
     w[i] += dw;
     x[i] += dt * v[i];
+    if constexpr (C == Check::kFilter) {
+      need |= !(norm2(x[i] - xl[i]) < bound[i]) ? 2 : 0;
+    } else {
+      need |= !(norm2(x[i] - x0[i]) <= skin_half2) ? 1 : 0;
+      if constexpr (C == Check::kBoth) {  // no room left (growth): never below 0
+        const double room = std::max(bound[i] - grown, 0.0);
+        need |= !(norm2(x[i] - xl[i]) < room * room) ? 2 : 0;
+      }
+    }
+  }
+  return need;
+}
+
+// The exact tests of kick_drift<., Check::kBoth> for particles [a, b), after a sweep.
+int check_bounds(std::size_t a, std::size_t b, double skin_half2, const Vec* x, const Vec* x0, const Vec* xl,
+                 const double* allow, double grown) {
+  int need = 0;
+  for (std::size_t i = a; i < b; ++i) {
     need |= !(norm2(x[i] - x0[i]) <= skin_half2) ? 1 : 0;
+    const double room = std::max(allow[i] - grown, 0.0);
+    need |= !(norm2(x[i] - xl[i]) < room * room) ? 2 : 0;
   }
   return need;
 }
@@ -252,13 +283,30 @@ void Simulation::advance(std::uint64_t count, const std::function<void()>& after
     const double room = 0.5 * params_.skin - grown_;
     const double skin_half2 = room * room;  // = 0.25 skin^2 without growth, bit for bit
     int need = dirty_ || room <= 0.0 ? 1 : 0;
+    // The force pass's live entries: while the growth is that of their
+    // pick, one test per particle (the filter) and the exact ones only when
+    // it fails.
+    const ForcePass::LiveBounds live = force_.live_bounds(n);
+    const double moved = grown_ - live.grown;
+    const bool filter = live.at && moved == 0.0;
     for_ranges(n, [&](std::size_t a, std::size_t b) {
-      return (pending ? kick_drift<true> : kick_drift<false>)(
-          a, b, half, dt, skin_half2, params_.gravity, p_.velocity.data(), p_.angular_velocity.data(),
-          p_.position.data(), p_.force.data(), p_.torque.data(), p_.mass.data(), p_.inv_mass.data(),
-          p_.inv_inertia.data(), built_at_.data());
+      using enum Check;
+      const auto sweep = filter    ? (pending ? kick_drift<true, kFilter> : kick_drift<false, kFilter>)
+                         : live.at ? (pending ? kick_drift<true, kBoth> : kick_drift<false, kBoth>)
+                                   : (pending ? kick_drift<true, kBuild> : kick_drift<false, kBuild>);
+      return sweep(a, b, half, dt, skin_half2, params_.gravity, p_.velocity.data(), p_.angular_velocity.data(),
+                   p_.position.data(), p_.force.data(), p_.torque.data(), p_.mass.data(), p_.inv_mass.data(),
+                   p_.inv_inertia.data(), built_at_.data(), live.at, filter ? live.filter : live.allow, moved);
     }, need);
     pending = false;
+    if (filter && (need & 2)) {
+      need &= 1;  // dirty_
+      for_ranges(n, [&](std::size_t a, std::size_t b) {
+        return check_bounds(a, b, skin_half2, p_.position.data(), built_at_.data(), live.at, live.allow, moved);
+      }, need);
+    }
+    if (need & 2) force_.positions_moved();
+    need &= 1;
     if (need) {
       check_health();
       rebuild();  // the spatial sort moves the weights with their particles
@@ -290,7 +338,8 @@ void Simulation::advance(std::uint64_t count, const std::function<void()>& after
 
 void Simulation::compute_forces(bool weights_set) {
   const ContactEvents ev =
-      law_->compute_forces(force_, ForceInputs{p_, pairs_, wall_list_, walls_prepared_, params_, weights_set});
+      law_->compute_forces(force_, ForceInputs{p_, pairs_, wall_list_, walls_prepared_, params_, weights_set, grown_,
+                                               built_at_.data()});
   events_ += ev;
   if (liquid_.migrating() && ev.bridges_formed + ev.bridges_ruptured > 0) {
     const auto [pair_rules, wall_rules] = law_->migration();
@@ -300,6 +349,16 @@ void Simulation::compute_forces(bool weights_set) {
 
 void Simulation::evaluate_forces() {
   if (dirty_) rebuild();
+  // The positions may have been set since the last step: the live entries
+  // of the force pass are checked as advance() checks them.
+  const ForcePass::LiveBounds live = force_.live_bounds(p_.size());
+  for (std::size_t i = 0; live.at && i < p_.size(); ++i) {
+    const double room = std::max(live.allow[i] - (grown_ - live.grown), 0.0);
+    if (!(norm2(p_.position[i] - live.at[i]) < room * room)) {
+      force_.positions_moved();
+      break;
+    }
+  }
   compute_forces();
 }
 
