@@ -195,7 +195,7 @@ std::size_t ForcePass::memory_bytes() const {
          bytes(cross_receivers_) + bytes(cross_f_) + bytes(cross_t_) + bytes(pair_root_) + bytes(before_first_) +
          bytes(before_) + bytes(after_first_) + bytes(after_) + bytes(cross_entry_) + bytes(live_k_) +
          bytes(live_first_) + bytes(live_owner_) + bytes(live_partner_) + bytes(live_cross_) + bytes(live_root_) +
-         bytes(live_at_) + bytes(live_allow_);
+         bytes(live_at_) + bytes(live_allow_) + bytes(live_filter_);
 }
 
 }  // namespace wetsilo

@@ -157,10 +157,10 @@ class ForcePass {
   std::vector<double> pair_root_;
   // The lanes way's live entries: those of the lists within the margin
   // live_skin_ beyond reach at live_at_, where they were picked (pick_live),
-  // and those a bond or bridge keeps in reach. Every
-  // other entry is out of reach until a particle moves past live_allow_: a pass would only clear its
-  // spring (done when it is left out) and add -0 to the sums, so leaving it
-  // out changes no bit. By ascending entry: the entry, its row and partner,
+  // and those a bond or bridge keeps in reach. Every other entry is out of
+  // reach until a particle moves past live_allow_: a pass would only clear
+  // its spring (done when it is left out) and add -0 to the sums, so leaving
+  // it out changes no bit. By ascending entry: the entry, its row and partner,
   // its mass root; per row the first live entry; per cross slot the live
   // entry (kNotLive: none). Derived data, like pair_root_: picked again by
   // the next lanes pass after a change of the lists or a move

@@ -244,7 +244,7 @@ struct alignas(32) ChunkEntry {
   double fx, fy, t, overlap;
 };
 
-/// A run of rows' pair entries, evaluated (dense_chunk), by entry - first.
+/// A block's live pair entries, evaluated (dense_chunk), by live index - first.
 struct DenseChunk {
   std::vector<ChunkEntry> f;
   std::vector<double> rmin;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -178,6 +179,13 @@ namespace {
 //            were picked).
 enum class Check { kBuild, kFilter, kBoth };
 
+// Whether a particle at x has left the bound of the live entries picked at
+// xl: allow less the growth since (no room left: never inside).
+inline bool outside_live_bound(Vec x, Vec xl, double allow, double grown) {
+  const double room = std::max(allow - grown, 0.0);
+  return !(norm2(x - xl) < room * room);
+}
+
 template <bool Close, Check C>
 int kick_drift(std::size_t a, std::size_t b, double half, double dt, double skin_half2, Vec g, Vec* __restrict v,
                double* __restrict w, Vec* __restrict x, Vec* __restrict f, double* __restrict t,
@@ -200,10 +208,7 @@ int kick_drift(std::size_t a, std::size_t b, double half, double dt, double skin
       need |= !(norm2(x[i] - xl[i]) < bound[i]) ? 2 : 0;
     } else {
       need |= !(norm2(x[i] - x0[i]) <= skin_half2) ? 1 : 0;
-      if constexpr (C == Check::kBoth) {  // no room left (growth): never below 0
-        const double room = std::max(bound[i] - grown, 0.0);
-        need |= !(norm2(x[i] - xl[i]) < room * room) ? 2 : 0;
-      }
+      if constexpr (C == Check::kBoth) need |= outside_live_bound(x[i], xl[i], bound[i], grown) ? 2 : 0;
     }
   }
   return need;
@@ -215,8 +220,7 @@ int check_bounds(std::size_t a, std::size_t b, double skin_half2, const Vec* x, 
   int need = 0;
   for (std::size_t i = a; i < b; ++i) {
     need |= !(norm2(x[i] - x0[i]) <= skin_half2) ? 1 : 0;
-    const double room = std::max(allow[i] - grown, 0.0);
-    need |= !(norm2(x[i] - xl[i]) < room * room) ? 2 : 0;
+    need |= outside_live_bound(x[i], xl[i], allow[i], grown) ? 2 : 0;
   }
   return need;
 }
@@ -352,13 +356,10 @@ void Simulation::evaluate_forces() {
   // The positions may have been set since the last step: the live entries
   // of the force pass are checked as advance() checks them.
   const ForcePass::LiveBounds live = force_.live_bounds(p_.size());
-  for (std::size_t i = 0; live.at && i < p_.size(); ++i) {
-    const double room = std::max(live.allow[i] - (grown_ - live.grown), 0.0);
-    if (!(norm2(p_.position[i] - live.at[i]) < room * room)) {
-      force_.positions_moved();
-      break;
-    }
-  }
+  if (live.at && (check_bounds(0, p_.size(), std::numeric_limits<double>::infinity(), p_.position.data(),
+                               built_at_.data(), live.at, live.allow, grown_ - live.grown) &
+                  2) != 0)
+    force_.positions_moved();
   compute_forces();
 }
 
