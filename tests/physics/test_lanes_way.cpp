@@ -6,11 +6,13 @@
 #include <gtest/gtest.h>
 
 #include <bit>
+#include <cmath>
 #include <cstdint>
 #include <string>
 
 #include "support/silo_fixture.hpp"
 #include "wetsilo/core/constants.hpp"
+#include "wetsilo/core/rng.hpp"
 #include "wetsilo/sim/laws.hpp"
 #include "wetsilo/silo/experiment.hpp"
 #include "wetsilo/silo/geometry.hpp"
@@ -89,6 +91,24 @@ TEST(LanesWay, LiquidBridgeSiloGivesTheRowsWaysBits) {
       false, true);
 }
 
+// A simulation with no walls, the dry linear law (k = 1e6 N/m, damping 0.3,
+// friction 0.5), a step of 1/50 of the contact period of two disks of
+// `mass`, a skin of half of `radius`, the force way given.
+Simulation bare_simulation(ForceWay way, Vec gravity, double mass, double radius) {
+  ContactSpec spec;
+  spec.particle.normal_stiffness = spec.particle.tangential_stiffness = 1e6;
+  spec.particle.normal_damping = spec.particle.tangential_damping = 0.3;
+  spec.particle.friction = 0.5;
+  spec.wall = spec.particle;
+  SimulationParams params;
+  params.gravity = gravity;
+  params.dt = 0.02 * contact_period(mass / 2, 1e6);
+  params.skin = 0.5 * radius;
+  Simulation sim(params, make_law(spec));
+  sim.set_force_way(way);
+  return sim;
+}
+
 // The lanes way evaluates only the entries that can come within reach
 // before a particle moves past its bound (the live entries, ForcePass); a
 // pair that closes a gap larger than that margin but smaller than half the
@@ -101,19 +121,9 @@ TEST(LanesWay, LiveEntriesFollowApproachesWithinTheSkin) {
   constexpr double kR = 1e-3, kRho = 2000.0;
   const double mass = kRho * kPi * kR * kR;
   const auto run = [&](ForceWay way) {
-    ContactSpec spec;
-    spec.particle.normal_stiffness = spec.particle.tangential_stiffness = 1e6;
-    spec.particle.normal_damping = spec.particle.tangential_damping = 0.3;
-    spec.particle.friction = 0.5;
-    spec.wall = spec.particle;
-    SimulationParams params;
-    params.gravity = {0.0, 0.0};
-    params.dt = 0.02 * contact_period(mass / 2, 1e6);
-    params.skin = 0.5 * kR;
-    Simulation sim(params, make_law(spec));
-    sim.set_force_way(way);
+    Simulation sim = bare_simulation(way, {0.0, 0.0}, mass, kR);
     for (int k = 0; k < 8; ++k) {
-      const double gap = (0.30 + 0.025 * k) * params.skin, y = 10.0 * kR * k;
+      const double gap = (0.30 + 0.025 * k) * 0.5 * kR, y = 10.0 * kR * k;  // the skin: half a radius
       sim.add_particle({-kR - 0.5 * gap, y}, kR, mass, 0.5);
       sim.add_particle({kR + 0.5 * gap, y + 0.2 * kR}, kR, mass, 0.5);  // off centre: spin too
     }
@@ -136,6 +146,62 @@ TEST(LanesWay, LiveEntriesFollowApproachesWithinTheSkin) {
     }
   }
   EXPECT_EQ(lanes.list_builds(), 1u);  // no rebuild: the live entries alone saw the approaches
+}
+
+// The lanes way gathers each particle's sums from its records in 4 or 8
+// fixed slots, or, with more than 8 records, from its rows (ForcePass). A
+// disk of 3 mm inside a ring of 12 disks of 1 mm (13 records), beside a
+// hexagon of 7 equal disks (the centre: 6 records) and a pair (1 each),
+// all pressed into overlap and moving: the lanes way must give the rows
+// way's bits.
+TEST(LanesWay, ManyRecordsGiveTheRowsWaysBits) {
+  constexpr double kR = 1e-3, kRho = 2000.0;
+  const auto run = [&](ForceWay way) {
+    Simulation sim = bare_simulation(way, {0.0, -9.8}, kRho * kPi * kR * kR, kR);
+    const auto add = [&](Vec x, double r) { sim.add_particle(x, r, kRho * kPi * r * r, 0.5); };
+    add({0.0, 0.0}, 3.0 * kR);
+    for (int k = 0; k < 12; ++k) {
+      const double a = 2.0 * kPi * k / 12.0, d = 3.96 * kR;
+      add({d * std::cos(a), d * std::sin(a)}, kR);
+    }
+    const Vec hex{20.0 * kR, 0.0};
+    add(hex, kR);
+    for (int k = 0; k < 6; ++k) {
+      const double a = 2.0 * kPi * k / 6.0, d = 1.98 * kR;
+      add(hex + Vec{d * std::cos(a), d * std::sin(a)}, kR);
+    }
+    add({0.0, 20.0 * kR}, kR);
+    add({1.97 * kR, 20.0 * kR}, kR);
+    Rng rng(7);
+    for (std::size_t i = 0; i < sim.particles().size(); ++i) {
+      sim.particles().velocity[i] = {0.02 * (rng.uniform() - 0.5), 0.02 * (rng.uniform() - 0.5)};
+      sim.particles().angular_velocity[i] = 10.0 * (rng.uniform() - 0.5);
+    }
+    sim.initialize();
+    sim.advance(1500, {});
+    return sim;
+  };
+  const Simulation rows = run(ForceWay::rows), lanes = run(ForceWay::lanes);
+  const Particles &a = rows.particles(), &b = lanes.particles();
+  ASSERT_EQ(a.size(), 22u);
+  ASSERT_EQ(b.size(), a.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a.id[i], b.id[i]);
+    EXPECT_EQ(bits(a.position[i].x), bits(b.position[i].x)) << "particle " << i;
+    EXPECT_EQ(bits(a.position[i].y), bits(b.position[i].y)) << "particle " << i;
+    EXPECT_EQ(bits(a.velocity[i].x), bits(b.velocity[i].x)) << "particle " << i;
+    EXPECT_EQ(bits(a.angular_velocity[i]), bits(b.angular_velocity[i])) << "particle " << i;
+    EXPECT_EQ(bits(a.force[i].y), bits(b.force[i].y)) << "particle " << i;
+    EXPECT_EQ(bits(a.torque[i]), bits(b.torque[i])) << "particle " << i;
+  }
+  // The ring pushed outward by the overlaps: its first disk moved away from the big one.
+  const auto slot_of = [&](std::uint64_t id) {
+    for (std::size_t i = 0; i < b.size(); ++i)
+      if (b.id[i] == id) return i;
+    return b.size();
+  };
+  ASSERT_LT(slot_of(1), b.size());
+  EXPECT_GT(norm(b.position[slot_of(1)] - b.position[slot_of(0)]), 3.96 * kR);
 }
 
 }  // namespace

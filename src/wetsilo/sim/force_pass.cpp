@@ -49,8 +49,8 @@ void ForcePass::refresh_pair_roots(const Particles& p, const ContactList& pairs)
 // rounding cannot matter). The margin follows how long the last pick lasted
 // (kLiveShort, kLiveLong: run() ends a pick that lasts kLiveLong passes). It
 // changes the cost of a pass, never its result.
-void ForcePass::pick_live(const Particles& p, ContactList& pairs, const Vec* built_at, double reach, double grown,
-                          double skin, std::size_t block) {
+void ForcePass::pick_live(const Particles& p, ContactList& pairs, const ContactList& walls, const Vec* built_at,
+                          double reach, double grown, double skin, std::size_t block) {
   if (live_skin_ <= 0.0 || live_skin_ > skin) {
     live_skin_ = kLiveFirst * skin;
   } else if (live_moved_ && live_passes_ < kLiveShort) {
@@ -94,22 +94,7 @@ void ForcePass::pick_live(const Particles& p, ContactList& pairs, const Vec* bui
   live_first_[n] = static_cast<std::uint32_t>(live_k_.size());
   live_cross_.resize(cross_entry_.size());
   for (std::size_t c = 0; c < cross_entry_.size(); ++c) live_cross_[c] = live_of[cross_entry_[c]];
-  // Rows by ascending entry: the entries a partner receives come in
-  // ascending order, the order in which the rows way's scattered sums add them.
-  const auto same_block = [block](std::size_t i, std::size_t j) { return i / block == j / block; };
-  const auto each_live = [&](auto&& fn) {
-    for (std::uint32_t q = 0; q < live_k_.size(); ++q) fn(live_owner_[q], q, live_partner_[q]);
-  };
-  fill_rows(n, before_first_, before_, [&](auto&& put) {
-    each_live([&](std::size_t i, std::uint32_t q, std::uint32_t j) {
-      if (i < j && same_block(i, j)) put(j, q);
-    });
-  });
-  fill_rows(n, after_first_, after_, [&](auto&& put) {
-    each_live([&](std::size_t i, std::uint32_t q, std::uint32_t j) {
-      if (i > j && same_block(i, j)) put(j, q);
-    });
-  });
+  pick_gather(n, walls, block);
   live_at_ = p.position;
   live_grown_ = grown;
   // The one test for both bounds (LiveBounds::filter): within r of here and
@@ -125,6 +110,67 @@ void ForcePass::pick_live(const Particles& p, ContactList& pairs, const Vec* bui
   live_passes_ = 0;
   live_stale_ = false;
   live_moved_ = false;
+}
+
+// The lanes way's gather lists of the live entries just picked (force_pass.hpp,
+// the records a particle's sums read). Per particle, in the order in which
+// the rows way's scattered sums add them: the partner records of its
+// block's entries of earlier rows whose partner it is (ascending entry), its
+// own entries' owner records, then the partner records of later rows. A
+// particle with wall entries (added after its own entries) or more than 8
+// records keeps the rows (slot_first_, slot_cut_); every other one gets 4 or
+// 8 slots, the spare ones holding the zero record, which adds nothing.
+void ForcePass::pick_gather(std::size_t n, const ContactList& walls, std::size_t block) {
+  const auto same_block = [block](std::size_t i, std::size_t j) { return i / block == j / block; };
+  // The record of live entry q for its owner (partner = false) or its partner.
+  const auto record = [&](std::uint32_t q, bool partner) {
+    const std::uint32_t first = live_first_[live_owner_[q] / block * block];
+    return 2 * (q - first) + (partner ? 2u : 1u);
+  };
+  std::vector<std::uint32_t> before_first, before, after_first, after;
+  const auto each_live = [&](auto&& fn) {
+    for (std::uint32_t q = 0; q < live_k_.size(); ++q) fn(live_owner_[q], q, live_partner_[q]);
+  };
+  fill_rows(n, before_first, before, [&](auto&& put) {
+    each_live([&](std::size_t i, std::uint32_t q, std::uint32_t j) {
+      if (i < j && same_block(i, j)) put(j, q);
+    });
+  });
+  fill_rows(n, after_first, after, [&](auto&& put) {
+    each_live([&](std::size_t i, std::uint32_t q, std::uint32_t j) {
+      if (i > j && same_block(i, j)) put(j, q);
+    });
+  });
+  slot_first_.assign(n + 1, 0);
+  slot_cut_.resize(n);
+  slot_.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    slot_first_[i] = static_cast<std::uint32_t>(slot_.size());
+    for (std::uint32_t e = before_first[i]; e < before_first[i + 1]; ++e) slot_.push_back(record(before[e], true));
+    for (std::uint32_t q = live_first_[i]; q < live_first_[i + 1]; ++q) slot_.push_back(record(q, false));
+    slot_cut_[i] = static_cast<std::uint32_t>(slot_.size()) - slot_first_[i];
+    for (std::uint32_t e = after_first[i]; e < after_first[i + 1]; ++e) slot_.push_back(record(after[e], true));
+  }
+  slot_first_[n] = static_cast<std::uint32_t>(slot_.size());
+  for (auto& f : fixed_) {
+    f.ids.clear();
+    f.slots.clear();
+  }
+  rest_.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t count = slot_first_[i + 1] - slot_first_[i];
+    const bool wall = walls.first[i] != walls.first[i + 1];
+    const std::size_t t = count <= 4 ? 0 : 1;
+    if (wall || count > 8) {
+      rest_.push_back(static_cast<std::uint32_t>(i));
+      continue;
+    }
+    FixedGather& f = fixed_[t];
+    f.ids.push_back(static_cast<std::uint32_t>(i));
+    const std::size_t width = t == 0 ? 4 : 8;
+    for (std::size_t m = 0; m < width; ++m)
+      f.slots.push_back(m < count ? slot_[slot_first_[i] + m] : 0u);
+  }
 }
 
 void ForcePass::add_cross(Particles& p, std::size_t j) const {
@@ -192,8 +238,9 @@ void ForcePass::index(const ContactList& pairs, std::size_t n, const SimulationP
 std::size_t ForcePass::memory_bytes() const {
   const auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
   return bytes(cross_block_first_) + bytes(cross_in_first_) + bytes(cross_in_) +
-         bytes(cross_receivers_) + bytes(cross_f_) + bytes(cross_t_) + bytes(pair_root_) + bytes(before_first_) +
-         bytes(before_) + bytes(after_first_) + bytes(after_) + bytes(cross_entry_) + bytes(live_k_) +
+         bytes(cross_receivers_) + bytes(cross_f_) + bytes(cross_t_) + bytes(pair_root_) + bytes(slot_first_) +
+         bytes(slot_) + bytes(slot_cut_) + bytes(rest_) + bytes(fixed_[0].ids) + bytes(fixed_[0].slots) +
+         bytes(fixed_[1].ids) + bytes(fixed_[1].slots) + bytes(cross_entry_) + bytes(live_k_) +
          bytes(live_first_) + bytes(live_owner_) + bytes(live_partner_) + bytes(live_cross_) + bytes(live_root_) +
          bytes(live_at_) + bytes(live_allow_) + bytes(live_filter_);
 }

@@ -136,8 +136,9 @@ class ForcePass {
   /// Step 2 of the pass for particle j: the cross-block entries whose partner it is.
   void add_cross(Particles& p, std::size_t j) const;
   void refresh_pair_roots(const Particles& p, const ContactList& pairs);
-  void pick_live(const Particles& p, ContactList& pairs, const Vec* built_at, double reach, double grown, double skin,
-                 std::size_t block);
+  void pick_live(const Particles& p, ContactList& pairs, const ContactList& walls, const Vec* built_at, double reach,
+                 double grown, double skin, std::size_t block);
+  void pick_gather(std::size_t n, const ContactList& walls, std::size_t block);
   [[nodiscard]] bool lanes_next(const SimulationParams& params, std::size_t entries) const;
   [[nodiscard]] bool screen_next(const SimulationParams& params, std::size_t entries) const;
   [[nodiscard]] static bool counts_in_reach(const SimulationParams& params, std::size_t entries);
@@ -184,10 +185,19 @@ class ForcePass {
   static constexpr std::uint64_t kLiveShort = 64, kLiveLong = 1024;
   static constexpr double kLiveFirst = 1.0 / 8.0, kLiveLeast = 1.0 / 32.0;
   // The lanes way's sums, gathered per particle instead of scattered to the
-  // partners: per particle the live entries of its own block whose partner
-  // it is, by ascending entry, split into those of rows before its own and
-  // after it (as live indices). Picked with the live entries.
-  std::vector<std::uint32_t> before_first_, before_, after_first_, after_;
+  // partners (pick_gather). Each evaluated live entry gives two records
+  // (dense_chunk): its force on the owner, and on the partner, the force
+  // negated; record 0 of a block adds nothing. Per particle the records its
+  // sums read, by index in its block's records, in the rows way's order
+  // (slot_first_, slot_; slot_cut_: those before its wall entries), and, for
+  // a particle without wall entries and with at most 8 records, the same in
+  // 4 or 8 fixed slots (fixed_[0], fixed_[1]), padded with record 0, so that
+  // its gather has no branch. rest_: the particles that keep the rows.
+  struct FixedGather {
+    std::vector<std::uint32_t> ids, slots;
+  };
+  std::vector<std::uint32_t> slot_first_, slot_, slot_cut_, rest_;
+  FixedGather fixed_[2];
   // Pair entries whose partner lies in another force block: per block its
   // first slot (slots run row after row), per partner the slots it receives,
   // and the slots' force on the owner and torque factor; the particles that

@@ -247,13 +247,39 @@ struct alignas(32) ChunkEntry {
 /// A block's live pair entries, evaluated (dense_chunk), by live index - first.
 struct DenseChunk {
   std::vector<ChunkEntry> f;
-  std::vector<double> rmin;
   void reserve(std::size_t n) {
-    if (f.size() >= n) return;
-    f.resize(n);
-    rmin.resize(n);
+    if (f.size() < n) f.resize(n);
   }
 };
+
+/// The sums of `count` particles ids[0..count) from W records each (slots,
+/// W per particle, row after row), each record times (1, 1, r_i, 0) added to
+/// (force, torque) in slot order: no branch on the particles' contacts.
+template <std::size_t W>
+[[gnu::always_inline]] inline void gather_fixed(const std::uint32_t* ids, std::ptrdiff_t count,
+                                                const std::uint32_t* slots, const ChunkEntry* cf, Vec* force,
+                                                double* torque, const double* radius) {
+  for (std::ptrdiff_t n = 0; n < count; ++n, slots += W) {
+    const std::size_t i = ids[n];
+#if defined(__AVX2__)
+    const __m256d mult = _mm256_setr_pd(1.0, 1.0, radius[i], 0.0);
+    __m256d acc = _mm256_setr_pd(force[i].x, force[i].y, torque[i], 0.0);
+    for (std::size_t m = 0; m < W; ++m) acc = _mm256_add_pd(acc, _mm256_mul_pd(_mm256_load_pd(&cf[slots[m]].fx), mult));
+    _mm_storeu_pd(&force[i].x, _mm256_castpd256_pd128(acc));
+    torque[i] = _mm_cvtsd_f64(_mm256_extractf128_pd(acc, 1));
+#else
+    const double ri = radius[i];
+    Vec fi = force[i];
+    double ti = torque[i];
+    for (std::size_t m = 0; m < W; ++m) {
+      fi += Vec{cf[slots[m]].fx, cf[slots[m]].fy};
+      ti += ri * cf[slots[m]].t;
+    }
+    force[i] = fi;
+    torque[i] = ti;
+#endif
+  }
+}
 
 /// What a law of lanes.hpp changed in one entry's state this step: a bond
 /// broken, a bridge formed or ruptured; its flags and the counts follow.
@@ -290,14 +316,18 @@ struct LiveEntries {
 /// leave every sum they join unchanged (x + -0 = x; and x - -0 = x + 0 = x
 /// for every sum here, as none is ever -0: they start at +0 or a weight, and
 /// a sum of IEEE round-to-nearest is -0 only if both terms are), an overlap of
-/// -inf (never the largest). Returns the count in reach.
-/// One function of 162 lines, for a reason: the four-lane loop and its scalar
+/// -inf (never the largest). Entry k's record (fx, fy, t, overlap) goes to
+/// ch.f[2 (k - k0) + 1] and its partner's, the force negated, to the next.
+/// max_ov becomes the largest of it and the entries' overlap / smaller
+/// radius (the rows way's largest, as a maximum of the same quotients).
+/// Returns the count in reach.
+/// One function of 170 lines, for a reason: the four-lane loop and its scalar
 /// tail must run the same operations in the same order (the bits), and they
 /// share the law's constants, loaded once into lane registers at the top.
 template <class M>
 inline std::size_t dense_chunk(const Particles& p, ContactHistory* h, const LiveEntries& live, std::uint32_t k0,
                                std::uint32_t k1, const M& model, const lanes::DryConstants& kc, ContactEvents& ev,
-                               DenseChunk& ch) {
+                               DenseChunk& ch, double& max_ov) {
   constexpr bool kBond = std::is_same_v<M, BondModel>;
   constexpr bool kBridge = std::is_same_v<M, LinearBridgeModel>;
   const double reach = model.reach();
@@ -307,11 +337,10 @@ inline std::size_t dense_chunk(const Particles& p, ContactHistory* h, const Live
   if constexpr (kBridge)
     bridge_law = {model.cohesion.max_force, model.cohesion.rupture_distance, model.cohesion.rupture_fraction,
                   model.cohesion.active};
-  ch.reserve(k1 - k0 + 8);
+  ch.reserve(2 * (k1 - k0) + 8);
   // The buffers through local pointers: a store to `on` (a byte, which may
   // alias anything) would else reload every vector's data pointer.
   ChunkEntry* const cf = ch.f.data();
-  double* const rm = ch.rmin.data();
   const Vec* x = p.position.data();
   const Vec* v = p.velocity.data();
   const double* r = p.radius.data();
@@ -322,6 +351,9 @@ inline std::size_t dense_chunk(const Particles& p, ContactHistory* h, const Live
   const double* const roots = live.root;
   constexpr double kInf = std::numeric_limits<double>::infinity();
   std::size_t on = 0;
+  // The largest overlap / smaller radius: the largest quotient of the
+  // entries in reach (an entry out of reach gives -inf).
+  double mo = max_ov;
   std::uint32_t k = k0;
 #if defined(__AVX2__)
   {
@@ -347,6 +379,7 @@ inline std::size_t dense_chunk(const Particles& p, ContactHistory* h, const Live
       return Lanes4{_mm256_setr_pd(a[q[0]], a[q[1]], a[q[2]], a[q[3]])};
     };
     const Lanes4 reach4{_mm256_set1_pd(reach)};
+    __m256d mo4 = _mm256_set1_pd(-kInf);
     for (; k + 4 <= k1; k += 4) {
       const std::size_t e = k - k0;
       alignas(16) std::uint32_t o[4], j[4];
@@ -401,17 +434,30 @@ inline std::size_t dense_chunk(const Particles& p, ContactHistory* h, const Live
       const __m256d ov4 = select(hit, out.overlap, Lanes4{_mm256_set1_pd(-kInf)}).v;
       const __m256d xy02 = _mm256_unpacklo_pd(fx4, fy4), xy13 = _mm256_unpackhi_pd(fx4, fy4);
       const __m256d to02 = _mm256_unpacklo_pd(t4, ov4), to13 = _mm256_unpackhi_pd(t4, ov4);
-      _mm256_store_pd(&cf[e].fx, _mm256_permute2f128_pd(xy02, to02, 0x20));
-      _mm256_store_pd(&cf[e + 1].fx, _mm256_permute2f128_pd(xy13, to13, 0x20));
-      _mm256_store_pd(&cf[e + 2].fx, _mm256_permute2f128_pd(xy02, to02, 0x31));
-      _mm256_store_pd(&cf[e + 3].fx, _mm256_permute2f128_pd(xy13, to13, 0x31));
-      _mm256_storeu_pd(&rm[e], out.rmin.v);
+      // Each entry's owner record, then its partner record: the force negated
+      // (times -1 is exact), the torque factor as it is.
+      const __m256d r0 = _mm256_permute2f128_pd(xy02, to02, 0x20), r1 = _mm256_permute2f128_pd(xy13, to13, 0x20);
+      const __m256d r2 = _mm256_permute2f128_pd(xy02, to02, 0x31), r3 = _mm256_permute2f128_pd(xy13, to13, 0x31);
+      const __m256d flip = _mm256_setr_pd(-1.0, -1.0, 1.0, 1.0);
+      ChunkEntry* const ce = cf + 2 * e + 1;
+      _mm256_store_pd(&ce[0].fx, r0);
+      _mm256_store_pd(&ce[1].fx, _mm256_mul_pd(r0, flip));
+      _mm256_store_pd(&ce[2].fx, r1);
+      _mm256_store_pd(&ce[3].fx, _mm256_mul_pd(r1, flip));
+      _mm256_store_pd(&ce[4].fx, r2);
+      _mm256_store_pd(&ce[5].fx, _mm256_mul_pd(r2, flip));
+      _mm256_store_pd(&ce[6].fx, r3);
+      _mm256_store_pd(&ce[7].fx, _mm256_mul_pd(r3, flip));
+      mo4 = _mm256_max_pd(mo4, _mm256_div_pd(ov4, out.rmin.v));
       alignas(32) double sh[4];
       _mm256_store_pd(sh, select(hit, out.shear, zero).v);
       const int bits = _mm256_movemask_pd(hit.m);
       for (std::uint32_t l = 0; l < 4; ++l) h[lk[k + l]].shear = sh[l];
       on += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(bits)));
     }
+    alignas(32) double m4[4];
+    _mm256_store_pd(m4, mo4);
+    mo = std::max(std::max(mo, std::max(m4[0], m4[1])), std::max(m4[2], m4[3]));
   }
 #endif
   for (; k < k1; ++k) {
@@ -445,11 +491,14 @@ inline std::size_t dense_chunk(const Particles& p, ContactHistory* h, const Live
     } else {
       out = lanes::dry_contact(in, kc);
     }
-    cf[e] = {hit ? out.fx : -0.0, hit ? out.fy : -0.0, hit ? out.t : -0.0, hit ? out.overlap : -kInf};
-    rm[e] = out.rmin;
+    const ChunkEntry rec{hit ? out.fx : -0.0, hit ? out.fy : -0.0, hit ? out.t : -0.0, hit ? out.overlap : -kInf};
+    cf[2 * e + 1] = rec;
+    cf[2 * e + 2] = ChunkEntry{-1.0 * rec.fx, -1.0 * rec.fy, rec.t, rec.overlap};
+    if (hit) mo = std::max(mo, out.overlap / out.rmin);
     h[lk[k]].shear = hit ? out.shear : 0.0;
     on += hit ? 1 : 0;
   }
+  max_ov = mo;
   return on;
 }
 
@@ -609,14 +658,15 @@ void ForcePass::rows_way(const M& pm, const M& wm, const BlockFrame& frame, cons
   in_reach += on;
 }
 
-// The lanes way (a law of lanes.hpp): every entry of the block evaluated
+// The lanes way (a law of lanes.hpp): the block's live entries evaluated
 // four at a time in entry order, those out of reach with the spring cleared
-// and a force that changes no sum (dense_chunk); then each particle's sums
-// gathered from the entries it owns and those whose partner it is, in the
-// order in which the rows way adds them (refresh_gather); the same bits.
-// Gathering rather than scattering to the partners, with each entry's row
-// stored (not refilled per pass) and no in-reach byte per entry:
-// BM_SettledSiloForces/lanes:1 1.09x faster (docs/performance.md).
+// and a force that changes no sum (dense_chunk), each as two records (its
+// force on the owner and on the partner); then each particle's sums
+// gathered from its records in the order in which the rows way adds them
+// (pick_gather), most particles through 4 or 8 fixed slots with no branch on
+// their contacts; the same bits. Gathering rather than scattering to the
+// partners: BM_SettledSiloForces/lanes:1 1.09x faster; the fixed slots and
+// the largest overlap taken in the lanes 1.15x more (docs/performance.md).
 template <class M, bool Count>
 void ForcePass::lanes_way(const M& pm, const M& wm, const BlockFrame& frame, const ForceInputs& in, ContactEvents& ev,
                       double& max_ov, std::size_t& in_reach) {
@@ -644,84 +694,62 @@ void ForcePass::lanes_way(const M& pm, const M& wm, const BlockFrame& frame, con
   // then those of later rows, each group by ascending k), with no store to
   // a partner.
   // The block's live entries [k0, k1); the others are out of reach (pick_live).
-  const std::uint32_t* const lf = live_first_.data();
-  const std::uint32_t k0 = lf[i0], k1 = lf[i1];
+  const std::uint32_t k0 = live_first_[i0], k1 = live_first_[i1];
   const LiveEntries live{live_k_.data(), live_owner_.data(), live_partner_.data(), live_root_.data()};
-  on += dense_chunk(p, pairs.history.data(), live, k0, k1, pm, kc, ev, chunk);
-  // Record k1 - k0: an entry out of reach, for the cross slots of entries not live.
-  chunk.f[k1 - k0] = ChunkEntry{-0.0, -0.0, -0.0, -std::numeric_limits<double>::infinity()};
-  // The chunk's records through a local pointer, as in dense_chunk (an
-  // entry k at [k - k0]).
+  on += dense_chunk(p, pairs.history.data(), live, k0, k1, pm, kc, ev, chunk, mo);
+  // Record 0: an entry out of reach (force and torque factor -0, which
+  // change no sum), for the spare fixed slots and the cross slots of
+  // entries not live; live entry k's records at 2 (k - k0) + 1 (its owner's)
+  // and + 2 (its partner's: the force negated).
+  chunk.f[0] = ChunkEntry{-0.0, -0.0, -0.0, -std::numeric_limits<double>::infinity()};
   const ChunkEntry* const cf = chunk.f.data();
-  const double* const crm = chunk.rmin.data();
   // The block's cross slots (partner in another block), in slot order. An
   // entry out of reach gives -0 where the other ways store +0: the same
   // sums, as no sum it joins is -0 (dense_chunk).
   for (std::uint32_t s = c, s1 = cross_block_first_[frame.block + 1]; s < s1; ++s) {
     const std::uint32_t q = live_cross_[s];
-    const ChunkEntry& ce = cf[q == kNotLive ? k1 - k0 : q - k0];
+    const ChunkEntry& ce = cf[q == kNotLive ? 0 : 2 * (q - k0) + 1];
     a.cross_f[s] = Vec{ce.fx, ce.fy};
     a.cross_t[s] = ce.t;
   }
-  const std::uint32_t* const bf = before_first_.data();
-  const std::uint32_t* const bk = before_.data();
-  const std::uint32_t* const af = after_first_.data();
-  const std::uint32_t* const ak = after_.data();
-  const std::uint32_t* const wf = in.walls.first.data();
-#if defined(__AVX2__)
-  // Each particle's force and torque as the lanes (f.x, f.y, torque, -) of
-  // one vector, each record added times (+-1, +-1, r_i, 0): the sums of the
-  // scalar code below, lane by lane, in its order, so the same bits (times
-  // -1 and +1 are exact, x - f = x + (-f), and r_i t = t r_i). The fourth
-  // lane is never read.
-  for (std::size_t i = i0; i < i1; ++i) {
-    const double ri = a.radius[i];
-    const __m256d plus = _mm256_setr_pd(1.0, 1.0, ri, 0.0), minus = _mm256_setr_pd(-1.0, -1.0, ri, 0.0);
-    __m256d acc = _mm256_setr_pd(a.force[i].x, a.force[i].y, a.torque[i], 0.0);
-    for (std::uint32_t q = bf[i]; q < bf[i + 1]; ++q)
-      acc = _mm256_add_pd(acc, _mm256_mul_pd(_mm256_load_pd(&cf[bk[q] - k0].fx), minus));
-    for (std::uint32_t e = lf[i] - k0, end = lf[i + 1] - k0; e < end; ++e) {
-      if (cf[e].overlap > mo * crm[e]) mo = cf[e].overlap / crm[e];
-      acc = _mm256_add_pd(acc, _mm256_mul_pd(_mm256_load_pd(&cf[e].fx), plus));
-    }
-    if (wf[i] != wf[i + 1]) {
-      alignas(32) double s4[4];
-      _mm256_store_pd(s4, acc);
-      Vec fi{s4[0], s4[1]};
-      double ti = s4[2];
-      add_walls(wm, frame, in, ev, mo, i, fi, ti);
-      acc = _mm256_setr_pd(fi.x, fi.y, ti, 0.0);
-    }
-    for (std::uint32_t q = af[i]; q < af[i + 1]; ++q)
-      acc = _mm256_add_pd(acc, _mm256_mul_pd(_mm256_load_pd(&cf[ak[q] - k0].fx), minus));
-    _mm_storeu_pd(&a.force[i].x, _mm256_castpd256_pd128(acc));
-    a.torque[i] = _mm_cvtsd_f64(_mm256_extractf128_pd(acc, 1));
+  // Each particle's force and torque, from its records in the rows way's
+  // order (pick_gather): the sums of the scattered code, lane by lane, so the
+  // same bits (a record times (1, 1, r_i, 0): times 1 is exact, and
+  // r_i t = t r_i; the fourth lane is never read).
+  {
+    const std::vector<std::uint32_t>& f4 = fixed_[0].ids;
+    const auto b0 = std::lower_bound(f4.begin(), f4.end(), static_cast<std::uint32_t>(i0));
+    const auto b1 = std::lower_bound(b0, f4.end(), static_cast<std::uint32_t>(i1));
+    gather_fixed<4>(f4.data() + (b0 - f4.begin()), b1 - b0, fixed_[0].slots.data() + 4 * (b0 - f4.begin()), cf,
+                    a.force, a.torque, a.radius);
+    const std::vector<std::uint32_t>& f8 = fixed_[1].ids;
+    const auto c0 = std::lower_bound(f8.begin(), f8.end(), static_cast<std::uint32_t>(i0));
+    const auto c1 = std::lower_bound(c0, f8.end(), static_cast<std::uint32_t>(i1));
+    gather_fixed<8>(f8.data() + (c0 - f8.begin()), c1 - c0, fixed_[1].slots.data() + 8 * (c0 - f8.begin()), cf,
+                    a.force, a.torque, a.radius);
   }
-#else
-  for (std::size_t i = i0; i < i1; ++i) {
+  const auto rest0 = std::lower_bound(rest_.begin(), rest_.end(), static_cast<std::uint32_t>(i0));
+  const auto rest1 = std::lower_bound(rest0, rest_.end(), static_cast<std::uint32_t>(i1));
+  const std::uint32_t* const sf = slot_first_.data();
+  const std::uint32_t* const sl = slot_.data();
+  for (auto it = rest0; it != rest1; ++it) {
+    const std::size_t i = *it;
+    const double ri = a.radius[i];
     Vec fi = a.force[i];
     double ti = a.torque[i];
-    const double ri = a.radius[i];
-    for (std::uint32_t q = bf[i]; q < bf[i + 1]; ++q) {
-      const ChunkEntry& ce = cf[bk[q] - k0];
-      fi -= Vec{ce.fx, ce.fy};
-      ti += ri * ce.t;
+    const std::uint32_t s0 = sf[i], cut = s0 + slot_cut_[i], s1 = sf[i + 1];
+    for (std::uint32_t s = s0; s < cut; ++s) {
+      fi += Vec{cf[sl[s]].fx, cf[sl[s]].fy};
+      ti += ri * cf[sl[s]].t;
     }
-    for (std::uint32_t e = lf[i] - k0, end = lf[i + 1] - k0; e < end; ++e) {
-      if (cf[e].overlap > mo * crm[e]) mo = cf[e].overlap / crm[e];
-      fi += Vec{cf[e].fx, cf[e].fy};
-      ti += ri * cf[e].t;
-    }
-    if (wf[i] != wf[i + 1]) add_walls(wm, frame, in, ev, mo, i, fi, ti);
-    for (std::uint32_t q = af[i]; q < af[i + 1]; ++q) {
-      const ChunkEntry& ce = cf[ak[q] - k0];
-      fi -= Vec{ce.fx, ce.fy};
-      ti += ri * ce.t;
+    add_walls(wm, frame, in, ev, mo, i, fi, ti);
+    for (std::uint32_t s = cut; s < s1; ++s) {
+      fi += Vec{cf[sl[s]].fx, cf[sl[s]].fy};
+      ti += ri * cf[sl[s]].t;
     }
     a.force[i] = fi;
     a.torque[i] = ti;
   }
-#endif
   max_ov = mo;
   if constexpr (Count) in_reach += on;
 }
@@ -931,7 +959,7 @@ ContactEvents ForcePass::run(const ModelSet<M>& models, const ForceInputs& in) {
     // A pick that lasted kLiveLong passes ends, for a smaller margin (pick_live).
     if (lanes && live_passes_ >= kLiveLong && live_skin_ > kLiveLeast * params.skin) live_stale_ = true;
     if (lanes && live_stale_)
-      pick_live(p, in.pairs, in.built_at, models.particle.reach(), in.grown, params.skin, block);
+      pick_live(p, in.pairs, in.walls, in.built_at, models.particle.reach(), in.grown, params.skin, block);
     if (lanes) ++live_passes_;
   }
   const auto run_block = [&](const M& pm, const M& wm, std::size_t b, ContactEvents& e, double& mo, std::size_t& on) {
