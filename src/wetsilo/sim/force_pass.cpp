@@ -50,7 +50,7 @@ void ForcePass::refresh_pair_roots(const Particles& p, const ContactList& pairs)
 // (kLiveShort, kLiveLong: run() ends a pick that lasts kLiveLong passes). It
 // changes the cost of a pass, never its result.
 void ForcePass::pick_live(const Particles& p, ContactList& pairs, const ContactList& walls, const Vec* built_at,
-                          double reach, double grown, double skin, std::size_t block) {
+                          double reach, double grown, double skin, std::size_t block, std::uint64_t radius_changes) {
   if (live_skin_ <= 0.0 || live_skin_ > skin) {
     live_skin_ = kLiveFirst * skin;
   } else if (live_moved_ && live_passes_ < kLiveShort) {
@@ -63,6 +63,8 @@ void ForcePass::pick_live(const Particles& p, ContactList& pairs, const ContactL
   live_owner_.clear();
   live_partner_.clear();
   live_root_.clear();
+  live_cut2_.clear();
+  live_radius_changes_ = radius_changes;
   live_first_.assign(n + 1, 0);
   std::vector<std::uint32_t> live_of(pairs.size(), kNotLive);
   live_allow_.assign(n, std::numeric_limits<double>::infinity());
@@ -89,6 +91,7 @@ void ForcePass::pick_live(const Particles& p, ContactList& pairs, const ContactL
       live_owner_.push_back(static_cast<std::uint32_t>(i));
       live_partner_.push_back(j);
       live_root_.push_back(pair_root_[k]);
+      live_cut2_.push_back(reach_ij * reach_ij);  // as the screen has it
     }
   }
   live_first_[n] = static_cast<std::uint32_t>(live_k_.size());
@@ -123,10 +126,22 @@ void ForcePass::pick_live(const Particles& p, ContactList& pairs, const ContactL
 void ForcePass::pick_gather(std::size_t n, const ContactList& walls, std::size_t block) {
   const auto same_block = [block](std::size_t i, std::size_t j) { return i / block == j / block; };
   // The record of live entry q for its owner (partner = false) or its partner.
-  const auto record = [&](std::uint32_t q, bool partner) {
-    const std::uint32_t first = live_first_[live_owner_[q] / block * block];
-    return 2 * (q - first) + (partner ? 2u : 1u);
-  };
+  const auto record = [](std::uint32_t q, bool partner) { return 2 * q + (partner ? 2u : 1u); };
+  // Every record that of an entry out of reach; the blocks' lists empty.
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  const std::size_t live = live_k_.size(), blocks = (n + block - 1) / block;
+  records_.resize(2 * live + 1);
+  records_[0] = PairRecord{-0.0, -0.0, -0.0, -kInf};
+  for (std::size_t q = 0; q < live; ++q) {
+    records_[2 * q + 1] = records_[0];
+    records_[2 * q + 2] = PairRecord{-1.0 * -0.0, -1.0 * -0.0, -0.0, -kInf};
+  }
+  for (auto& l : listed_) l.resize(live + 4 * blocks + 4);
+  listed_count_.assign(blocks, 0);
+  listed_valid_.assign(blocks, 0);
+  listed_side_.assign(blocks, 0);
+  listed_mark_.assign(live, 0);
+  listed_stamp_.assign(blocks, 0);
   std::vector<std::uint32_t> before_first, before, after_first, after;
   const auto each_live = [&](auto&& fn) {
     for (std::uint32_t q = 0; q < live_k_.size(); ++q) fn(live_owner_[q], q, live_partner_[q]);
@@ -240,7 +255,9 @@ std::size_t ForcePass::memory_bytes() const {
   return bytes(cross_block_first_) + bytes(cross_in_first_) + bytes(cross_in_) +
          bytes(cross_receivers_) + bytes(cross_f_) + bytes(cross_t_) + bytes(pair_root_) + bytes(slot_first_) +
          bytes(slot_) + bytes(slot_cut_) + bytes(rest_) + bytes(fixed_[0].ids) + bytes(fixed_[0].slots) +
-         bytes(fixed_[1].ids) + bytes(fixed_[1].slots) + bytes(cross_entry_) + bytes(live_k_) +
+         bytes(fixed_[1].ids) + bytes(fixed_[1].slots) + bytes(records_) + bytes(listed_[0]) +
+         bytes(listed_[1]) + bytes(listed_count_) + bytes(listed_valid_) + bytes(listed_side_) + bytes(live_cut2_) +
+         bytes(listed_mark_) + bytes(listed_stamp_) + bytes(cross_entry_) + bytes(live_k_) +
          bytes(live_first_) + bytes(live_owner_) + bytes(live_partner_) + bytes(live_cross_) + bytes(live_root_) +
          bytes(live_at_) + bytes(live_allow_) + bytes(live_filter_);
 }

@@ -41,6 +41,14 @@ struct WallLoads {
   }
 };
 
+/// One evaluated pair entry of the lanes way: the force on a particle, the
+/// torque factor (the torque is the particle's radius times t) and the
+/// overlap. 32 bytes, so that a particle's sums read one cache line a record
+/// and add it as one four-lane vector.
+struct alignas(32) PairRecord {
+  double fx, fy, t, overlap;
+};
+
 /// What one force pass reads and writes.
 struct ForceInputs {
   Particles& p;
@@ -55,6 +63,9 @@ struct ForceInputs {
   double grown = 0.0;
   /// The positions at the last build of the lists (Simulation's), n long.
   const Vec* built_at = nullptr;
+  /// How many radii were set so far (Simulation::set_radius): the same
+  /// count as at a pick of the live entries means the same radii.
+  std::uint64_t radius_changes = 0;
 };
 
 class ForcePass {
@@ -137,7 +148,7 @@ class ForcePass {
   void add_cross(Particles& p, std::size_t j) const;
   void refresh_pair_roots(const Particles& p, const ContactList& pairs);
   void pick_live(const Particles& p, ContactList& pairs, const ContactList& walls, const Vec* built_at, double reach,
-                 double grown, double skin, std::size_t block);
+                 double grown, double skin, std::size_t block, std::uint64_t radius_changes);
   void pick_gather(std::size_t n, const ContactList& walls, std::size_t block);
   [[nodiscard]] bool lanes_next(const SimulationParams& params, std::size_t entries) const;
   [[nodiscard]] bool screen_next(const SimulationParams& params, std::size_t entries) const;
@@ -177,6 +188,10 @@ class ForcePass {
   double live_grown_ = 0.0;  ///< the lists' radius growth at the last pick
   std::uint64_t live_passes_ = 0;  ///< lanes passes since the last pick
   bool live_stale_ = true;
+  // This pass screens the live entries before evaluating those in reach
+  // (when fewer than kScreenLive of them were in reach in the last pass).
+  bool live_screened_ = false;
+  static constexpr double kScreenLive = 0.6;
   bool live_moved_ = false;  ///< the last pick ended by a move, not a change of the lists
   static constexpr std::uint32_t kNotLive = 0xffffffffu;
   // The margin's rule (pick_live): a pick ended by a move within kLiveShort
@@ -187,8 +202,8 @@ class ForcePass {
   // The lanes way's sums, gathered per particle instead of scattered to the
   // partners (pick_gather). Each evaluated live entry gives two records
   // (dense_chunk): its force on the owner, and on the partner, the force
-  // negated; record 0 of a block adds nothing. Per particle the records its
-  // sums read, by index in its block's records, in the rows way's order
+  // negated; record 0 adds nothing. Per particle the records its
+  // sums read, by index in records_, in the rows way's order
   // (slot_first_, slot_; slot_cut_: those before its wall entries), and, for
   // a particle without wall entries and with at most 8 records, the same in
   // 4 or 8 fixed slots (fixed_[0], fixed_[1]), padded with record 0, so that
@@ -198,6 +213,23 @@ class ForcePass {
   };
   std::vector<std::uint32_t> slot_first_, slot_, slot_cut_, rest_;
   FixedGather fixed_[2];
+  // The records of the live entries (lanes_way: 2 q + 1 and 2 q + 2, record
+  // 0 adds nothing), kept from pass to pass; per block, the live entries the
+  // last screened pass evaluated (in listed_[listed_side_[b]], at
+  // live_first_ of its first row + 4 b, room for 4 more), their count, and
+  // whether they are the only entries whose records are not those of an
+  // entry out of reach and whose springs may be set (after a screened pass).
+  std::vector<PairRecord> records_;
+  std::vector<std::uint32_t> listed_[2], listed_count_;
+  std::vector<unsigned char> listed_valid_, listed_side_;
+  // Per live entry the number of the last screened pass of its block that
+  // listed it; per block its screened passes since the pick.
+  std::vector<std::uint64_t> listed_mark_, listed_stamp_;
+  // Per live entry its (R_i + R_j + reach)^2 at the pick, and the radii's
+  // count then (ForceInputs::radius_changes): the screen's cut while no
+  // radius has changed since.
+  std::vector<double> live_cut2_;
+  std::uint64_t live_radius_changes_ = 0;
   // Pair entries whose partner lies in another force block: per block its
   // first slot (slots run row after row), per partner the slots it receives,
   // and the slots' force on the owner and torque factor; the particles that

@@ -236,21 +236,7 @@ bool batch_way(const M& m) {
     return kBatchLaw<M>;
 }
 
-/// One evaluated pair entry: its force on the owner, its torque factor (the
-/// torque on a particle is its radius times t) and its overlap. One record
-/// of 32 bytes, so that a particle's sums read one cache line an entry and
-/// add it as one four-lane vector (lanes_way).
-struct alignas(32) ChunkEntry {
-  double fx, fy, t, overlap;
-};
-
-/// A block's live pair entries, evaluated (dense_chunk), by live index - first.
-struct DenseChunk {
-  std::vector<ChunkEntry> f;
-  void reserve(std::size_t n) {
-    if (f.size() < n) f.resize(n);
-  }
-};
+using ChunkEntry = PairRecord;
 
 /// The sums of `count` particles ids[0..count) from W records each (slots,
 /// W per particle, row after row), each record times (1, 1, r_i, 0) added to
@@ -324,10 +310,11 @@ struct LiveEntries {
 /// One function of 170 lines, for a reason: the four-lane loop and its scalar
 /// tail must run the same operations in the same order (the bits), and they
 /// share the law's constants, loaded once into lane registers at the top.
-template <class M>
+template <class M, bool Listed = false>
 inline std::size_t dense_chunk(const Particles& p, ContactHistory* h, const LiveEntries& live, std::uint32_t k0,
                                std::uint32_t k1, const M& model, const lanes::DryConstants& kc, ContactEvents& ev,
-                               DenseChunk& ch, double& max_ov) {
+                               ChunkEntry* const cf, double& max_ov, const std::uint32_t* list = nullptr,
+                               std::uint32_t listed = 0) {
   constexpr bool kBond = std::is_same_v<M, BondModel>;
   constexpr bool kBridge = std::is_same_v<M, LinearBridgeModel>;
   const double reach = model.reach();
@@ -337,10 +324,8 @@ inline std::size_t dense_chunk(const Particles& p, ContactHistory* h, const Live
   if constexpr (kBridge)
     bridge_law = {model.cohesion.max_force, model.cohesion.rupture_distance, model.cohesion.rupture_fraction,
                   model.cohesion.active};
-  ch.reserve(2 * (k1 - k0) + 8);
   // The buffers through local pointers: a store to `on` (a byte, which may
   // alias anything) would else reload every vector's data pointer.
-  ChunkEntry* const cf = ch.f.data();
   const Vec* x = p.position.data();
   const Vec* v = p.velocity.data();
   const double* r = p.radius.data();
@@ -354,14 +339,16 @@ inline std::size_t dense_chunk(const Particles& p, ContactHistory* h, const Live
   // The largest overlap / smaller radius: the largest quotient of the
   // entries in reach (an entry out of reach gives -inf).
   double mo = max_ov;
-  std::uint32_t k = k0;
+  // The live entries evaluated: [k0, k1), or (Listed) those of list[0, listed).
+  const std::uint32_t count = Listed ? listed : k1 - k0;
+  std::uint32_t n = 0;
 #if defined(__AVX2__)
   {
     using lanes::Lanes4;
     // The flag of each of four entries as a lane mask.
-    [[maybe_unused]] const auto flag4 = [h, lk](std::uint32_t k4, std::uint32_t flag) {
-      const __m128i f4 = _mm_setr_epi32(static_cast<int>(h[lk[k4]].flags), static_cast<int>(h[lk[k4 + 1]].flags),
-                                        static_cast<int>(h[lk[k4 + 2]].flags), static_cast<int>(h[lk[k4 + 3]].flags));
+    [[maybe_unused]] const auto flag4 = [h, lk](const auto& qi, std::uint32_t flag) {
+      const __m128i f4 = _mm_setr_epi32(static_cast<int>(h[lk[qi(0)]].flags), static_cast<int>(h[lk[qi(1)]].flags),
+                                        static_cast<int>(h[lk[qi(2)]].flags), static_cast<int>(h[lk[qi(3)]].flags));
       const __m128i b4 = _mm_cmpeq_epi32(_mm_and_si128(f4, _mm_set1_epi32(static_cast<int>(flag))),
                                          _mm_set1_epi32(static_cast<int>(flag)));
       return lanes::Mask4{_mm256_castsi256_pd(_mm256_cvtepi32_epi64(b4))};
@@ -380,11 +367,31 @@ inline std::size_t dense_chunk(const Particles& p, ContactHistory* h, const Live
     };
     const Lanes4 reach4{_mm256_set1_pd(reach)};
     __m256d mo4 = _mm256_set1_pd(-kInf);
-    for (; k + 4 <= k1; k += 4) {
-      const std::size_t e = k - k0;
-      alignas(16) std::uint32_t o[4], j[4];
-      _mm_store_si128(reinterpret_cast<__m128i*>(o), _mm_loadu_si128(reinterpret_cast<const __m128i*>(owner + k)));
-      _mm_store_si128(reinterpret_cast<__m128i*>(j), _mm_loadu_si128(reinterpret_cast<const __m128i*>(partner + k)));
+    for (; n + 4 <= count; n += 4) {
+      // The four entries' live indices (qi(l): list[n + l] or k0 + n + l),
+      // rows o and partners j.
+      alignas(16) std::uint32_t q[4], o[4], j[4];
+      const std::uint32_t kn = k0 + n;
+      const auto qi = [&q, kn](std::uint32_t l) {
+        if constexpr (Listed)
+          return q[l];
+        else
+          return kn + l;
+      };
+      __m256d root4;
+      if constexpr (Listed) {
+        _mm_store_si128(reinterpret_cast<__m128i*>(q), _mm_loadu_si128(reinterpret_cast<const __m128i*>(list + n)));
+        for (std::uint32_t l = 0; l < 4; ++l) {
+          o[l] = owner[q[l]];
+          j[l] = partner[q[l]];
+        }
+        root4 = _mm256_setr_pd(roots[q[0]], roots[q[1]], roots[q[2]], roots[q[3]]);
+      } else {
+        const std::uint32_t k = k0 + n;
+        _mm_store_si128(reinterpret_cast<__m128i*>(o), _mm_loadu_si128(reinterpret_cast<const __m128i*>(owner + k)));
+        _mm_store_si128(reinterpret_cast<__m128i*>(j), _mm_loadu_si128(reinterpret_cast<const __m128i*>(partner + k)));
+        root4 = _mm256_loadu_pd(roots + k);
+      }
       Lanes4 xo, yo, xj, yj, vxo, vyo, vxj, vyj;
       load_xy(x, o, xo, yo);
       load_xy(x, j, xj, yj);
@@ -398,23 +405,23 @@ inline std::size_t dense_chunk(const Particles& p, ContactHistory* h, const Live
       in.dvx = vxo - vxj;
       in.dvy = vyo - vyj;
       in.spin = get(w, o) * in.ri + get(w, j) * in.rj;
-      in.root = {_mm256_loadu_pd(roots + k)};
-      in.shear = {_mm256_setr_pd(h[lk[k]].shear, h[lk[k + 1]].shear, h[lk[k + 2]].shear, h[lk[k + 3]].shear)};
+      in.root = {root4};
+      in.shear = {_mm256_setr_pd(h[lk[qi(0)]].shear, h[lk[qi(1)]].shear, h[lk[qi(2)]].shear, h[lk[qi(3)]].shear)};
       const Lanes4 cut = (in.ri + in.rj) + reach4;
       const Lanes4 d2 = in.dx * in.dx + in.dy * in.dy;
       lanes::Mask4 hit{_mm256_cmp_pd(d2.v, (cut * cut).v, _CMP_NGE_UQ)};
       lanes::DryOut<Lanes4> out;
       if constexpr (kBond) {
         // An intact bond is in reach at any distance (ContactBond::live_flags).
-        const lanes::Mask4 bonded = flag4(k, ContactHistory::kBonded);
+        const lanes::Mask4 bonded = flag4(qi, ContactHistory::kBonded);
         hit = mor(hit, bonded);
         const auto bo = lanes::bond_contact(in, bonded, kc, strengths);
         out = bo.dry;
         if (const int broke = _mm256_movemask_pd(mand(bo.broke, hit).m); broke != 0) [[unlikely]]
-          for (std::uint32_t l = 0; l < 4; ++l) record_events(h[lk[k + l]], (broke >> l & 1) != 0, false, false, ev);
+          for (std::uint32_t l = 0; l < 4; ++l) record_events(h[lk[qi(l)]], (broke >> l & 1) != 0, false, false, ev);
       } else if constexpr (kBridge) {
         // A living bridge is in reach at any distance, to rupture it (LinearBridge::live_flags).
-        const lanes::Mask4 bridge = flag4(k, ContactHistory::kBridge);
+        const lanes::Mask4 bridge = flag4(qi, ContactHistory::kBridge);
         hit = mor(hit, bridge);
         const auto bo = lanes::bridge_contact(in, bridge, kc, bridge_law);
         out = bo.dry;
@@ -422,7 +429,7 @@ inline std::size_t dense_chunk(const Particles& p, ContactHistory* h, const Live
         const int ruptured = _mm256_movemask_pd(mand(bo.ruptured, hit).m);
         if ((formed | ruptured) != 0) [[unlikely]]
           for (std::uint32_t l = 0; l < 4; ++l)
-            record_events(h[lk[k + l]], false, (formed >> l & 1) != 0, (ruptured >> l & 1) != 0, ev);
+            record_events(h[lk[qi(l)]], false, (formed >> l & 1) != 0, (ruptured >> l & 1) != 0, ev);
       } else {
         out = lanes::dry_contact(in, kc);
       }
@@ -439,20 +446,32 @@ inline std::size_t dense_chunk(const Particles& p, ContactHistory* h, const Live
       const __m256d r0 = _mm256_permute2f128_pd(xy02, to02, 0x20), r1 = _mm256_permute2f128_pd(xy13, to13, 0x20);
       const __m256d r2 = _mm256_permute2f128_pd(xy02, to02, 0x31), r3 = _mm256_permute2f128_pd(xy13, to13, 0x31);
       const __m256d flip = _mm256_setr_pd(-1.0, -1.0, 1.0, 1.0);
-      ChunkEntry* const ce = cf + 2 * e + 1;
-      _mm256_store_pd(&ce[0].fx, r0);
-      _mm256_store_pd(&ce[1].fx, _mm256_mul_pd(r0, flip));
-      _mm256_store_pd(&ce[2].fx, r1);
-      _mm256_store_pd(&ce[3].fx, _mm256_mul_pd(r1, flip));
-      _mm256_store_pd(&ce[4].fx, r2);
-      _mm256_store_pd(&ce[5].fx, _mm256_mul_pd(r2, flip));
-      _mm256_store_pd(&ce[6].fx, r3);
-      _mm256_store_pd(&ce[7].fx, _mm256_mul_pd(r3, flip));
+      const auto put = [cf, flip](std::uint32_t ql, __m256d rec) {
+        ChunkEntry* const ce = cf + 2 * ql + 1;
+        _mm256_store_pd(&ce[0].fx, rec);
+        _mm256_store_pd(&ce[1].fx, _mm256_mul_pd(rec, flip));
+      };
+      if constexpr (Listed) {
+        put(q[0], r0);
+        put(q[1], r1);
+        put(q[2], r2);
+        put(q[3], r3);
+      } else {  // four in a row
+        ChunkEntry* const ce = cf + 2 * kn + 1;
+        _mm256_store_pd(&ce[0].fx, r0);
+        _mm256_store_pd(&ce[1].fx, _mm256_mul_pd(r0, flip));
+        _mm256_store_pd(&ce[2].fx, r1);
+        _mm256_store_pd(&ce[3].fx, _mm256_mul_pd(r1, flip));
+        _mm256_store_pd(&ce[4].fx, r2);
+        _mm256_store_pd(&ce[5].fx, _mm256_mul_pd(r2, flip));
+        _mm256_store_pd(&ce[6].fx, r3);
+        _mm256_store_pd(&ce[7].fx, _mm256_mul_pd(r3, flip));
+      }
       mo4 = _mm256_max_pd(mo4, _mm256_div_pd(ov4, out.rmin.v));
       alignas(32) double sh[4];
       _mm256_store_pd(sh, select(hit, out.shear, zero).v);
       const int bits = _mm256_movemask_pd(hit.m);
-      for (std::uint32_t l = 0; l < 4; ++l) h[lk[k + l]].shear = sh[l];
+      for (std::uint32_t l = 0; l < 4; ++l) h[lk[qi(l)]].shear = sh[l];
       on += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(bits)));
     }
     alignas(32) double m4[4];
@@ -460,8 +479,8 @@ inline std::size_t dense_chunk(const Particles& p, ContactHistory* h, const Live
     mo = std::max(std::max(mo, std::max(m4[0], m4[1])), std::max(m4[2], m4[3]));
   }
 #endif
-  for (; k < k1; ++k) {
-    const std::size_t e = k - k0;
+  for (; n < count; ++n) {
+    const std::uint32_t k = Listed ? list[n] : k0 + n;
     const std::uint32_t i = owner[k], j = partner[k];
     lanes::DryIn<double> in;
     in.dx = x[j].x - x[i].x;
@@ -492,8 +511,8 @@ inline std::size_t dense_chunk(const Particles& p, ContactHistory* h, const Live
       out = lanes::dry_contact(in, kc);
     }
     const ChunkEntry rec{hit ? out.fx : -0.0, hit ? out.fy : -0.0, hit ? out.t : -0.0, hit ? out.overlap : -kInf};
-    cf[2 * e + 1] = rec;
-    cf[2 * e + 2] = ChunkEntry{-1.0 * rec.fx, -1.0 * rec.fy, rec.t, rec.overlap};
+    cf[2 * k + 1] = rec;
+    cf[2 * k + 2] = ChunkEntry{-1.0 * rec.fx, -1.0 * rec.fy, rec.t, rec.overlap};
     if (hit) mo = std::max(mo, out.overlap / out.rmin);
     h[lk[k]].shear = hit ? out.shear : 0.0;
     on += hit ? 1 : 0;
@@ -503,6 +522,82 @@ inline std::size_t dense_chunk(const Particles& p, ContactHistory* h, const Live
 }
 
 
+/// The screen of the live entries [k0, k1) for dense_chunk<M, true>: the
+/// live indices of those in reach (by dense_chunk's test, and those a bond
+/// or bridge keeps) written to list in order (list has room for 3 more).
+/// Returns their count. With cut2 (each entry's cut squared, while the
+/// radii are those of the pick) the test reads it, else it computes it as
+/// dense_chunk does. Loads, not gathers, and no branch on the geometry, as
+/// in the screen way.
+template <class M>
+inline std::uint32_t screen_live(const Particles& p, const ContactHistory* h, const LiveEntries& live,
+                                 std::uint32_t k0, std::uint32_t k1, double reach, const double* cut2,
+                                 std::uint32_t* list) {
+  const Vec* x = p.position.data();
+  const double* r = p.radius.data();
+  const std::uint32_t* const lk = live.entry;
+  const std::uint32_t* const owner = live.owner;
+  const std::uint32_t* const partner = live.partner;
+  std::uint32_t n_on = 0;
+  std::uint32_t k = k0;
+#if defined(__AVX2__)
+  {
+    const __m256d reach4 = _mm256_set1_pd(reach);
+    const __m128i lane4 = _mm_setr_epi32(0, 1, 2, 3);
+    const auto load_xy = [x](const std::uint32_t (&q)[4], __m256d& x4, __m256d& y4) {
+      const __m256d t02 =
+          _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(&x[q[0]].x)), _mm_loadu_pd(&x[q[2]].x), 1);
+      const __m256d t13 =
+          _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(&x[q[1]].x)), _mm_loadu_pd(&x[q[3]].x), 1);
+      x4 = _mm256_unpacklo_pd(t02, t13);
+      y4 = _mm256_unpackhi_pd(t02, t13);
+    };
+    for (; k + 4 <= k1; k += 4) {
+      alignas(16) std::uint32_t o[4], j[4];
+      _mm_store_si128(reinterpret_cast<__m128i*>(o), _mm_loadu_si128(reinterpret_cast<const __m128i*>(owner + k)));
+      _mm_store_si128(reinterpret_cast<__m128i*>(j), _mm_loadu_si128(reinterpret_cast<const __m128i*>(partner + k)));
+      __m256d xo, yo, xj, yj;
+      load_xy(o, xo, yo);
+      load_xy(j, xj, yj);
+      const __m256d dx = _mm256_sub_pd(xj, xo), dy = _mm256_sub_pd(yj, yo);
+      __m256d c2;
+      if (cut2 != nullptr) {
+        c2 = _mm256_loadu_pd(cut2 + k);
+      } else {
+        const __m256d ri = _mm256_setr_pd(r[o[0]], r[o[1]], r[o[2]], r[o[3]]);
+        const __m256d rj = _mm256_setr_pd(r[j[0]], r[j[1]], r[j[2]], r[j[3]]);
+        const __m256d cut = _mm256_add_pd(_mm256_add_pd(ri, rj), reach4);
+        c2 = _mm256_mul_pd(cut, cut);
+      }
+      const __m256d d2 = _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy));
+      int hit = _mm256_movemask_pd(_mm256_cmp_pd(d2, c2, _CMP_NGE_UQ));
+      if constexpr (M::live_flags != 0) {
+        for (std::uint32_t l = 0; l < 4; ++l) hit |= (h[lk[k + l]].flags & M::live_flags) != 0 ? 1 << l : 0;
+      }
+      const __m128i perm = _mm_load_si128(reinterpret_cast<const __m128i*>(kPack4[hit]));
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(list + n_on),
+                       pack4(_mm_add_epi32(_mm_set1_epi32(static_cast<int>(k)), lane4), perm));
+      n_on += static_cast<std::uint32_t>(__builtin_popcount(static_cast<unsigned>(hit)));
+    }
+  }
+#endif
+  for (; k < k1; ++k) {
+    const std::uint32_t i = owner[k], j = partner[k];
+    const double dx = x[j].x - x[i].x, dy = x[j].y - x[i].y;
+    double c2;
+    if (cut2 != nullptr) {
+      c2 = cut2[k];
+    } else {
+      const double cut = (r[i] + r[j]) + reach;
+      c2 = cut * cut;
+    }
+    bool hit = !(dx * dx + dy * dy >= c2);
+    hit = hit || (h[lk[k]].flags & M::live_flags) != 0;
+    list[n_on] = k;
+    n_on += hit ? 1 : 0;
+  }
+  return n_on;
+}
 }  // namespace
 }  // namespace force_detail
 
@@ -677,9 +772,6 @@ void ForcePass::lanes_way(const M& pm, const M& wm, const BlockFrame& frame, con
   const double dt = frame.dt;
   const LinearSpringDashpot::Dashpots pdp = frame.pdp;
   const std::uint32_t c = frame.c;  // the block's first cross slot
-  // The block's evaluated entries, one buffer per thread, grown to the
-  // largest block seen.
-  static thread_local DenseChunk chunk;
   const LinearSpringDashpot& lin = pm.dry;
   const lanes::DryConstants kc{lin.normal_stiffness, lin.tangential_stiffness * dt, lin.friction, pdp.normal,
                                pdp.tangential};
@@ -696,19 +788,70 @@ void ForcePass::lanes_way(const M& pm, const M& wm, const BlockFrame& frame, con
   // The block's live entries [k0, k1); the others are out of reach (pick_live).
   const std::uint32_t k0 = live_first_[i0], k1 = live_first_[i1];
   const LiveEntries live{live_k_.data(), live_owner_.data(), live_partner_.data(), live_root_.data()};
-  on += dense_chunk(p, pairs.history.data(), live, k0, k1, pm, kc, ev, chunk, mo);
-  // Record 0: an entry out of reach (force and torque factor -0, which
-  // change no sum), for the spare fixed slots and the cross slots of
-  // entries not live; live entry k's records at 2 (k - k0) + 1 (its owner's)
-  // and + 2 (its partner's: the force negated).
-  chunk.f[0] = ChunkEntry{-0.0, -0.0, -0.0, -std::numeric_limits<double>::infinity()};
-  const ChunkEntry* const cf = chunk.f.data();
+  // The records (ForcePass::records_): live entry q's at 2 q + 1 (its
+  // owner's) and 2 q + 2 (its partner's: the force negated); record 0 is an
+  // entry out of reach (force and torque factor -0, which change no sum),
+  // for the spare fixed slots and the cross slots of entries not live.
+  ChunkEntry* const cf = records_.data();
+  if (live_screened_) {
+    // Few of the live entries in reach (ForcePass::live_screened_): those
+    // found first, then only they evaluated. Each entry evaluated in the
+    // last pass (or every entry, after a pass that evaluated them all, or a
+    // pick) and not now gets the records of an entry out of reach and its
+    // spring cleared, as dense_chunk would give it (the others keep theirs:
+    // an entry out of reach has no spring, and its records are set so).
+    const std::size_t b = frame.block;
+    const bool valid = listed_valid_[b] != 0;
+    const std::uint32_t* const before = listed_[listed_side_[b]].data() + k0 + 4 * b;
+    const std::uint32_t before_n = listed_count_[b];
+    listed_side_[b] ^= 1;
+    std::uint32_t* const list = listed_[listed_side_[b]].data() + k0 + 4 * b;
+    const double* const cut2 = in.radius_changes == live_radius_changes_ ? live_cut2_.data() : nullptr;
+    const std::uint32_t listed = screen_live<M>(p, pairs.history.data(), live, k0, k1, pm.reach(), cut2, list);
+    on += dense_chunk<M, true>(p, pairs.history.data(), live, k0, k1, pm, kc, ev, cf, mo, list, listed);
+    constexpr double kInf = std::numeric_limits<double>::infinity();
+    ContactHistory* const h = pairs.history.data();
+    const std::uint32_t* const lk = live_k_.data();
+#if defined(__AVX2__)
+    // As two vectors, set once (a record built in memory per store stalled
+    // each one on its load).
+    const __m256d out_owner = _mm256_setr_pd(-0.0, -0.0, -0.0, -kInf);
+    const __m256d out_partner = _mm256_setr_pd(-1.0 * -0.0, -1.0 * -0.0, -0.0, -kInf);
+    const auto clear = [cf, h, lk, out_owner, out_partner](std::uint32_t q) {
+      _mm256_store_pd(&cf[2 * q + 1].fx, out_owner);
+      _mm256_store_pd(&cf[2 * q + 2].fx, out_partner);
+      h[lk[q]].shear = Tangent{};
+    };
+#else
+    const auto clear = [cf, h, lk](std::uint32_t q) {
+      cf[2 * q + 1] = ChunkEntry{-0.0, -0.0, -0.0, -kInf};
+      cf[2 * q + 2] = ChunkEntry{-1.0 * -0.0, -1.0 * -0.0, -0.0, -kInf};
+      h[lk[q]].shear = Tangent{};
+    };
+#endif
+    // The entries listed now, stamped with this pass's number (no branch).
+    const std::uint64_t stamp = ++listed_stamp_[b];
+    std::uint64_t* const mark = listed_mark_.data();
+    for (std::uint32_t e = 0; e < listed; ++e) mark[list[e]] = stamp;
+    if (valid) {
+      for (std::uint32_t d = 0; d < before_n; ++d)
+        if (mark[before[d]] != stamp) clear(before[d]);
+    } else {
+      for (std::uint32_t q = k0; q < k1; ++q)
+        if (mark[q] != stamp) clear(q);
+    }
+    listed_count_[b] = listed;
+    listed_valid_[b] = 1;
+  } else {
+    on += dense_chunk(p, pairs.history.data(), live, k0, k1, pm, kc, ev, cf, mo);
+    listed_valid_[frame.block] = 0;
+  }
   // The block's cross slots (partner in another block), in slot order. An
   // entry out of reach gives -0 where the other ways store +0: the same
   // sums, as no sum it joins is -0 (dense_chunk).
   for (std::uint32_t s = c, s1 = cross_block_first_[frame.block + 1]; s < s1; ++s) {
     const std::uint32_t q = live_cross_[s];
-    const ChunkEntry& ce = cf[q == kNotLive ? 0 : 2 * (q - k0) + 1];
+    const ChunkEntry& ce = cf[q == kNotLive ? 0 : 2 * q + 1];
     a.cross_f[s] = Vec{ce.fx, ce.fy};
     a.cross_t[s] = ce.t;
   }
@@ -959,8 +1102,12 @@ ContactEvents ForcePass::run(const ModelSet<M>& models, const ForceInputs& in) {
     // A pick that lasted kLiveLong passes ends, for a smaller margin (pick_live).
     if (lanes && live_passes_ >= kLiveLong && live_skin_ > kLiveLeast * params.skin) live_stale_ = true;
     if (lanes && live_stale_)
-      pick_live(p, in.pairs, in.walls, in.built_at, models.particle.reach(), in.grown, params.skin, block);
+      pick_live(p, in.pairs, in.walls, in.built_at, models.particle.reach(), in.grown, params.skin, block,
+                in.radius_changes);
     if (lanes) ++live_passes_;
+    // Screen the live entries first when fewer than kScreenLive of them
+    // were in reach in the last lanes pass (the same bits either way).
+    live_screened_ = lanes && static_cast<double>(lanes_in_reach_) < kScreenLive * static_cast<double>(live_k_.size());
   }
   const auto run_block = [&](const M& pm, const M& wm, std::size_t b, ContactEvents& e, double& mo, std::size_t& on) {
     if (screen)

@@ -75,6 +75,7 @@ void Simulation::set_radius(std::size_t slot, double radius) {
     throw std::invalid_argument("Simulation::set_radius: the radius must be positive and finite");
   step_grown_ = std::max(step_grown_, radius - p_.radius.at(slot));
   p_.radius[slot] = radius;
+  ++radius_changes_;
 }
 
 std::size_t Simulation::add_wall(Segment s) {
@@ -343,7 +344,7 @@ void Simulation::advance(std::uint64_t count, const std::function<void()>& after
 void Simulation::compute_forces(bool weights_set) {
   const ContactEvents ev =
       law_->compute_forces(force_, ForceInputs{p_, pairs_, wall_list_, walls_prepared_, params_, weights_set, grown_,
-                                               built_at_.data()});
+                                               built_at_.data(), radius_changes_});
   events_ += ev;
   if (liquid_.migrating() && ev.bridges_formed + ev.bridges_ruptured > 0) {
     const auto [pair_rules, wall_rules] = law_->migration();

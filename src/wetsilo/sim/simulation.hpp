@@ -180,6 +180,7 @@ class Simulation {
   // since the last build, and the largest growth since the last step, added
   // to it when the next step starts; a step's skin test leaves it room.
   double grown_ = 0.0, step_grown_ = 0.0;
+  std::uint64_t radius_changes_ = 0;  // set_radius calls (ForceInputs::radius_changes)
   ContactEvents events_;
 };
 

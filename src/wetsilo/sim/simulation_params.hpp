@@ -57,10 +57,13 @@ struct SimulationParams {
   ForceWay force_way = ForceWay::automatic;
   std::size_t screen_entries = 1u << 15;
   double screen_max_in_reach = 0.7;
-  /// The rows way evaluates the law of every entry four at a time (lanes)
-  /// when at least this share of the entries was in reach in the previous
-  /// pass (sim/lanes.hpp's laws only). Speed, not physics: the same bits.
-  double lanes_min_in_reach = 0.5;
+  /// The force pass evaluates the law four entries at a time (the lanes
+  /// way, sim/lanes.hpp's laws only) when at least this share of the
+  /// entries was in reach in the previous pass. 0: always, since the lanes
+  /// way screens its entries when few are in reach (ForcePass::kScreenLive):
+  /// a discharging trial 0.96x the CPU time of 0.5, which kept the rows way
+  /// in the discharge (docs/performance.md). Speed, not physics: the same bits.
+  double lanes_min_in_reach = 0.0;
 };
 
 }  // namespace wetsilo
