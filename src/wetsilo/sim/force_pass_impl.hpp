@@ -372,7 +372,7 @@ inline std::size_t dense_chunk(const Particles& p, ContactHistory* h, const Live
       // rows o and partners j.
       alignas(16) std::uint32_t q[4], o[4], j[4];
       const std::uint32_t kn = k0 + n;
-      const auto qi = [&q, kn](std::uint32_t l) {
+      const auto qi = [&](std::uint32_t l) {  // (default capture: one of q, kn is unused per instance)
         if constexpr (Listed)
           return q[l];
         else
