@@ -128,13 +128,12 @@ void ForcePass::pick_gather(std::size_t n, const ContactList& walls, std::size_t
   // The record of live entry q for its owner (partner = false) or its partner.
   const auto record = [](std::uint32_t q, bool partner) { return 2 * q + (partner ? 2u : 1u); };
   // Every record that of an entry out of reach; the blocks' lists empty.
-  constexpr double kInf = std::numeric_limits<double>::infinity();
   const std::size_t live = live_k_.size(), blocks = (n + block - 1) / block;
   records_.resize(2 * live + 1);
-  records_[0] = PairRecord{-0.0, -0.0, -0.0, -kInf};
+  records_[0] = kOutOfReach;
   for (std::size_t q = 0; q < live; ++q) {
-    records_[2 * q + 1] = records_[0];
-    records_[2 * q + 2] = PairRecord{-1.0 * -0.0, -1.0 * -0.0, -0.0, -kInf};
+    records_[2 * q + 1] = kOutOfReach;
+    records_[2 * q + 2] = kOutOfReachPartner;
   }
   for (auto& l : listed_) l.resize(live + 4 * blocks + 4);
   listed_count_.assign(blocks, 0);

@@ -12,6 +12,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "wetsilo/contact/history.hpp"
@@ -48,6 +49,13 @@ struct WallLoads {
 struct alignas(32) PairRecord {
   double fx, fy, t, overlap;
 };
+
+/// The records of an entry out of reach, for its owner and its partner: a
+/// force and torque factor of -0, which change no sum (the partner's force
+/// negated, +0), and an overlap of -inf, never the largest.
+inline constexpr PairRecord kOutOfReach{-0.0, -0.0, -0.0, -std::numeric_limits<double>::infinity()};
+inline constexpr PairRecord kOutOfReachPartner{-1.0 * -0.0, -1.0 * -0.0, -0.0,
+                                               -std::numeric_limits<double>::infinity()};
 
 /// What one force pass reads and writes.
 struct ForceInputs {

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <limits>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "wetsilo/core/constants.hpp"
@@ -99,7 +100,33 @@ inline constexpr const std::int32_t (&kPack4)[16][4] = kPack4Table.lanes;
 inline __m128i pack4(__m128i v, __m128i perm) {
   return _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(v), perm));
 }
+// The indices k + l of the lanes l whose bit is set in hit, in order, stored
+// at out (four are written: out has room for 3 more); returns how many.
+inline std::uint32_t append_hits(std::uint32_t* out, std::uint32_t k, int hit) {
+  const __m128i perm = _mm_load_si128(reinterpret_cast<const __m128i*>(kPack4[hit]));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(out),
+                   pack4(_mm_add_epi32(_mm_set1_epi32(static_cast<int>(k)), _mm_setr_epi32(0, 1, 2, 3)), perm));
+  return static_cast<std::uint32_t>(__builtin_popcount(static_cast<unsigned>(hit)));
+}
+// x and y of the four Vecs a[q[0..3]], from their (x, y) pairs.
+inline void load_xy4(const Vec* a, const std::uint32_t (&q)[4], __m256d& x4, __m256d& y4) {
+  const __m256d t02 =
+      _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(&a[q[0]].x)), _mm_loadu_pd(&a[q[2]].x), 1);
+  const __m256d t13 =
+      _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(&a[q[1]].x)), _mm_loadu_pd(&a[q[3]].x), 1);
+  x4 = _mm256_unpacklo_pd(t02, t13);
+  y4 = _mm256_unpackhi_pd(t02, t13);
+}
 #endif
+
+// The part of an ascending list of particles that lies in [i0, i1), as
+// offsets [first, last) into it.
+inline std::pair<std::size_t, std::size_t> rows_within(const std::vector<std::uint32_t>& ids, std::size_t i0,
+                                                       std::size_t i1) {
+  const auto a = std::lower_bound(ids.begin(), ids.end(), static_cast<std::uint32_t>(i0));
+  const auto b = std::lower_bound(a, ids.end(), static_cast<std::uint32_t>(i1));
+  return {static_cast<std::size_t>(a - ids.begin()), static_cast<std::size_t>(b - ids.begin())};
+}
 
 struct PairResult {
   Vec f;
@@ -302,8 +329,8 @@ struct LiveEntries {
 /// leave every sum they join unchanged (x + -0 = x; and x - -0 = x + 0 = x
 /// for every sum here, as none is ever -0: they start at +0 or a weight, and
 /// a sum of IEEE round-to-nearest is -0 only if both terms are), an overlap of
-/// -inf (never the largest). Entry k's record (fx, fy, t, overlap) goes to
-/// ch.f[2 (k - k0) + 1] and its partner's, the force negated, to the next.
+/// -inf (never the largest). Live entry k's record (fx, fy, t, overlap) goes
+/// to cf[2 k + 1] and its partner's, the force negated, to cf[2 k + 2].
 /// max_ov becomes the largest of it and the entries' overlap / smaller
 /// radius (the rows way's largest, as a maximum of the same quotients).
 /// Returns the count in reach.
@@ -353,14 +380,8 @@ inline std::size_t dense_chunk(const Particles& p, ContactHistory* h, const Live
                                          _mm_set1_epi32(static_cast<int>(flag)));
       return lanes::Mask4{_mm256_castsi256_pd(_mm256_cvtepi32_epi64(b4))};
     };
-    // x and y of four Vecs, from their (x, y) pairs.
     const auto load_xy = [](const Vec* a, const std::uint32_t (&q)[4], Lanes4& x4, Lanes4& y4) {
-      const __m256d t02 =
-          _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(&a[q[0]].x)), _mm_loadu_pd(&a[q[2]].x), 1);
-      const __m256d t13 =
-          _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(&a[q[1]].x)), _mm_loadu_pd(&a[q[3]].x), 1);
-      x4 = {_mm256_unpacklo_pd(t02, t13)};
-      y4 = {_mm256_unpackhi_pd(t02, t13)};
+      load_xy4(a, q, x4.v, y4.v);
     };
     const auto get = [](const double* a, const std::uint32_t (&q)[4]) {
       return Lanes4{_mm256_setr_pd(a[q[0]], a[q[1]], a[q[2]], a[q[3]])};
@@ -543,22 +564,13 @@ inline std::uint32_t screen_live(const Particles& p, const ContactHistory* h, co
 #if defined(__AVX2__)
   {
     const __m256d reach4 = _mm256_set1_pd(reach);
-    const __m128i lane4 = _mm_setr_epi32(0, 1, 2, 3);
-    const auto load_xy = [x](const std::uint32_t (&q)[4], __m256d& x4, __m256d& y4) {
-      const __m256d t02 =
-          _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(&x[q[0]].x)), _mm_loadu_pd(&x[q[2]].x), 1);
-      const __m256d t13 =
-          _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(&x[q[1]].x)), _mm_loadu_pd(&x[q[3]].x), 1);
-      x4 = _mm256_unpacklo_pd(t02, t13);
-      y4 = _mm256_unpackhi_pd(t02, t13);
-    };
     for (; k + 4 <= k1; k += 4) {
       alignas(16) std::uint32_t o[4], j[4];
       _mm_store_si128(reinterpret_cast<__m128i*>(o), _mm_loadu_si128(reinterpret_cast<const __m128i*>(owner + k)));
       _mm_store_si128(reinterpret_cast<__m128i*>(j), _mm_loadu_si128(reinterpret_cast<const __m128i*>(partner + k)));
       __m256d xo, yo, xj, yj;
-      load_xy(o, xo, yo);
-      load_xy(j, xj, yj);
+      load_xy4(x, o, xo, yo);
+      load_xy4(x, j, xj, yj);
       const __m256d dx = _mm256_sub_pd(xj, xo), dy = _mm256_sub_pd(yj, yo);
       __m256d c2;
       if (cut2 != nullptr) {
@@ -574,10 +586,7 @@ inline std::uint32_t screen_live(const Particles& p, const ContactHistory* h, co
       if constexpr (M::live_flags != 0) {
         for (std::uint32_t l = 0; l < 4; ++l) hit |= (h[lk[k + l]].flags & M::live_flags) != 0 ? 1 << l : 0;
       }
-      const __m128i perm = _mm_load_si128(reinterpret_cast<const __m128i*>(kPack4[hit]));
-      _mm_storeu_si128(reinterpret_cast<__m128i*>(list + n_on),
-                       pack4(_mm_add_epi32(_mm_set1_epi32(static_cast<int>(k)), lane4), perm));
-      n_on += static_cast<std::uint32_t>(__builtin_popcount(static_cast<unsigned>(hit)));
+      n_on += append_hits(list + n_on, k, hit);
     }
   }
 #endif
@@ -809,14 +818,13 @@ void ForcePass::lanes_way(const M& pm, const M& wm, const BlockFrame& frame, con
     const double* const cut2 = in.radius_changes == live_radius_changes_ ? live_cut2_.data() : nullptr;
     const std::uint32_t listed = screen_live<M>(p, pairs.history.data(), live, k0, k1, pm.reach(), cut2, list);
     on += dense_chunk<M, true>(p, pairs.history.data(), live, k0, k1, pm, kc, ev, cf, mo, list, listed);
-    constexpr double kInf = std::numeric_limits<double>::infinity();
     ContactHistory* const h = pairs.history.data();
     const std::uint32_t* const lk = live_k_.data();
 #if defined(__AVX2__)
-    // As two vectors, set once (a record built in memory per store stalled
-    // each one on its load).
-    const __m256d out_owner = _mm256_setr_pd(-0.0, -0.0, -0.0, -kInf);
-    const __m256d out_partner = _mm256_setr_pd(-1.0 * -0.0, -1.0 * -0.0, -0.0, -kInf);
+    // As two vectors, loaded once (a record built in memory per store
+    // stalled each one on its load).
+    const __m256d out_owner = _mm256_load_pd(&kOutOfReach.fx);
+    const __m256d out_partner = _mm256_load_pd(&kOutOfReachPartner.fx);
     const auto clear = [cf, h, lk, out_owner, out_partner](std::uint32_t q) {
       _mm256_store_pd(&cf[2 * q + 1].fx, out_owner);
       _mm256_store_pd(&cf[2 * q + 2].fx, out_partner);
@@ -824,8 +832,8 @@ void ForcePass::lanes_way(const M& pm, const M& wm, const BlockFrame& frame, con
     };
 #else
     const auto clear = [cf, h, lk](std::uint32_t q) {
-      cf[2 * q + 1] = ChunkEntry{-0.0, -0.0, -0.0, -kInf};
-      cf[2 * q + 2] = ChunkEntry{-1.0 * -0.0, -1.0 * -0.0, -0.0, -kInf};
+      cf[2 * q + 1] = kOutOfReach;
+      cf[2 * q + 2] = kOutOfReachPartner;
       h[lk[q]].shear = Tangent{};
     };
 #endif
@@ -860,23 +868,18 @@ void ForcePass::lanes_way(const M& pm, const M& wm, const BlockFrame& frame, con
   // same bits (a record times (1, 1, r_i, 0): times 1 is exact, and
   // r_i t = t r_i; the fourth lane is never read).
   {
-    const std::vector<std::uint32_t>& f4 = fixed_[0].ids;
-    const auto b0 = std::lower_bound(f4.begin(), f4.end(), static_cast<std::uint32_t>(i0));
-    const auto b1 = std::lower_bound(b0, f4.end(), static_cast<std::uint32_t>(i1));
-    gather_fixed<4>(f4.data() + (b0 - f4.begin()), b1 - b0, fixed_[0].slots.data() + 4 * (b0 - f4.begin()), cf,
-                    a.force, a.torque, a.radius);
-    const std::vector<std::uint32_t>& f8 = fixed_[1].ids;
-    const auto c0 = std::lower_bound(f8.begin(), f8.end(), static_cast<std::uint32_t>(i0));
-    const auto c1 = std::lower_bound(c0, f8.end(), static_cast<std::uint32_t>(i1));
-    gather_fixed<8>(f8.data() + (c0 - f8.begin()), c1 - c0, fixed_[1].slots.data() + 8 * (c0 - f8.begin()), cf,
-                    a.force, a.torque, a.radius);
+    const auto [b0, b1] = rows_within(fixed_[0].ids, i0, i1);
+    gather_fixed<4>(fixed_[0].ids.data() + b0, static_cast<std::ptrdiff_t>(b1 - b0), fixed_[0].slots.data() + 4 * b0,
+                    cf, a.force, a.torque, a.radius);
+    const auto [c0, c1] = rows_within(fixed_[1].ids, i0, i1);
+    gather_fixed<8>(fixed_[1].ids.data() + c0, static_cast<std::ptrdiff_t>(c1 - c0), fixed_[1].slots.data() + 8 * c0,
+                    cf, a.force, a.torque, a.radius);
   }
-  const auto rest0 = std::lower_bound(rest_.begin(), rest_.end(), static_cast<std::uint32_t>(i0));
-  const auto rest1 = std::lower_bound(rest0, rest_.end(), static_cast<std::uint32_t>(i1));
+  const auto [rest0, rest1] = rows_within(rest_, i0, i1);
   const std::uint32_t* const sf = slot_first_.data();
   const std::uint32_t* const sl = slot_.data();
-  for (auto it = rest0; it != rest1; ++it) {
-    const std::size_t i = *it;
+  for (std::size_t r = rest0; r < rest1; ++r) {
+    const std::size_t i = rest_[r];
     const double ri = a.radius[i];
     Vec fi = a.force[i];
     double ti = a.torque[i];
@@ -970,17 +973,7 @@ void ForcePass::screen_way(const M& pm, const M& wm, const BlockFrame& frame, co
       const __m128i first4 = _mm_set1_epi32(static_cast<int>(i0));
       const __m128i sign4 = _mm_set1_epi32(static_cast<int>(0x80000000u));
       const __m128i width4 = _mm_xor_si128(_mm_set1_epi32(static_cast<int>(i1 - i0)), sign4);
-      const __m128i lane4 = _mm_setr_epi32(0, 1, 2, 3);
       static_assert(std::is_same_v<Tangent, double>, "the 2D screen reads a scalar spring");
-      // x and y of four particles, from their (x, y) pairs.
-      const auto load_xy = [pos](const std::uint32_t (&q)[4], __m256d& x4, __m256d& y4) {
-        const __m256d t02 = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(&pos[q[0]].x)),
-                                                 _mm_loadu_pd(&pos[q[2]].x), 1);
-        const __m256d t13 = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(&pos[q[1]].x)),
-                                                 _mm_loadu_pd(&pos[q[3]].x), 1);
-        x4 = _mm256_unpacklo_pd(t02, t13);
-        y4 = _mm256_unpackhi_pd(t02, t13);
-      };
       for (; k + 4 <= k1; k += 4) {
         const __m128i own = _mm_loadu_si128(reinterpret_cast<const __m128i*>(own_of + (k - k0)));
         alignas(16) std::uint32_t o[4], j[4];
@@ -988,8 +981,8 @@ void ForcePass::screen_way(const M& pm, const M& wm, const BlockFrame& frame, co
         const __m128i j4 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(pairs.partner.data() + k));
         _mm_store_si128(reinterpret_cast<__m128i*>(j), j4);
         __m256d xj, yj, xo, yo;
-        load_xy(j, xj, yj);
-        load_xy(o, xo, yo);
+        load_xy4(pos, j, xj, yj);
+        load_xy4(pos, o, xo, yo);
         const __m256d dx = _mm256_sub_pd(xj, xo), dy = _mm256_sub_pd(yj, yo);
         const __m256d d2 = _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy));
         const __m256d cut = _mm256_add_pd(_mm256_add_pd(_mm256_setr_pd(rad[o[0]], rad[o[1]], rad[o[2]], rad[o[3]]),
@@ -1022,10 +1015,7 @@ void ForcePass::screen_way(const M& pm, const M& wm, const BlockFrame& frame, co
               xs[n_x++] = c++;
             }
         // The lanes in reach, packed to the front and stored.
-        const __m128i perm = _mm_load_si128(reinterpret_cast<const __m128i*>(kPack4[hit]));
-        _mm_storeu_si128(reinterpret_cast<__m128i*>(ok + n_on),
-                         pack4(_mm_add_epi32(_mm_set1_epi32(static_cast<int>(k)), lane4), perm));
-        n_on += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(hit)));
+        n_on += append_hits(ok + n_on, k, hit);
       }
     }
 #endif
