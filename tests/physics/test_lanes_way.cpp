@@ -76,12 +76,40 @@ void expect_same_bits(const std::string& extra, bool bond, bool bridge = false) 
     EXPECT_GT(lanes.events().bridges_ruptured, 0u);
   }
   EXPECT_EQ(bits(rows.max_overlap_fraction()), bits(lanes.max_overlap_fraction()));
+  // The walls' loads (the pressure probes read them), entry by entry.
+  const WallLoads &la = rows.wall_loads(), &lb = lanes.wall_loads();
+  ASSERT_EQ(la.size(), lb.size());
+  std::size_t touching = 0;
+  for (std::size_t k = 0; k < la.size(); ++k) {
+    ASSERT_EQ(bits(la.normal_force[k]), bits(lb.normal_force[k])) << "wall entry " << k;
+    ASSERT_EQ(bits(la.force[k].x), bits(lb.force[k].x)) << "wall entry " << k;
+    ASSERT_EQ(bits(la.force[k].y), bits(lb.force[k].y)) << "wall entry " << k;
+    ASSERT_EQ(bits(la.point[k].x), bits(lb.point[k].x)) << "wall entry " << k;
+    ASSERT_EQ(bits(la.point[k].y), bits(lb.point[k].y)) << "wall entry " << k;
+    touching += la.normal_force[k] > 0.0 ? 1 : 0;
+  }
+  EXPECT_GT(touching, 5u);  // the pile presses on the walls
 }
 
 TEST(LanesWay, DrySiloGivesTheRowsWaysBits) { expect_same_bits("", false); }
 
 TEST(LanesWay, BondedSiloGivesTheRowsWaysBits) {
   expect_same_bits("[contact]\nmodel = \"bond\"\nmax_bridge_force = 0.002\nwetting_start = \"discharge\"\n", true);
+}
+
+// The walls wet too: bonds with the walls (they break in the flow, as the
+// particles' do) and bridges with the walls, through the lanes' wall law.
+TEST(LanesWay, BondedWallsGiveTheRowsWaysBits) {
+  expect_same_bits(
+      "[contact]\nmodel = \"bond\"\nmax_bridge_force = 0.002\nwetting_start = \"discharge\"\nwet_walls = true\n",
+      true);
+}
+
+TEST(LanesWay, BridgedWallsGiveTheRowsWaysBits) {
+  expect_same_bits(
+      "[contact]\nmodel = \"bridge_linear\"\nmax_bridge_force = 0.002\nrupture_distance = 2.0e-5\n"
+      "wetting_start = \"discharge\"\nwet_walls = true\n",
+      false, true);
 }
 
 TEST(LanesWay, LiquidBridgeSiloGivesTheRowsWaysBits) {

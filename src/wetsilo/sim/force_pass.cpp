@@ -119,23 +119,28 @@ void ForcePass::pick_live(const Particles& p, ContactList& pairs, const ContactL
 // the records a particle's sums read). Per particle, in the order in which
 // the rows way's scattered sums add them: the partner records of its
 // block's entries of earlier rows whose partner it is (ascending entry), its
-// own entries' owner records, then the partner records of later rows. A
-// particle with wall entries (added after its own entries) or more than 8
-// records keeps the rows (slot_first_, slot_cut_); every other one gets 4 or
-// 8 slots, the spare ones holding the zero record, which adds nothing.
+// own entries' owner records, its wall entries' records, then the partner
+// records of later rows. A particle with more than 8 records keeps the rows
+// (slot_first_); every other one gets 4 or 8 slots, the spare ones holding
+// the zero record, which adds nothing.
 void ForcePass::pick_gather(std::size_t n, const ContactList& walls, std::size_t block) {
   const auto same_block = [block](std::size_t i, std::size_t j) { return i / block == j / block; };
   // The record of live entry q for its owner (partner = false) or its partner.
   const auto record = [](std::uint32_t q, bool partner) { return 2 * q + (partner ? 2u : 1u); };
   // Every record that of an entry out of reach; the blocks' lists empty.
   const std::size_t live = live_k_.size(), blocks = (n + block - 1) / block;
-  records_.resize(2 * live + 1);
+  wall_records_ = static_cast<std::uint32_t>(2 * live + 1);
+  records_.resize(2 * live + 1 + walls.size());
   records_[0] = kOutOfReach;
   for (std::size_t q = 0; q < live; ++q) {
     records_[2 * q + 1] = kOutOfReach;
     records_[2 * q + 2] = kOutOfReachPartner;
   }
-  for (auto& l : listed_) l.resize(live + 4 * blocks + 4);
+  for (std::size_t k = 0; k < walls.size(); ++k) records_[wall_records_ + k] = kOutOfReach;
+  wall_owner_.resize(walls.size());
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t k = walls.first[i]; k < walls.first[i + 1]; ++k) wall_owner_[k] = static_cast<std::uint32_t>(i);
+  for (auto& l : listed_) l.resize(live + kListPad * (blocks + 1));
   listed_count_.assign(blocks, 0);
   listed_valid_.assign(blocks, 0);
   listed_side_.assign(blocks, 0);
@@ -156,13 +161,12 @@ void ForcePass::pick_gather(std::size_t n, const ContactList& walls, std::size_t
     });
   });
   slot_first_.assign(n + 1, 0);
-  slot_cut_.resize(n);
   slot_.clear();
   for (std::size_t i = 0; i < n; ++i) {
     slot_first_[i] = static_cast<std::uint32_t>(slot_.size());
     for (std::uint32_t e = before_first[i]; e < before_first[i + 1]; ++e) slot_.push_back(record(before[e], true));
     for (std::uint32_t q = live_first_[i]; q < live_first_[i + 1]; ++q) slot_.push_back(record(q, false));
-    slot_cut_[i] = static_cast<std::uint32_t>(slot_.size()) - slot_first_[i];
+    for (std::uint32_t k = walls.first[i]; k < walls.first[i + 1]; ++k) slot_.push_back(wall_records_ + k);
     for (std::uint32_t e = after_first[i]; e < after_first[i + 1]; ++e) slot_.push_back(record(after[e], true));
   }
   slot_first_[n] = static_cast<std::uint32_t>(slot_.size());
@@ -173,9 +177,8 @@ void ForcePass::pick_gather(std::size_t n, const ContactList& walls, std::size_t
   rest_.clear();
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint32_t count = slot_first_[i + 1] - slot_first_[i];
-    const bool wall = walls.first[i] != walls.first[i + 1];
     const std::size_t t = count <= 4 ? 0 : 1;
-    if (wall || count > 8) {
+    if (count > 8) {
       rest_.push_back(static_cast<std::uint32_t>(i));
       continue;
     }
@@ -184,6 +187,21 @@ void ForcePass::pick_gather(std::size_t n, const ContactList& walls, std::size_t
     const std::size_t width = t == 0 ? 4 : 8;
     for (std::size_t m = 0; m < width; ++m)
       f.slots.push_back(m < count ? slot_[slot_first_[i] + m] : 0u);
+  }
+}
+
+void ForcePass::fill_wall_segments(const std::vector<PreparedSegment>& walls) {
+  wall_seg_.assign(kWallSegWidth * walls.size(), 0.0);
+  for (std::size_t w = 0; w < walls.size(); ++w) {
+    const PreparedSegment& s = walls[w];
+    double* const row = wall_seg_.data() + kWallSegWidth * w;
+    row[0] = s.a.x;
+    row[1] = s.a.y;
+    row[2] = s.ab.x;
+    row[3] = s.ab.y;
+    row[4] = s.inv_len2;
+    row[5] = !s.cap_a && s.inv_len2 > 0.0 ? 1.0 : 0.0;  // closest_on_segment2's tests
+    row[6] = !s.cap_b ? 1.0 : 0.0;
   }
 }
 
@@ -253,7 +271,7 @@ std::size_t ForcePass::memory_bytes() const {
   const auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
   return bytes(cross_block_first_) + bytes(cross_in_first_) + bytes(cross_in_) +
          bytes(cross_receivers_) + bytes(cross_f_) + bytes(cross_t_) + bytes(pair_root_) + bytes(slot_first_) +
-         bytes(slot_) + bytes(slot_cut_) + bytes(rest_) + bytes(fixed_[0].ids) + bytes(fixed_[0].slots) +
+         bytes(slot_) + bytes(rest_) + bytes(wall_owner_) + bytes(wall_seg_) + bytes(fixed_[0].ids) + bytes(fixed_[0].slots) +
          bytes(fixed_[1].ids) + bytes(fixed_[1].slots) + bytes(records_) + bytes(listed_[0]) +
          bytes(listed_[1]) + bytes(listed_count_) + bytes(listed_valid_) + bytes(listed_side_) + bytes(live_cut2_) +
          bytes(listed_mark_) + bytes(listed_stamp_) + bytes(cross_entry_) + bytes(live_k_) +

@@ -57,6 +57,11 @@ inline constexpr PairRecord kOutOfReach{-0.0, -0.0, -0.0, -std::numeric_limits<d
 inline constexpr PairRecord kOutOfReachPartner{-1.0 * -0.0, -1.0 * -0.0, -0.0,
                                                -std::numeric_limits<double>::infinity()};
 
+/// A wall as the lanes way reads it (ForcePass::wall_seg_): a, b - a,
+/// 1/|b - a|^2, 1 where the end at a is open (and the wall not a point),
+/// 1 where the end at b is open, and a spare 0.
+inline constexpr std::uint32_t kWallSegWidth = 8;
+
 /// What one force pass reads and writes.
 struct ForceInputs {
   Particles& p;
@@ -158,6 +163,8 @@ class ForcePass {
   void pick_live(const Particles& p, ContactList& pairs, const ContactList& walls, const Vec* built_at, double reach,
                  double grown, double skin, std::size_t block, std::uint64_t radius_changes);
   void pick_gather(std::size_t n, const ContactList& walls, std::size_t block);
+  /// wall_seg_ from the prepared walls.
+  void fill_wall_segments(const std::vector<PreparedSegment>& walls);
   [[nodiscard]] bool lanes_next(const SimulationParams& params, std::size_t entries) const;
   [[nodiscard]] bool screen_next(const SimulationParams& params, std::size_t entries) const;
   [[nodiscard]] static bool counts_in_reach(const SimulationParams& params, std::size_t entries);
@@ -210,23 +217,29 @@ class ForcePass {
   // The lanes way's sums, gathered per particle instead of scattered to the
   // partners (pick_gather). Each evaluated live entry gives two records
   // (dense_chunk): its force on the owner, and on the partner, the force
-  // negated; record 0 adds nothing. Per particle the records its
-  // sums read, by index in records_, in the rows way's order
-  // (slot_first_, slot_; slot_cut_: those before its wall entries), and, for
-  // a particle without wall entries and with at most 8 records, the same in
-  // 4 or 8 fixed slots (fixed_[0], fixed_[1]), padded with record 0, so that
-  // its gather has no branch. rest_: the particles that keep the rows.
+  // negated; each wall entry k one, record wall_records_ + k (wall_chunk);
+  // record 0 adds nothing. Per particle the records its sums read, by index
+  // in records_, in the rows way's order (slot_first_, slot_), and, for a
+  // particle with at most 8 records, the same in 4 or 8 fixed slots
+  // (fixed_[0], fixed_[1]), padded with record 0, so that its gather has no
+  // branch. rest_: the particles that keep the rows. wall_owner_: each wall
+  // entry's particle; wall_seg_: each wall as kWallSegWidth numbers
+  // (wall_chunk), refilled every lanes pass.
   struct FixedGather {
     std::vector<std::uint32_t> ids, slots;
   };
-  std::vector<std::uint32_t> slot_first_, slot_, slot_cut_, rest_;
+  std::vector<std::uint32_t> slot_first_, slot_, rest_, wall_owner_;
+  std::vector<double> wall_seg_;
+  std::uint32_t wall_records_ = 1;
   FixedGather fixed_[2];
   // The records of the live entries (lanes_way: 2 q + 1 and 2 q + 2, record
   // 0 adds nothing), kept from pass to pass; per block, the live entries the
   // last screened pass evaluated (in listed_[listed_side_[b]], at
-  // live_first_ of its first row + 4 b, room for 4 more), their count, and
+  // live_first_ of its first row + kListPad b, with kListPad to spare: the
+  // screen stores up to 8 lanes at once), their count, and
   // whether they are the only entries whose records are not those of an
   // entry out of reach and whose springs may be set (after a screened pass).
+  static constexpr std::uint32_t kListPad = 8;
   std::vector<PairRecord> records_;
   std::vector<std::uint32_t> listed_[2], listed_count_;
   std::vector<unsigned char> listed_valid_, listed_side_;

@@ -15,6 +15,7 @@
 
 #include "wetsilo/core/constants.hpp"
 #include "wetsilo/sim/force_pass.hpp"
+#include "wetsilo/sim/lane_kits.hpp"
 #include "wetsilo/sim/lanes.hpp"
 #include "wetsilo/sim/simulation_params.hpp"
 
@@ -22,7 +23,7 @@
 #include <omp.h>
 #endif
 #if defined(__AVX2__)
-#include <immintrin.h>
+#include <immintrin.h>  // (through lanes.hpp first: see there)
 #endif
 
 namespace wetsilo {
@@ -81,43 +82,6 @@ class BlockEnds {
 /// Rows per chunk of the screen way.
 inline constexpr std::size_t kChunkRows = 64;
 
-#if defined(__AVX2__)
-// kPack4[mask]: the 32-bit lanes whose bit is set in mask, moved to the
-// front in order (the others follow, unused): a shuffle control per mask.
-struct Pack4Table {
-  alignas(16) std::int32_t lanes[16][4];
-  constexpr Pack4Table() : lanes{} {
-    for (int mask = 0; mask < 16; ++mask) {
-      int n = 0;
-      for (int l = 0; l < 4; ++l)
-        if (mask >> l & 1) lanes[mask][n++] = l;
-      for (int l = n; l < 4; ++l) lanes[mask][l] = 0;
-    }
-  }
-};
-inline constexpr Pack4Table kPack4Table{};
-inline constexpr const std::int32_t (&kPack4)[16][4] = kPack4Table.lanes;
-inline __m128i pack4(__m128i v, __m128i perm) {
-  return _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(v), perm));
-}
-// The indices k + l of the lanes l whose bit is set in hit, in order, stored
-// at out (four are written: out has room for 3 more); returns how many.
-inline std::uint32_t append_hits(std::uint32_t* out, std::uint32_t k, int hit) {
-  const __m128i perm = _mm_load_si128(reinterpret_cast<const __m128i*>(kPack4[hit]));
-  _mm_storeu_si128(reinterpret_cast<__m128i*>(out),
-                   pack4(_mm_add_epi32(_mm_set1_epi32(static_cast<int>(k)), _mm_setr_epi32(0, 1, 2, 3)), perm));
-  return static_cast<std::uint32_t>(__builtin_popcount(static_cast<unsigned>(hit)));
-}
-// x and y of the four Vecs a[q[0..3]], from their (x, y) pairs.
-inline void load_xy4(const Vec* a, const std::uint32_t (&q)[4], __m256d& x4, __m256d& y4) {
-  const __m256d t02 =
-      _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(&a[q[0]].x)), _mm_loadu_pd(&a[q[2]].x), 1);
-  const __m256d t13 =
-      _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(&a[q[1]].x)), _mm_loadu_pd(&a[q[3]].x), 1);
-  x4 = _mm256_unpacklo_pd(t02, t13);
-  y4 = _mm256_unpackhi_pd(t02, t13);
-}
-#endif
 
 // The part of an ascending list of particles that lies in [i0, i1), as
 // offsets [first, last) into it.
@@ -263,8 +227,6 @@ bool batch_way(const M& m) {
     return kBatchLaw<M>;
 }
 
-using ChunkEntry = PairRecord;
-
 /// The sums of `count` particles ids[0..count) from W records each (slots,
 /// W per particle, row after row), each record times (1, 1, r_i, 0) added to
 /// (force, torque) in slot order: no branch on the particles' contacts.
@@ -321,6 +283,62 @@ struct LiveEntries {
   const double* root;
 };
 
+/// The constants of M's law beyond the dry ones (lanes.hpp): a bond's
+/// strengths, a bridge's law; zeros for the others.
+struct CohesionLanes {
+  lanes::BondStrengths bond{0.0, 0.0};
+  lanes::BridgeLaw bridge{0.0, 1.0, 0.0, false};
+  template <class M>
+  static CohesionLanes of(const M& model) {
+    CohesionLanes c;
+    if constexpr (std::is_same_v<M, BondModel>)
+      c.bond = {model.cohesion.normal_strength, model.cohesion.shear_strength};
+    if constexpr (std::is_same_v<M, LinearBridgeModel>)
+      c.bridge = {model.cohesion.max_force, model.cohesion.rupture_distance, model.cohesion.rupture_fraction,
+                  model.cohesion.active};
+    return c;
+  }
+};
+
+/// M's law (the dry one, the bond's or the bridge's) on the lanes of in.
+/// hit: the lanes in reach, to which those a bond or a living bridge keeps
+/// in reach at any distance are added (M::live_flags); a bond broken, a
+/// bridge formed or ruptured in a lane of hit is recorded in its history
+/// hq(l) and in ev (what the pipeline does).
+/// With Wall, only the lanes of `valid` can be in reach (a wall entry
+/// past an open end, or with the centre on the wall, is out at any flags).
+template <class Kit, bool Wall = false, class M, class Hq>
+[[gnu::always_inline]] inline lanes::DryOut<typename Kit::D> law_lanes(const M&, const lanes::DryIn<typename Kit::D>& in,
+                                                                       const Hq& hq, typename Kit::Mask& hit,
+                                                                       const lanes::DryConstants& kc,
+                                                                       const CohesionLanes& co, ContactEvents& ev,
+                                                                       typename Kit::Mask valid) {
+  constexpr std::uint32_t W = Kit::W;
+  if constexpr (Wall) hit = lanes::mand(hit, valid);
+  if constexpr (std::is_same_v<M, BondModel>) {
+    const auto bonded = Kit::flag(hq, ContactHistory::kBonded);
+    hit = lanes::mor(hit, bonded);
+    if constexpr (Wall) hit = lanes::mand(hit, valid);
+    const auto bo = lanes::bond_contact(in, bonded, kc, co.bond);
+    if (const int broke = Kit::bits(lanes::mand(bo.broke, hit)); broke != 0) [[unlikely]]
+      for (std::uint32_t l = 0; l < W; ++l) record_events(hq(l), (broke >> l & 1) != 0, false, false, ev);
+    return bo.dry;
+  } else if constexpr (std::is_same_v<M, LinearBridgeModel>) {
+    const auto bridge = Kit::flag(hq, ContactHistory::kBridge);
+    hit = lanes::mor(hit, bridge);
+    if constexpr (Wall) hit = lanes::mand(hit, valid);
+    const auto bo = lanes::bridge_contact(in, bridge, kc, co.bridge);
+    const int formed = Kit::bits(lanes::mand(bo.formed, hit));
+    const int ruptured = Kit::bits(lanes::mand(bo.ruptured, hit));
+    if ((formed | ruptured) != 0) [[unlikely]]
+      for (std::uint32_t l = 0; l < W; ++l)
+        record_events(hq(l), false, (formed >> l & 1) != 0, (ruptured >> l & 1) != 0, ev);
+    return bo.dry;
+  } else {
+    return lanes::dry_contact(in, kc);
+  }
+}
+
 /// The dry law of the live pair entries [k0, k1) (LiveEntries; their
 /// histories h[entry[k]]), in order: for an
 /// entry in reach (the rows way's test, !(d^2 >= cut^2)) what pair_entry
@@ -334,23 +352,15 @@ struct LiveEntries {
 /// max_ov becomes the largest of it and the entries' overlap / smaller
 /// radius (the rows way's largest, as a maximum of the same quotients).
 /// Returns the count in reach.
-/// One function of 170 lines, for a reason: the four-lane loop and its scalar
-/// tail must run the same operations in the same order (the bits), and they
-/// share the law's constants, loaded once into lane registers at the top.
+/// One body for every lane width (lane_kits.hpp), so that the wide loops and
+/// the scalar tail run the same operations in the same order (the bits).
 template <class M, bool Listed = false>
 inline std::size_t dense_chunk(const Particles& p, ContactHistory* h, const LiveEntries& live, std::uint32_t k0,
                                std::uint32_t k1, const M& model, const lanes::DryConstants& kc, ContactEvents& ev,
                                ChunkEntry* const cf, double& max_ov, const std::uint32_t* list = nullptr,
                                std::uint32_t listed = 0) {
-  constexpr bool kBond = std::is_same_v<M, BondModel>;
-  constexpr bool kBridge = std::is_same_v<M, LinearBridgeModel>;
   const double reach = model.reach();
-  lanes::BondStrengths strengths{0.0, 0.0};
-  if constexpr (kBond) strengths = {model.cohesion.normal_strength, model.cohesion.shear_strength};
-  lanes::BridgeLaw bridge_law{0.0, 1.0, 0.0, false};
-  if constexpr (kBridge)
-    bridge_law = {model.cohesion.max_force, model.cohesion.rupture_distance, model.cohesion.rupture_fraction,
-                  model.cohesion.active};
+  const CohesionLanes co = CohesionLanes::of(model);
   // The buffers through local pointers: a store to `on` (a byte, which may
   // alias anything) would else reload every vector's data pointer.
   const Vec* x = p.position.data();
@@ -369,29 +379,18 @@ inline std::size_t dense_chunk(const Particles& p, ContactHistory* h, const Live
   // The live entries evaluated: [k0, k1), or (Listed) those of list[0, listed).
   const std::uint32_t count = Listed ? listed : k1 - k0;
   std::uint32_t n = 0;
-#if defined(__AVX2__)
-  {
-    using lanes::Lanes4;
-    // The flag of each of four entries as a lane mask.
-    [[maybe_unused]] const auto flag4 = [h, lk](const auto& qi, std::uint32_t flag) {
-      const __m128i f4 = _mm_setr_epi32(static_cast<int>(h[lk[qi(0)]].flags), static_cast<int>(h[lk[qi(1)]].flags),
-                                        static_cast<int>(h[lk[qi(2)]].flags), static_cast<int>(h[lk[qi(3)]].flags));
-      const __m128i b4 = _mm_cmpeq_epi32(_mm_and_si128(f4, _mm_set1_epi32(static_cast<int>(flag))),
-                                         _mm_set1_epi32(static_cast<int>(flag)));
-      return lanes::Mask4{_mm256_castsi256_pd(_mm256_cvtepi32_epi64(b4))};
-    };
-    const auto load_xy = [](const Vec* a, const std::uint32_t (&q)[4], Lanes4& x4, Lanes4& y4) {
-      load_xy4(a, q, x4.v, y4.v);
-    };
-    const auto get = [](const double* a, const std::uint32_t (&q)[4]) {
-      return Lanes4{_mm256_setr_pd(a[q[0]], a[q[1]], a[q[2]], a[q[3]])};
-    };
-    const Lanes4 reach4{_mm256_set1_pd(reach)};
-    __m256d mo4 = _mm256_set1_pd(-kInf);
-    for (; n + 4 <= count; n += 4) {
-      // The four entries' live indices (qi(l): list[n + l] or k0 + n + l),
-      // rows o and partners j.
-      alignas(16) std::uint32_t q[4], o[4], j[4];
+  // Kit::W entries at a time, the widest kit first (lane_kits.hpp).
+  widest_first([&]<class Kit>(Kit) {
+    using D = typename Kit::D;
+    using Mask = typename Kit::Mask;
+    constexpr std::uint32_t W = Kit::W;
+    const D reach_w = lanes::splat(reach, D{});
+    const D neg0 = lanes::splat(-0.0, D{}), zero = lanes::splat(0.0, D{}), minus_inf = lanes::splat(-kInf, D{});
+    D mo_w = minus_inf;
+    for (; n + W <= count; n += W) {
+      // The entries' live indices (qi(l): list[n + l] or k0 + n + l), rows o
+      // and partners j.
+      alignas(64) std::uint32_t q[W], o[W], j[W];
       const std::uint32_t kn = k0 + n;
       const auto qi = [&](std::uint32_t l) {  // (default capture: one of q, kn is unused per instance)
         if constexpr (Listed)
@@ -399,153 +398,157 @@ inline std::size_t dense_chunk(const Particles& p, ContactHistory* h, const Live
         else
           return kn + l;
       };
-      __m256d root4;
+      const auto hq = [&](std::uint32_t l) -> ContactHistory& { return h[lk[qi(l)]]; };
+      D root;
       if constexpr (Listed) {
-        _mm_store_si128(reinterpret_cast<__m128i*>(q), _mm_loadu_si128(reinterpret_cast<const __m128i*>(list + n)));
-        for (std::uint32_t l = 0; l < 4; ++l) {
+        Kit::load_idx(q, list + n);
+        for (std::uint32_t l = 0; l < W; ++l) {
           o[l] = owner[q[l]];
           j[l] = partner[q[l]];
         }
-        root4 = _mm256_setr_pd(roots[q[0]], roots[q[1]], roots[q[2]], roots[q[3]]);
+        root = Kit::get(roots, q);
       } else {
-        const std::uint32_t k = k0 + n;
-        _mm_store_si128(reinterpret_cast<__m128i*>(o), _mm_loadu_si128(reinterpret_cast<const __m128i*>(owner + k)));
-        _mm_store_si128(reinterpret_cast<__m128i*>(j), _mm_loadu_si128(reinterpret_cast<const __m128i*>(partner + k)));
-        root4 = _mm256_loadu_pd(roots + k);
+        Kit::load_idx(o, owner + kn);
+        Kit::load_idx(j, partner + kn);
+        root = Kit::load(roots + kn);
       }
-      Lanes4 xo, yo, xj, yj, vxo, vyo, vxj, vyj;
-      load_xy(x, o, xo, yo);
-      load_xy(x, j, xj, yj);
-      load_xy(v, o, vxo, vyo);
-      load_xy(v, j, vxj, vyj);
-      lanes::DryIn<Lanes4> in;
+      D xo, yo, xj, yj, vxo, vyo, vxj, vyj;
+      Kit::load_xy(x, o, xo, yo);
+      Kit::load_xy(x, j, xj, yj);
+      Kit::load_xy(v, o, vxo, vyo);
+      Kit::load_xy(v, j, vxj, vyj);
+      lanes::DryIn<D> in;
       in.dx = xj - xo;
       in.dy = yj - yo;
-      in.ri = get(r, o);
-      in.rj = get(r, j);
+      in.ri = Kit::get(r, o);
+      in.rj = Kit::get(r, j);
       in.dvx = vxo - vxj;
       in.dvy = vyo - vyj;
-      in.spin = get(w, o) * in.ri + get(w, j) * in.rj;
-      in.root = {root4};
-      in.shear = {_mm256_setr_pd(h[lk[qi(0)]].shear, h[lk[qi(1)]].shear, h[lk[qi(2)]].shear, h[lk[qi(3)]].shear)};
-      const Lanes4 cut = (in.ri + in.rj) + reach4;
-      const Lanes4 d2 = in.dx * in.dx + in.dy * in.dy;
-      lanes::Mask4 hit{_mm256_cmp_pd(d2.v, (cut * cut).v, _CMP_NGE_UQ)};
-      lanes::DryOut<Lanes4> out;
-      if constexpr (kBond) {
-        // An intact bond is in reach at any distance (ContactBond::live_flags).
-        const lanes::Mask4 bonded = flag4(qi, ContactHistory::kBonded);
-        hit = mor(hit, bonded);
-        const auto bo = lanes::bond_contact(in, bonded, kc, strengths);
-        out = bo.dry;
-        if (const int broke = _mm256_movemask_pd(mand(bo.broke, hit).m); broke != 0) [[unlikely]]
-          for (std::uint32_t l = 0; l < 4; ++l) record_events(h[lk[qi(l)]], (broke >> l & 1) != 0, false, false, ev);
-      } else if constexpr (kBridge) {
-        // A living bridge is in reach at any distance, to rupture it (LinearBridge::live_flags).
-        const lanes::Mask4 bridge = flag4(qi, ContactHistory::kBridge);
-        hit = mor(hit, bridge);
-        const auto bo = lanes::bridge_contact(in, bridge, kc, bridge_law);
-        out = bo.dry;
-        const int formed = _mm256_movemask_pd(mand(bo.formed, hit).m);
-        const int ruptured = _mm256_movemask_pd(mand(bo.ruptured, hit).m);
-        if ((formed | ruptured) != 0) [[unlikely]]
-          for (std::uint32_t l = 0; l < 4; ++l)
-            record_events(h[lk[qi(l)]], false, (formed >> l & 1) != 0, (ruptured >> l & 1) != 0, ev);
-      } else {
-        out = lanes::dry_contact(in, kc);
-      }
-      const Lanes4 neg0{_mm256_set1_pd(-0.0)}, zero{_mm256_setzero_pd()};
-      // The four records (fx, fy, t, overlap) from the four lane vectors: a
-      // 4 x 4 transpose.
-      const __m256d fx4 = select(hit, out.fx, neg0).v, fy4 = select(hit, out.fy, neg0).v;
-      const __m256d t4 = select(hit, out.t, neg0).v;
-      const __m256d ov4 = select(hit, out.overlap, Lanes4{_mm256_set1_pd(-kInf)}).v;
-      const __m256d xy02 = _mm256_unpacklo_pd(fx4, fy4), xy13 = _mm256_unpackhi_pd(fx4, fy4);
-      const __m256d to02 = _mm256_unpacklo_pd(t4, ov4), to13 = _mm256_unpackhi_pd(t4, ov4);
-      // Each entry's owner record, then its partner record: the force negated
-      // (times -1 is exact), the torque factor as it is.
-      const __m256d r0 = _mm256_permute2f128_pd(xy02, to02, 0x20), r1 = _mm256_permute2f128_pd(xy13, to13, 0x20);
-      const __m256d r2 = _mm256_permute2f128_pd(xy02, to02, 0x31), r3 = _mm256_permute2f128_pd(xy13, to13, 0x31);
-      const __m256d flip = _mm256_setr_pd(-1.0, -1.0, 1.0, 1.0);
-      const auto put = [cf, flip](std::uint32_t ql, __m256d rec) {
-        ChunkEntry* const ce = cf + 2 * ql + 1;
-        _mm256_store_pd(&ce[0].fx, rec);
-        _mm256_store_pd(&ce[1].fx, _mm256_mul_pd(rec, flip));
-      };
-      if constexpr (Listed) {
-        put(q[0], r0);
-        put(q[1], r1);
-        put(q[2], r2);
-        put(q[3], r3);
-      } else {  // four in a row
-        ChunkEntry* const ce = cf + 2 * kn + 1;
-        _mm256_store_pd(&ce[0].fx, r0);
-        _mm256_store_pd(&ce[1].fx, _mm256_mul_pd(r0, flip));
-        _mm256_store_pd(&ce[2].fx, r1);
-        _mm256_store_pd(&ce[3].fx, _mm256_mul_pd(r1, flip));
-        _mm256_store_pd(&ce[4].fx, r2);
-        _mm256_store_pd(&ce[5].fx, _mm256_mul_pd(r2, flip));
-        _mm256_store_pd(&ce[6].fx, r3);
-        _mm256_store_pd(&ce[7].fx, _mm256_mul_pd(r3, flip));
-      }
-      mo4 = _mm256_max_pd(mo4, _mm256_div_pd(ov4, out.rmin.v));
-      alignas(32) double sh[4];
-      _mm256_store_pd(sh, select(hit, out.shear, zero).v);
-      const int bits = _mm256_movemask_pd(hit.m);
-      for (std::uint32_t l = 0; l < 4; ++l) h[lk[qi(l)]].shear = sh[l];
-      on += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(bits)));
+      in.spin = Kit::get(w, o) * in.ri + Kit::get(w, j) * in.rj;
+      in.root = root;
+      alignas(64) double sh[W];
+      for (std::uint32_t l = 0; l < W; ++l) sh[l] = hq(l).shear;
+      in.shear = Kit::load(sh);
+      const D cut = (in.ri + in.rj) + reach_w;
+      Mask hit = Kit::in_reach(in.dx * in.dx + in.dy * in.dy, cut * cut);
+      const lanes::DryOut<D> out = law_lanes<Kit>(model, in, hq, hit, kc, co, ev, hit);  // (valid: walls only)
+      const D ov = lanes::select(hit, out.overlap, minus_inf);
+      Kit::records(cf, qi, lanes::select(hit, out.fx, neg0), lanes::select(hit, out.fy, neg0),
+                   lanes::select(hit, out.t, neg0), ov);
+      mo_w = Kit::max(mo_w, ov / out.rmin);
+      Kit::store(sh, lanes::select(hit, out.shear, zero));
+      for (std::uint32_t l = 0; l < W; ++l) hq(l).shear = sh[l];
+      on += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(Kit::bits(hit))));
     }
-    alignas(32) double m4[4];
-    _mm256_store_pd(m4, mo4);
-    mo = std::max(std::max(mo, std::max(m4[0], m4[1])), std::max(m4[2], m4[3]));
-  }
-#endif
-  for (; n < count; ++n) {
-    const std::uint32_t k = Listed ? list[n] : k0 + n;
-    const std::uint32_t i = owner[k], j = partner[k];
-    lanes::DryIn<double> in;
-    in.dx = x[j].x - x[i].x;
-    in.dy = x[j].y - x[i].y;
-    in.ri = r[i];
-    in.rj = r[j];
-    in.dvx = v[i].x - v[j].x;
-    in.dvy = v[i].y - v[j].y;
-    in.spin = w[i] * in.ri + w[j] * in.rj;
-    in.root = roots[k];
-    in.shear = h[lk[k]].shear;
-    const double cut = (in.ri + in.rj) + reach;
-    bool hit = !(in.dx * in.dx + in.dy * in.dy >= cut * cut);
-    lanes::DryOut<double> out;
-    if constexpr (kBond) {
-      const bool bonded = h[lk[k]].has(ContactHistory::kBonded);
-      hit = hit || bonded;
-      const auto bo = lanes::bond_contact(in, bonded, kc, strengths);
-      out = bo.dry;
-      record_events(h[lk[k]], bo.broke && hit, false, false, ev);
-    } else if constexpr (kBridge) {
-      const bool bridge = h[lk[k]].has(ContactHistory::kBridge);
-      hit = hit || bridge;
-      const auto bo = lanes::bridge_contact(in, bridge, kc, bridge_law);
-      out = bo.dry;
-      record_events(h[lk[k]], false, bo.formed && hit, bo.ruptured && hit, ev);
-    } else {
-      out = lanes::dry_contact(in, kc);
-    }
-    const ChunkEntry rec{hit ? out.fx : -0.0, hit ? out.fy : -0.0, hit ? out.t : -0.0, hit ? out.overlap : -kInf};
-    cf[2 * k + 1] = rec;
-    cf[2 * k + 2] = ChunkEntry{-1.0 * rec.fx, -1.0 * rec.fy, rec.t, rec.overlap};
-    if (hit) mo = std::max(mo, out.overlap / out.rmin);
-    h[lk[k]].shear = hit ? out.shear : 0.0;
-    on += hit ? 1 : 0;
-  }
+    mo = std::max(mo, Kit::hmax(mo_w));
+  });
   max_ov = mo;
   return on;
 }
 
 
+/// The wall entries [k0, k1) of a block (owner[k] their particles, the
+/// lists' partner their walls as rows of seg, ForcePass::wall_seg_), as
+/// wall_entry has them, bit for bit: for each its record (fx, fy, torque
+/// factor, overlap; the torque is R_i times it, as R_i F_t there) at
+/// at[k], its loads and its spring; for one out of reach the spring and the
+/// loads cleared, the load's point left, and the record of an entry out of
+/// reach. max_ov becomes the largest of it and the overlaps / R_i.
+template <class M>
+inline void wall_chunk(const Particles& p, ContactList& wl, const double* seg, const std::uint32_t* owner,
+                       std::uint32_t k0, std::uint32_t k1, const M& model, const lanes::DryConstants& kc,
+                       ContactEvents& ev, ChunkEntry* const at, WallLoads& loads, double& max_ov) {
+  const Vec* x = p.position.data();
+  const Vec* v = p.velocity.data();
+  const double* r = p.radius.data();
+  const double* w = p.angular_velocity.data();
+  const double* sqrt_m = p.sqrt_mass.data();
+  const std::uint32_t* const walls = wl.partner.data();
+  ContactHistory* const h = wl.history.data();
+  const double reach = model.reach();
+  const CohesionLanes co = CohesionLanes::of(model);
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  double mo = max_ov;
+  std::uint32_t k = k0;
+  widest_first([&]<class Kit>(Kit) {
+    using D = typename Kit::D;
+    using Mask = typename Kit::Mask;
+    constexpr std::uint32_t W = Kit::W;
+    const D reach_w = lanes::splat(reach, D{});
+    const D neg0 = lanes::splat(-0.0, D{}), zero = lanes::splat(0.0, D{}), one = lanes::splat(1.0, D{});
+    const D inf = lanes::splat(kInf, D{}), minus_inf = lanes::splat(-kInf, D{});
+    D mo_w = minus_inf;
+    for (; k + W <= k1; k += W) {
+      alignas(64) std::uint32_t o[W], s[W];
+      Kit::load_idx(o, owner + k);
+      for (std::uint32_t l = 0; l < W; ++l) s[l] = kWallSegWidth * walls[k + l];
+      const auto hq = [&](std::uint32_t l) -> ContactHistory& { return h[k + l]; };
+      D px, py, vx, vy;
+      Kit::load_xy(x, o, px, py);
+      Kit::load_xy(v, o, vx, vy);
+      const D ri = Kit::get(r, o);
+      // closest_on_segment2: t along the wall, clamped to its ends; past an
+      // open end, an infinite distance.
+      const D ax = Kit::get(seg + 0, s), ay = Kit::get(seg + 1, s);
+      const D abx = Kit::get(seg + 2, s), aby = Kit::get(seg + 3, s);
+      const D t = ((px - ax) * abx + (py - ay) * aby) * Kit::get(seg + 4, s);
+      const Mask at_a = t <= zero, at_b = lanes::mand(lanes::mnot(at_a), one <= t);
+      const Mask past = lanes::mor(lanes::mand(at_a, lanes::mand(zero < Kit::get(seg + 5, s), t < zero)),
+                                   lanes::mand(at_b, lanes::mand(zero < Kit::get(seg + 6, s), one < t)));
+      const D tc = lanes::select(at_a, zero, lanes::select(at_b, one, t));
+      const D cx = ax + tc * abx, cy = ay + tc * aby;
+      const D ex = px - cx, ey = py - cy;
+      const D d2 = lanes::select(past, inf, ex * ex + ey * ey);
+      const D cut = ri + reach_w;
+      Mask hit = Kit::in_reach(d2, cut * cut);
+      lanes::DryIn<D> in;
+      in.dx = cx - px;
+      in.dy = cy - py;
+      in.ri = ri;
+      in.rj = zero;
+      in.dvx = vx;  // the wall is at rest
+      in.dvy = vy;
+      in.spin = Kit::get(w, o) * ri;
+      in.root = Kit::get(sqrt_m, o);
+      alignas(64) double sh[W];
+      for (std::uint32_t l = 0; l < W; ++l) sh[l] = hq(l).shear;
+      in.shear = Kit::load(sh);
+      const lanes::DryOut<D> out =
+          law_lanes<Kit, true>(model, in, hq, hit, kc, co, ev, lanes::mand(d2 < inf, zero < d2));
+      const D ov = lanes::select(hit, out.overlap, minus_inf);
+      const D fx = lanes::select(hit, out.fx, neg0), fy = lanes::select(hit, out.fy, neg0);
+      Kit::rows(at + k, fx, fy, lanes::select(hit, out.t, neg0), ov);
+      mo_w = Kit::max(mo_w, ov / ri);
+      Kit::store(sh, lanes::select(hit, out.shear, zero));
+      alignas(64) double lf[4][W];
+      Kit::store(lf[0], fx);
+      Kit::store(lf[1], fy);
+      Kit::store(lf[2], lanes::select(hit, out.fn, zero));
+      Kit::store(lf[3], cx);
+      alignas(64) double lcy[W];
+      Kit::store(lcy, cy);
+      const int on = Kit::bits(hit);
+      for (std::uint32_t l = 0; l < W; ++l) {
+        hq(l).shear = sh[l];
+        if (on >> l & 1) {
+          loads.force[k + l] = {lf[0][l], lf[1][l]};
+          loads.normal_force[k + l] = lf[2][l];
+          loads.point[k + l] = {lf[3][l], lcy[l]};
+        } else {
+          loads.force[k + l] = {};
+          loads.normal_force[k + l] = 0.0;
+        }
+      }
+    }
+    mo = std::max(mo, Kit::hmax(mo_w));
+  });
+  max_ov = mo;
+}
+
 /// The screen of the live entries [k0, k1) for dense_chunk<M, true>: the
 /// live indices of those in reach (by dense_chunk's test, and those a bond
-/// or bridge keeps) written to list in order (list has room for 3 more).
+/// or bridge keeps) written to list in order (list has room for kListPad -
+/// 1 more).
 /// Returns their count. With cut2 (each entry's cut squared, while the
 /// radii are those of the pick) the test reads it, else it computes it as
 /// dense_chunk does. Loads, not gathers, and no branch on the geometry, as
@@ -561,50 +564,32 @@ inline std::uint32_t screen_live(const Particles& p, const ContactHistory* h, co
   const std::uint32_t* const partner = live.partner;
   std::uint32_t n_on = 0;
   std::uint32_t k = k0;
-#if defined(__AVX2__)
-  {
-    const __m256d reach4 = _mm256_set1_pd(reach);
-    for (; k + 4 <= k1; k += 4) {
-      alignas(16) std::uint32_t o[4], j[4];
-      _mm_store_si128(reinterpret_cast<__m128i*>(o), _mm_loadu_si128(reinterpret_cast<const __m128i*>(owner + k)));
-      _mm_store_si128(reinterpret_cast<__m128i*>(j), _mm_loadu_si128(reinterpret_cast<const __m128i*>(partner + k)));
-      __m256d xo, yo, xj, yj;
-      load_xy4(x, o, xo, yo);
-      load_xy4(x, j, xj, yj);
-      const __m256d dx = _mm256_sub_pd(xj, xo), dy = _mm256_sub_pd(yj, yo);
-      __m256d c2;
+  widest_first([&]<class Kit>(Kit) {
+    using D = typename Kit::D;
+    constexpr std::uint32_t W = Kit::W;
+    const D reach_w = lanes::splat(reach, D{});
+    for (; k + W <= k1; k += W) {
+      alignas(64) std::uint32_t o[W], j[W];
+      Kit::load_idx(o, owner + k);
+      Kit::load_idx(j, partner + k);
+      D xo, yo, xj, yj;
+      Kit::load_xy(x, o, xo, yo);
+      Kit::load_xy(x, j, xj, yj);
+      const D dx = xj - xo, dy = yj - yo;
+      D c2;
       if (cut2 != nullptr) {
-        c2 = _mm256_loadu_pd(cut2 + k);
+        c2 = Kit::load(cut2 + k);
       } else {
-        const __m256d ri = _mm256_setr_pd(r[o[0]], r[o[1]], r[o[2]], r[o[3]]);
-        const __m256d rj = _mm256_setr_pd(r[j[0]], r[j[1]], r[j[2]], r[j[3]]);
-        const __m256d cut = _mm256_add_pd(_mm256_add_pd(ri, rj), reach4);
-        c2 = _mm256_mul_pd(cut, cut);
+        const D cut = (Kit::get(r, o) + Kit::get(r, j)) + reach_w;
+        c2 = cut * cut;
       }
-      const __m256d d2 = _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy));
-      int hit = _mm256_movemask_pd(_mm256_cmp_pd(d2, c2, _CMP_NGE_UQ));
+      int hit = Kit::bits(Kit::in_reach(dx * dx + dy * dy, c2));
       if constexpr (M::live_flags != 0) {
-        for (std::uint32_t l = 0; l < 4; ++l) hit |= (h[lk[k + l]].flags & M::live_flags) != 0 ? 1 << l : 0;
+        for (std::uint32_t l = 0; l < W; ++l) hit |= (h[lk[k + l]].flags & M::live_flags) != 0 ? 1 << l : 0;
       }
-      n_on += append_hits(list + n_on, k, hit);
+      n_on += Kit::append(list + n_on, k, hit);
     }
-  }
-#endif
-  for (; k < k1; ++k) {
-    const std::uint32_t i = owner[k], j = partner[k];
-    const double dx = x[j].x - x[i].x, dy = x[j].y - x[i].y;
-    double c2;
-    if (cut2 != nullptr) {
-      c2 = cut2[k];
-    } else {
-      const double cut = (r[i] + r[j]) + reach;
-      c2 = cut * cut;
-    }
-    bool hit = !(dx * dx + dy * dy >= c2);
-    hit = hit || (h[lk[k]].flags & M::live_flags) != 0;
-    list[n_on] = k;
-    n_on += hit ? 1 : 0;
-  }
+  });
   return n_on;
 }
 }  // namespace
@@ -811,10 +796,10 @@ void ForcePass::lanes_way(const M& pm, const M& wm, const BlockFrame& frame, con
     // an entry out of reach has no spring, and its records are set so).
     const std::size_t b = frame.block;
     const bool valid = listed_valid_[b] != 0;
-    const std::uint32_t* const before = listed_[listed_side_[b]].data() + k0 + 4 * b;
+    const std::uint32_t* const before = listed_[listed_side_[b]].data() + k0 + kListPad * b;
     const std::uint32_t before_n = listed_count_[b];
     listed_side_[b] ^= 1;
-    std::uint32_t* const list = listed_[listed_side_[b]].data() + k0 + 4 * b;
+    std::uint32_t* const list = listed_[listed_side_[b]].data() + k0 + kListPad * b;
     const double* const cut2 = in.radius_changes == live_radius_changes_ ? live_cut2_.data() : nullptr;
     const std::uint32_t listed = screen_live<M>(p, pairs.history.data(), live, k0, k1, pm.reach(), cut2, list);
     on += dense_chunk<M, true>(p, pairs.history.data(), live, k0, k1, pm, kc, ev, cf, mo, list, listed);
@@ -854,6 +839,14 @@ void ForcePass::lanes_way(const M& pm, const M& wm, const BlockFrame& frame, con
     on += dense_chunk(p, pairs.history.data(), live, k0, k1, pm, kc, ev, cf, mo);
     listed_valid_[frame.block] = 0;
   }
+  // The block's wall entries, each as one record (wall_chunk).
+  if (const std::uint32_t w0 = in.walls.first[i0], w1 = in.walls.first[i1]; w0 < w1) {
+    const LinearSpringDashpot& wlin = wm.dry;
+    const lanes::DryConstants kw{wlin.normal_stiffness, wlin.tangential_stiffness * dt, wlin.friction,
+                                 frame.wdp.normal, frame.wdp.tangential};
+    wall_chunk(p, in.walls, wall_seg_.data(), wall_owner_.data(), w0, w1, wm, kw, ev, cf + wall_records_, loads_,
+               mo);
+  }
   // The block's cross slots (partner in another block), in slot order. An
   // entry out of reach gives -0 where the other ways store +0: the same
   // sums, as no sum it joins is -0 (dense_chunk).
@@ -883,13 +876,7 @@ void ForcePass::lanes_way(const M& pm, const M& wm, const BlockFrame& frame, con
     const double ri = a.radius[i];
     Vec fi = a.force[i];
     double ti = a.torque[i];
-    const std::uint32_t s0 = sf[i], cut = s0 + slot_cut_[i], s1 = sf[i + 1];
-    for (std::uint32_t s = s0; s < cut; ++s) {
-      fi += Vec{cf[sl[s]].fx, cf[sl[s]].fy};
-      ti += ri * cf[sl[s]].t;
-    }
-    add_walls(wm, frame, in, ev, mo, i, fi, ti);
-    for (std::uint32_t s = cut; s < s1; ++s) {
+    for (std::uint32_t s = sf[i]; s < sf[i + 1]; ++s) {
       fi += Vec{cf[sl[s]].fx, cf[sl[s]].fy};
       ti += ri * cf[sl[s]].t;
     }
@@ -1087,14 +1074,17 @@ ContactEvents ForcePass::run(const ModelSet<M>& models, const ForceInputs& in) {
   const bool count = counts_in_reach(params, pairs.size()) || kBatchLaw<M>;
   bool lanes = false;
   if constexpr (kBatchLaw<M>) {
-    lanes = !screen && batch_way(models.particle) && lanes_next(params, pairs.size());
+    lanes = !screen && batch_way(models.particle) && batch_way(models.wall) && lanes_next(params, pairs.size());
     if (lanes && pair_root_.size() != pairs.size()) refresh_pair_roots(p, pairs);
     // A pick that lasted kLiveLong passes ends, for a smaller margin (pick_live).
     if (lanes && live_passes_ >= kLiveLong && live_skin_ > kLiveLeast * params.skin) live_stale_ = true;
     if (lanes && live_stale_)
       pick_live(p, in.pairs, in.walls, in.built_at, models.particle.reach(), in.grown, params.skin, block,
                 in.radius_changes);
-    if (lanes) ++live_passes_;
+    if (lanes) {
+      ++live_passes_;
+      fill_wall_segments(in.prepared);
+    }
     // Screen the live entries first when fewer than kScreenLive of them
     // were in reach in the last lanes pass (the same bits either way).
     live_screened_ = lanes && static_cast<double>(lanes_in_reach_) < kScreenLive * static_cast<double>(live_k_.size());

@@ -2,7 +2,8 @@
 // way, sim/force_pass_impl.hpp): the operations of pair_entry with ContactModel<
 // NoCohesion> (contact/pipeline.hpp, contact/laws/linear.hpp), written once
 // over a lane type, so that the same source gives the scalar version (one
-// contact, D = double) and the AVX2 version (four contacts, D = Lanes4).
+// contact, D = double), the AVX2 version (four contacts, D = Lanes4) and the
+// AVX-512 version (eight contacts, D = Lanes8).
 // Every operation is an IEEE add, sub, mul, div or sqrt, a compare or a
 // select, in the scalar code's order (the library is built without FMA and
 // without contraction), so the four lanes give the scalar bits exactly; min
@@ -14,7 +15,18 @@
 #include <cmath>
 
 #if defined(__AVX2__)
+// GCC 12 warns of the undefined upper lanes that its own AVX-512 intrinsics
+// (_mm512_undefined_pd in insertf64x4, sqrt, max) pass through; the warning
+// is placed at the header's lines, so it is silenced for them alone.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #include <immintrin.h>
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
 #endif
 
 namespace wetsilo::lanes {
@@ -58,6 +70,81 @@ inline Mask4 mor(Mask4 a, Mask4 b) { return {_mm256_or_pd(a.m, b.m)}; }
 inline Mask4 mnot(Mask4 a) { return {_mm256_xor_pd(a.m, _mm256_castsi256_pd(_mm256_set1_epi64x(-1)))}; }
 #endif
 
+#if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
+// Eight lanes (AVX-512): the same operations on a register twice as wide,
+// the compares into a mask register. Where a core executes 512-bit vectors
+// at full width (AMD Zen 5, Intel server cores), the law costs about half
+// as much per contact as with four lanes.
+struct Lanes8 {
+  __m512d v;
+};
+struct Mask8 {
+  __mmask8 m;
+};
+inline Lanes8 operator+(Lanes8 a, Lanes8 b) { return {_mm512_add_pd(a.v, b.v)}; }
+inline Lanes8 operator-(Lanes8 a, Lanes8 b) { return {_mm512_sub_pd(a.v, b.v)}; }
+inline Lanes8 operator*(Lanes8 a, Lanes8 b) { return {_mm512_mul_pd(a.v, b.v)}; }
+inline Lanes8 operator/(Lanes8 a, Lanes8 b) { return {_mm512_div_pd(a.v, b.v)}; }
+inline Lanes8 operator-(Lanes8 a) { return {_mm512_xor_pd(a.v, _mm512_set1_pd(-0.0))}; }
+inline Mask8 operator<(Lanes8 a, Lanes8 b) { return {_mm512_cmp_pd_mask(a.v, b.v, _CMP_LT_OQ)}; }
+inline Mask8 operator>(Lanes8 a, Lanes8 b) { return {_mm512_cmp_pd_mask(a.v, b.v, _CMP_GT_OQ)}; }
+inline Mask8 operator<=(Lanes8 a, Lanes8 b) { return {_mm512_cmp_pd_mask(a.v, b.v, _CMP_LE_OQ)}; }
+inline Mask8 operator==(Lanes8 a, Lanes8 b) { return {_mm512_cmp_pd_mask(a.v, b.v, _CMP_EQ_OQ)}; }
+inline Lanes8 select(Mask8 m, Lanes8 a, Lanes8 b) { return {_mm512_mask_blend_pd(m.m, b.v, a.v)}; }
+inline Lanes8 vsqrt(Lanes8 a) { return {_mm512_sqrt_pd(a.v)}; }
+inline Lanes8 vmin(Lanes8 a, Lanes8 b) { return select(b < a, b, a); }
+inline Lanes8 vmax(Lanes8 a, Lanes8 b) { return select(a < b, b, a); }
+inline Lanes8 vabs(Lanes8 a) { return {_mm512_andnot_pd(_mm512_set1_pd(-0.0), a.v)}; }
+inline Lanes8 splat(double a, Lanes8) { return {_mm512_set1_pd(a)}; }
+inline Mask8 mand(Mask8 a, Mask8 b) { return {static_cast<__mmask8>(a.m & b.m)}; }
+inline Mask8 mor(Mask8 a, Mask8 b) { return {static_cast<__mmask8>(a.m | b.m)}; }
+inline Mask8 mnot(Mask8 a) { return {static_cast<__mmask8>(~a.m)}; }
+#endif
+
+/// Two lane vectors as one (Twice<Lanes8>: sixteen lanes): each operation
+/// on both halves, so that the law's long chain of dependent operations
+/// (a square root, a division) runs for two independent groups at once.
+template <class L>
+struct Twice {
+  L a, b;
+};
+template <class L>
+inline Twice<L> operator+(Twice<L> x, Twice<L> y) { return {x.a + y.a, x.b + y.b}; }
+template <class L>
+inline Twice<L> operator-(Twice<L> x, Twice<L> y) { return {x.a - y.a, x.b - y.b}; }
+template <class L>
+inline Twice<L> operator*(Twice<L> x, Twice<L> y) { return {x.a * y.a, x.b * y.b}; }
+template <class L>
+inline Twice<L> operator/(Twice<L> x, Twice<L> y) { return {x.a / y.a, x.b / y.b}; }
+template <class L>
+inline Twice<L> operator-(Twice<L> x) { return {-x.a, -x.b}; }
+template <class L>
+inline auto operator<(Twice<L> x, Twice<L> y) { return Twice<decltype(x.a < y.a)>{x.a < y.a, x.b < y.b}; }
+template <class L>
+inline auto operator>(Twice<L> x, Twice<L> y) { return Twice<decltype(x.a > y.a)>{x.a > y.a, x.b > y.b}; }
+template <class L>
+inline auto operator<=(Twice<L> x, Twice<L> y) { return Twice<decltype(x.a <= y.a)>{x.a <= y.a, x.b <= y.b}; }
+template <class L>
+inline auto operator==(Twice<L> x, Twice<L> y) { return Twice<decltype(x.a == y.a)>{x.a == y.a, x.b == y.b}; }
+template <class M, class L>
+inline Twice<L> select(Twice<M> m, Twice<L> x, Twice<L> y) { return {select(m.a, x.a, y.a), select(m.b, x.b, y.b)}; }
+template <class L>
+inline Twice<L> vsqrt(Twice<L> x) { return {vsqrt(x.a), vsqrt(x.b)}; }
+template <class L>
+inline Twice<L> vmin(Twice<L> x, Twice<L> y) { return {vmin(x.a, y.a), vmin(x.b, y.b)}; }
+template <class L>
+inline Twice<L> vmax(Twice<L> x, Twice<L> y) { return {vmax(x.a, y.a), vmax(x.b, y.b)}; }
+template <class L>
+inline Twice<L> vabs(Twice<L> x) { return {vabs(x.a), vabs(x.b)}; }
+template <class L>
+inline Twice<L> splat(double v, Twice<L>) { return {splat(v, L{}), splat(v, L{})}; }
+template <class M>
+inline Twice<M> mand(Twice<M> x, Twice<M> y) { return {mand(x.a, y.a), mand(x.b, y.b)}; }
+template <class M>
+inline Twice<M> mor(Twice<M> x, Twice<M> y) { return {mor(x.a, y.a), mor(x.b, y.b)}; }
+template <class M>
+inline Twice<M> mnot(Twice<M> x) { return {mnot(x.a), mnot(x.b)}; }
+
 /// sqrt(m_eff) of a pair, as pair_entry has it: (1/sqrt 2) sqrt(m_i) for
 /// equal masses, else sqrt(m_i m_j / (m_i + m_j)). It depends on the pair
 /// alone, so the force pass keeps it per list entry.
@@ -89,6 +176,7 @@ struct DryOut {
   D shear;    ///< the spring to store
   D overlap;  ///< -gap, for the largest-overlap check
   D rmin;     ///< min(R_i, R_j)
+  D fn;       ///< the normal force (+ repulsive), as ContactForce::normal
 };
 
 /// The contact's frame as pair_entry fills ContactGeometry: the unit normal
@@ -119,6 +207,7 @@ inline DryOut<D> out_of(const DryIn<D>& in, D nx, D ny, D gap, D fn, D ft, D spr
   out.t = ft;
   out.overlap = -gap;
   out.rmin = vmin(in.ri, in.rj);
+  out.fn = fn;
   return out;
 }
 
