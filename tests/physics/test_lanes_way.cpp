@@ -8,7 +8,9 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "support/silo_fixture.hpp"
 #include "wetsilo/core/constants.hpp"
@@ -230,6 +232,64 @@ TEST(LanesWay, ManyRecordsGiveTheRowsWaysBits) {
   };
   ASSERT_LT(slot_of(1), b.size());
   EXPECT_GT(norm(b.position[slot_of(1)] - b.position[slot_of(0)]), 3.96 * kR);
+}
+
+// Simulation::set_radii (the sample's growth in place, one call a step) is
+// set_radius for every slot: eight pairs of disks grown from 0.8 to 1 of
+// their radius over 400 steps, each way, touch and push apart to the same
+// bits, the lanes way taking the growth through its cut (radius_changes);
+// a wrong count or a radius that is not positive and finite is refused,
+// the radii left as they were.
+TEST(LanesWay, SetRadiiGrowsAsSetRadiusDoes) {
+  constexpr double kR = 1e-3, kRho = 2000.0;
+  const double mass = kRho * kPi * kR * kR;
+  const auto run = [&](bool at_once) {
+    Simulation sim = bare_simulation(ForceWay::lanes, {0.0, 0.0}, mass, kR);
+    for (int k = 0; k < 8; ++k) {
+      const double y = 10.0 * kR * k;
+      sim.add_particle({-0.85 * kR - 0.01 * kR * k, y}, 0.8 * kR, mass, 0.5);
+      sim.add_particle({0.85 * kR, y + 0.1 * kR}, 0.8 * kR, mass, 0.5);
+    }
+    sim.initialize();
+    std::vector<double> r(sim.particles().size());
+    for (int s = 1; s <= 400; ++s) {
+      const double f = 0.8 + 0.2 * s / 400.0;
+      for (double& v : r) v = f * kR;
+      if (at_once) {
+        sim.set_radii(r);
+      } else {
+        for (std::size_t i = 0; i < r.size(); ++i) sim.set_radius(i, r[i]);
+      }
+      sim.advance(1, {});
+    }
+    sim.advance(400, {});
+    return sim;
+  };
+  const Simulation one = run(false), all = run(true);
+  const Particles &a = one.particles(), &b = all.particles();
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(bits(a.radius[i]), bits(b.radius[i])) << "particle " << i;
+    EXPECT_EQ(bits(a.position[i].x), bits(b.position[i].x)) << "particle " << i;
+    EXPECT_EQ(bits(a.velocity[i].x), bits(b.velocity[i].x)) << "particle " << i;
+    EXPECT_EQ(bits(a.angular_velocity[i]), bits(b.angular_velocity[i])) << "particle " << i;
+    if (i % 2 == 0) {
+      EXPECT_LT(b.velocity[i].x, 0.0) << "particle " << i;  // pushed apart by the growth
+    }
+  }
+  Simulation sim = bare_simulation(ForceWay::lanes, {0.0, 0.0}, mass, kR);
+  sim.add_particle({0.0, 0.0}, kR, mass, 0.5);
+  sim.add_particle({5.0 * kR, 0.0}, kR, mass, 0.5);
+  try {
+    sim.set_radii({kR});
+    FAIL() << "one radius for two particles was taken";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "Simulation::set_radii: 1 radii for 2 particles");
+  }
+  EXPECT_THROW(sim.set_radii({kR, 0.0}), std::invalid_argument);
+  EXPECT_THROW(sim.set_radii({std::nan(""), kR}), std::invalid_argument);
+  EXPECT_EQ(sim.particles().radius[0], kR);
+  EXPECT_EQ(sim.particles().radius[1], kR);
 }
 
 }  // namespace

@@ -233,6 +233,7 @@ struct SiloRun {
   const bool expansion = spec.sample.source != "file" && spec.sample.generation == "expansion";
   const double scale = expansion_scale(spec.sample);
   std::vector<double> drawn_radius;
+  std::vector<double> grown_radius;  // grow_radii's, per slot
   bool growing = false;
 
   Clock::time_point last_progress;
@@ -494,8 +495,9 @@ struct SiloRun {
     growing = tt < T;
     const double f = scale + (1.0 - scale) * (tt / T);
     const std::vector<ParticleId>& ids = sim.particles().id;
-    for (std::size_t i = 0; i < ids.size(); ++i)
-      sim.set_radius(i, growing ? f * drawn_radius[ids[i]] : drawn_radius[ids[i]]);
+    grown_radius.resize(ids.size());
+    for (std::size_t i = 0; i < ids.size(); ++i) grown_radius[i] = growing ? f * drawn_radius[ids[i]] : drawn_radius[ids[i]];
+    sim.set_radii(grown_radius);
     if (!growing) sim.set_gravity({0.0, -spec.gravity});
   }
 

@@ -78,6 +78,22 @@ void Simulation::set_radius(std::size_t slot, double radius) {
   ++radius_changes_;
 }
 
+void Simulation::set_radii(const std::vector<double>& radius) {
+  if (radius.size() != p_.size())
+    throw std::invalid_argument("Simulation::set_radii: " + std::to_string(radius.size()) + " radii for " +
+                                std::to_string(p_.size()) + " particles");
+  double grown = step_grown_;
+  bool valid = true;
+  for (std::size_t i = 0; i < radius.size(); ++i) {
+    valid = valid && radius[i] > 0.0 && std::isfinite(radius[i]);
+    grown = std::max(grown, radius[i] - p_.radius[i]);
+  }
+  if (!valid) throw std::invalid_argument("Simulation::set_radii: every radius must be positive and finite");
+  step_grown_ = grown;
+  std::copy(radius.begin(), radius.end(), p_.radius.begin());
+  ++radius_changes_;
+}
+
 std::size_t Simulation::add_wall(Segment s) {
   walls_.push_back(std::move(s));
   dirty_ = true;

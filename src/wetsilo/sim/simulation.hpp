@@ -53,6 +53,8 @@ class Simulation {
   /// neighbour skin as a displacement does, so the lists stay valid without a
   /// rebuild: call it at most once per particle between two steps.
   void set_radius(std::size_t slot, double radius);
+  /// set_radius for every slot at once: radius[slot] (size() of them).
+  void set_radii(const std::vector<double>& radius);
   std::size_t add_wall(Segment s);
   /// Deactivating a wall ruptures its liquid-migration bridges (the liquid
   /// goes back to the particles).
