@@ -124,7 +124,6 @@ void ForcePass::pick_live(const Particles& p, ContactList& pairs, const ContactL
 // (slot_first_); every other one gets 4 or 8 slots, the spare ones holding
 // the zero record, which adds nothing.
 void ForcePass::pick_gather(std::size_t n, const ContactList& walls, std::size_t block) {
-  const auto same_block = [block](std::size_t i, std::size_t j) { return i / block == j / block; };
   // The record of live entry q for its owner (partner = false) or its partner.
   const auto record = [](std::uint32_t q, bool partner) { return 2 * q + (partner ? 2u : 1u); };
   // Every record that of an entry out of reach; the blocks' lists empty.
@@ -146,47 +145,47 @@ void ForcePass::pick_gather(std::size_t n, const ContactList& walls, std::size_t
   listed_side_.assign(blocks, 0);
   listed_mark_.assign(live, 0);
   listed_stamp_.assign(blocks, 0);
-  std::vector<std::uint32_t> before_first, before, after_first, after;
-  const auto each_live = [&](auto&& fn) {
-    for (std::uint32_t q = 0; q < live_k_.size(); ++q) fn(live_owner_[q], q, live_partner_[q]);
-  };
-  fill_rows(n, before_first, before, [&](auto&& put) {
-    each_live([&](std::size_t i, std::uint32_t q, std::uint32_t j) {
-      if (i < j && same_block(i, j)) put(j, q);
-    });
+  // Per particle the live entries of its block whose partner it is, by
+  // ascending live index: their owners ascend too, so those of earlier rows
+  // (owner below it) come first, then those of later rows.
+  fill_rows(n, partner_first_, partner_q_, [&](auto&& put) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t b0 = i / block * block, b1 = b0 + block;  // i's block (a test, not a division, per entry)
+      for (std::uint32_t q = live_first_[i]; q < live_first_[i + 1]; ++q)
+        if (live_partner_[q] >= b0 && live_partner_[q] < b1) put(live_partner_[q], q);
+    }
   });
-  fill_rows(n, after_first, after, [&](auto&& put) {
-    each_live([&](std::size_t i, std::uint32_t q, std::uint32_t j) {
-      if (i > j && same_block(i, j)) put(j, q);
-    });
-  });
-  slot_first_.assign(n + 1, 0);
-  slot_.clear();
-  for (std::size_t i = 0; i < n; ++i) {
-    slot_first_[i] = static_cast<std::uint32_t>(slot_.size());
-    for (std::uint32_t e = before_first[i]; e < before_first[i + 1]; ++e) slot_.push_back(record(before[e], true));
-    for (std::uint32_t q = live_first_[i]; q < live_first_[i + 1]; ++q) slot_.push_back(record(q, false));
-    for (std::uint32_t k = walls.first[i]; k < walls.first[i + 1]; ++k) slot_.push_back(wall_records_ + k);
-    for (std::uint32_t e = after_first[i]; e < after_first[i + 1]; ++e) slot_.push_back(record(after[e], true));
-  }
-  slot_first_[n] = static_cast<std::uint32_t>(slot_.size());
   for (auto& f : fixed_) {
     f.ids.clear();
     f.slots.clear();
   }
   rest_.clear();
+  slot_first_.assign(1, 0);
+  slot_.clear();
+  std::uint32_t row[8];
   for (std::size_t i = 0; i < n; ++i) {
-    const std::uint32_t count = slot_first_[i + 1] - slot_first_[i];
-    const std::size_t t = count <= 4 ? 0 : 1;
+    const std::uint32_t p0 = partner_first_[i], p1 = partner_first_[i + 1];
+    const std::uint32_t count = (p1 - p0) + (live_first_[i + 1] - live_first_[i]) + (walls.first[i + 1] - walls.first[i]);
+    // The records in the rows way's order, through put.
+    const auto each = [&](auto&& put) {
+      std::uint32_t e = p0;
+      for (; e < p1 && live_owner_[partner_q_[e]] < i; ++e) put(record(partner_q_[e], true));
+      for (std::uint32_t q = live_first_[i]; q < live_first_[i + 1]; ++q) put(record(q, false));
+      for (std::uint32_t k = walls.first[i]; k < walls.first[i + 1]; ++k) put(wall_records_ + k);
+      for (; e < p1; ++e) put(record(partner_q_[e], true));
+    };
     if (count > 8) {
       rest_.push_back(static_cast<std::uint32_t>(i));
+      each([&](std::uint32_t r) { slot_.push_back(r); });
+      slot_first_.push_back(static_cast<std::uint32_t>(slot_.size()));
       continue;
     }
-    FixedGather& f = fixed_[t];
+    std::uint32_t m = 0;
+    each([&](std::uint32_t r) { row[m++] = r; });
+    FixedGather& f = fixed_[count <= 4 ? 0 : 1];
     f.ids.push_back(static_cast<std::uint32_t>(i));
-    const std::size_t width = t == 0 ? 4 : 8;
-    for (std::size_t m = 0; m < width; ++m)
-      f.slots.push_back(m < count ? slot_[slot_first_[i] + m] : 0u);
+    const std::uint32_t width = count <= 4 ? 4 : 8;
+    for (m = 0; m < width; ++m) f.slots.push_back(m < count ? row[m] : 0u);
   }
 }
 
@@ -271,7 +270,7 @@ std::size_t ForcePass::memory_bytes() const {
   const auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
   return bytes(cross_block_first_) + bytes(cross_in_first_) + bytes(cross_in_) +
          bytes(cross_receivers_) + bytes(cross_f_) + bytes(cross_t_) + bytes(pair_root_) + bytes(slot_first_) +
-         bytes(slot_) + bytes(rest_) + bytes(wall_owner_) + bytes(wall_seg_) + bytes(fixed_[0].ids) + bytes(fixed_[0].slots) +
+         bytes(slot_) + bytes(rest_) + bytes(partner_first_) + bytes(partner_q_) + bytes(wall_owner_) + bytes(wall_seg_) + bytes(fixed_[0].ids) + bytes(fixed_[0].slots) +
          bytes(fixed_[1].ids) + bytes(fixed_[1].slots) + bytes(records_) + bytes(listed_[0]) +
          bytes(listed_[1]) + bytes(listed_count_) + bytes(listed_valid_) + bytes(listed_side_) + bytes(live_cut2_) +
          bytes(listed_mark_) + bytes(listed_stamp_) + bytes(cross_entry_) + bytes(live_k_) +

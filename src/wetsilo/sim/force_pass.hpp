@@ -219,7 +219,8 @@ class ForcePass {
   // (dense_chunk): its force on the owner, and on the partner, the force
   // negated; each wall entry k one, record wall_records_ + k (wall_chunk);
   // record 0 adds nothing. Per particle the records its sums read, by index
-  // in records_, in the rows way's order (slot_first_, slot_), and, for a
+  // in records_, in the rows way's order (slot_, rows slot_first_ by the
+  // particle's place in rest_), and, for a
   // particle with at most 8 records, the same in 4 or 8 fixed slots
   // (fixed_[0], fixed_[1]), padded with record 0, so that its gather has no
   // branch. rest_: the particles that keep the rows. wall_owner_: each wall
@@ -229,6 +230,7 @@ class ForcePass {
     std::vector<std::uint32_t> ids, slots;
   };
   std::vector<std::uint32_t> slot_first_, slot_, rest_, wall_owner_;
+  std::vector<std::uint32_t> partner_first_, partner_q_;  // pick_gather's rows by partner
   std::vector<double> wall_seg_;
   std::uint32_t wall_records_ = 1;
   FixedGather fixed_[2];

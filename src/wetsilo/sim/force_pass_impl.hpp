@@ -876,7 +876,7 @@ void ForcePass::lanes_way(const M& pm, const M& wm, const BlockFrame& frame, con
     const double ri = a.radius[i];
     Vec fi = a.force[i];
     double ti = a.torque[i];
-    for (std::uint32_t s = sf[i]; s < sf[i + 1]; ++s) {
+    for (std::uint32_t s = sf[r]; s < sf[r + 1]; ++s) {
       fi += Vec{cf[sl[s]].fx, cf[sl[s]].fy};
       ti += ri * cf[sl[s]].t;
     }
