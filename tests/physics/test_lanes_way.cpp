@@ -178,7 +178,7 @@ TEST(LanesWay, LiveEntriesFollowApproachesWithinTheSkin) {
   EXPECT_EQ(lanes.list_builds(), 1u);  // no rebuild: the live entries alone saw the approaches
 }
 
-// The lanes way gathers each particle's sums from its records in 4 or 8
+// The lanes way gathers each particle's sums from its records in 2, 4, 6 or 8
 // fixed slots, or, with more than 8 records, from its rows (ForcePass). A
 // disk of 3 mm inside a ring of 12 disks of 1 mm (13 records), beside a
 // hexagon of 7 equal disks (the centre: 6 records) and a pair (1 each),

@@ -180,11 +180,12 @@ void ForcePass::pick_gather(std::size_t n, const ContactList& walls, std::size_t
       slot_first_.push_back(static_cast<std::uint32_t>(slot_.size()));
       continue;
     }
+    if (count == 0) continue;  // its force stays its weight
     std::uint32_t m = 0;
     each([&](std::uint32_t r) { row[m++] = r; });
-    FixedGather& f = fixed_[count <= 4 ? 0 : 1];
+    const std::uint32_t tier = (count - 1) / 2, width = 2 * tier + 2;
+    FixedGather& f = fixed_[tier];
     f.ids.push_back(static_cast<std::uint32_t>(i));
-    const std::uint32_t width = count <= 4 ? 4 : 8;
     for (m = 0; m < width; ++m) f.slots.push_back(m < count ? row[m] : 0u);
   }
 }
@@ -268,10 +269,11 @@ void ForcePass::index(const ContactList& pairs, std::size_t n, const SimulationP
 
 std::size_t ForcePass::memory_bytes() const {
   const auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
-  return bytes(cross_block_first_) + bytes(cross_in_first_) + bytes(cross_in_) +
+  std::size_t tiers = 0;
+  for (const FixedGather& f : fixed_) tiers += bytes(f.ids) + bytes(f.slots);
+  return tiers + bytes(cross_block_first_) + bytes(cross_in_first_) + bytes(cross_in_) +
          bytes(cross_receivers_) + bytes(cross_f_) + bytes(cross_t_) + bytes(pair_root_) + bytes(slot_first_) +
-         bytes(slot_) + bytes(rest_) + bytes(partner_first_) + bytes(partner_q_) + bytes(wall_owner_) + bytes(wall_seg_) + bytes(fixed_[0].ids) + bytes(fixed_[0].slots) +
-         bytes(fixed_[1].ids) + bytes(fixed_[1].slots) + bytes(records_) + bytes(listed_[0]) +
+         bytes(slot_) + bytes(rest_) + bytes(partner_first_) + bytes(partner_q_) + bytes(wall_owner_) + bytes(wall_seg_) + bytes(records_) + bytes(listed_[0]) +
          bytes(listed_[1]) + bytes(listed_count_) + bytes(listed_valid_) + bytes(listed_side_) + bytes(live_cut2_) +
          bytes(listed_mark_) + bytes(listed_stamp_) + bytes(cross_entry_) + bytes(live_k_) +
          bytes(live_first_) + bytes(live_owner_) + bytes(live_partner_) + bytes(live_cross_) + bytes(live_root_) +

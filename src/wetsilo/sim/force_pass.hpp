@@ -221,9 +221,8 @@ class ForcePass {
   // record 0 adds nothing. Per particle the records its sums read, by index
   // in records_, in the rows way's order (slot_, rows slot_first_ by the
   // particle's place in rest_), and, for a
-  // particle with at most 8 records, the same in 4 or 8 fixed slots
-  // (fixed_[0], fixed_[1]), padded with record 0, so that its gather has no
-  // branch. rest_: the particles that keep the rows. wall_owner_: each wall
+  // particle with at most 8 records, the same in 2, 4, 6 or 8 fixed slots
+  // (fixed_), padded with record 0, so that its gather has no branch. rest_: the particles that keep the rows. wall_owner_: each wall
   // entry's particle; wall_seg_: each wall as kWallSegWidth numbers
   // (wall_chunk), refilled every lanes pass.
   struct FixedGather {
@@ -233,7 +232,10 @@ class ForcePass {
   std::vector<std::uint32_t> partner_first_, partner_q_;  // pick_gather's rows by partner
   std::vector<double> wall_seg_;
   std::uint32_t wall_records_ = 1;
-  FixedGather fixed_[2];
+  // Tier t holds the particles of 2 t + 1 or 2 t + 2 records, in 2 t + 2
+  // slots; a particle without records has nothing to gather.
+  static constexpr std::size_t kTiers = 4;
+  FixedGather fixed_[kTiers];
   // The records of the live entries (lanes_way: 2 q + 1 and 2 q + 2, record
   // 0 adds nothing), kept from pass to pass; per block, the live entries the
   // last screened pass evaluated (in listed_[listed_side_[b]], at

@@ -861,12 +861,16 @@ void ForcePass::lanes_way(const M& pm, const M& wm, const BlockFrame& frame, con
   // same bits (a record times (1, 1, r_i, 0): times 1 is exact, and
   // r_i t = t r_i; the fourth lane is never read).
   {
-    const auto [b0, b1] = rows_within(fixed_[0].ids, i0, i1);
-    gather_fixed<4>(fixed_[0].ids.data() + b0, static_cast<std::ptrdiff_t>(b1 - b0), fixed_[0].slots.data() + 4 * b0,
-                    cf, a.force, a.torque, a.radius);
-    const auto [c0, c1] = rows_within(fixed_[1].ids, i0, i1);
-    gather_fixed<8>(fixed_[1].ids.data() + c0, static_cast<std::ptrdiff_t>(c1 - c0), fixed_[1].slots.data() + 8 * c0,
-                    cf, a.force, a.torque, a.radius);
+    const auto tier = [&]<std::size_t W>(const FixedGather& f) {
+      const auto [b0, b1] = rows_within(f.ids, i0, i1);
+      gather_fixed<W>(f.ids.data() + b0, static_cast<std::ptrdiff_t>(b1 - b0), f.slots.data() + W * b0, cf, a.force,
+                      a.torque, a.radius);
+    };
+    static_assert(kTiers == 4);
+    tier.template operator()<2>(fixed_[0]);
+    tier.template operator()<4>(fixed_[1]);
+    tier.template operator()<6>(fixed_[2]);
+    tier.template operator()<8>(fixed_[3]);
   }
   const auto [rest0, rest1] = rows_within(rest_, i0, i1);
   const std::uint32_t* const sf = slot_first_.data();
