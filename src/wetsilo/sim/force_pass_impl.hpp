@@ -213,7 +213,7 @@ template <class M>
   return {f, ri * cf.tangential, true};
 }
 
-/// Models whose pair law the force pass evaluates four entries at a time (lanes.hpp).
+/// Models whose pair and wall laws the force pass evaluates several entries at a time (lanes.hpp).
 template <class M>
 inline constexpr bool kBatchLaw =
     std::is_same_v<M, DryModel> || std::is_same_v<M, BondModel> || std::is_same_v<M, LinearBridgeModel>;
@@ -748,12 +748,13 @@ void ForcePass::rows_way(const M& pm, const M& wm, const BlockFrame& frame, cons
 }
 
 // The lanes way (a law of lanes.hpp): the block's live entries evaluated
-// four at a time in entry order, those out of reach with the spring cleared
-// and a force that changes no sum (dense_chunk), each as two records (its
-// force on the owner and on the partner); then each particle's sums
+// several at a time in entry order (lane_kits.hpp), those out of reach with
+// the spring cleared and a force that changes no sum (dense_chunk), each as
+// two records (its force on the owner and on the partner), and its wall
+// entries as one record each (wall_chunk); then each particle's sums
 // gathered from its records in the order in which the rows way adds them
-// (pick_gather), most particles through 4 or 8 fixed slots with no branch on
-// their contacts; the same bits. Gathering rather than scattering to the
+// (pick_gather), most particles through 2 to 8 fixed slots with no branch
+// on their contacts; the same bits. Gathering rather than scattering to the
 // partners: BM_SettledSiloForces/lanes:1 1.09x faster; the fixed slots and
 // the largest overlap taken in the lanes 1.15x more (docs/performance.md).
 template <class M, bool Count>

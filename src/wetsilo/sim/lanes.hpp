@@ -1,4 +1,4 @@
-// The dry contact law on several contacts at once (the force pass's batch
+// The dry contact law on several contacts at once (the force pass's lanes
 // way, sim/force_pass_impl.hpp): the operations of pair_entry with ContactModel<
 // NoCohesion> (contact/pipeline.hpp, contact/laws/linear.hpp), written once
 // over a lane type, so that the same source gives the scalar version (one
@@ -6,7 +6,7 @@
 // AVX-512 version (eight contacts, D = Lanes8).
 // Every operation is an IEEE add, sub, mul, div or sqrt, a compare or a
 // select, in the scalar code's order (the library is built without FMA and
-// without contraction), so the four lanes give the scalar bits exactly; min
+// without contraction), so every lane gives the scalar bits exactly; min
 // and max are written as the selects std::min and std::max are, signed
 // zeros included (the _mm256_min_pd / max_pd instructions differ from them
 // on those).
