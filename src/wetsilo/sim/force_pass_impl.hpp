@@ -283,6 +283,13 @@ struct LiveEntries {
   const double* root;
 };
 
+/// The dry law's constants of a pass (lanes.hpp) from the law, the step and
+/// its dashpot factors.
+inline lanes::DryConstants dry_constants(const LinearSpringDashpot& lin, double dt,
+                                         const LinearSpringDashpot::Dashpots& dp) {
+  return {lin.normal_stiffness, lin.tangential_stiffness * dt, lin.friction, dp.normal, dp.tangential};
+}
+
 /// The constants of M's law beyond the dry ones (lanes.hpp): a bond's
 /// strengths, a bridge's law; zeros for the others.
 struct CohesionLanes {
@@ -314,20 +321,21 @@ template <class Kit, bool Wall = false, class M, class Hq>
                                                                        const CohesionLanes& co, ContactEvents& ev,
                                                                        typename Kit::Mask valid) {
   constexpr std::uint32_t W = Kit::W;
+  constexpr bool kBond = std::is_same_v<M, BondModel>, kBridge = std::is_same_v<M, LinearBridgeModel>;
+  // The lanes an intact bond or a living bridge keeps in reach.
+  [[maybe_unused]] typename Kit::Mask kept = hit;
+  if constexpr (kBond || kBridge) {
+    kept = Kit::flag(hq, kBond ? ContactHistory::kBonded : ContactHistory::kBridge);
+    hit = lanes::mor(hit, kept);
+  }
   if constexpr (Wall) hit = lanes::mand(hit, valid);
-  if constexpr (std::is_same_v<M, BondModel>) {
-    const auto bonded = Kit::flag(hq, ContactHistory::kBonded);
-    hit = lanes::mor(hit, bonded);
-    if constexpr (Wall) hit = lanes::mand(hit, valid);
-    const auto bo = lanes::bond_contact(in, bonded, kc, co.bond);
+  if constexpr (kBond) {
+    const auto bo = lanes::bond_contact(in, kept, kc, co.bond);
     if (const int broke = Kit::bits(lanes::mand(bo.broke, hit)); broke != 0) [[unlikely]]
       for (std::uint32_t l = 0; l < W; ++l) record_events(hq(l), (broke >> l & 1) != 0, false, false, ev);
     return bo.dry;
-  } else if constexpr (std::is_same_v<M, LinearBridgeModel>) {
-    const auto bridge = Kit::flag(hq, ContactHistory::kBridge);
-    hit = lanes::mor(hit, bridge);
-    if constexpr (Wall) hit = lanes::mand(hit, valid);
-    const auto bo = lanes::bridge_contact(in, bridge, kc, co.bridge);
+  } else if constexpr (kBridge) {
+    const auto bo = lanes::bridge_contact(in, kept, kc, co.bridge);
     const int formed = Kit::bits(lanes::mand(bo.formed, hit));
     const int ruptured = Kit::bits(lanes::mand(bo.ruptured, hit));
     if ((formed | ruptured) != 0) [[unlikely]]
@@ -339,7 +347,7 @@ template <class Kit, bool Wall = false, class M, class Hq>
   }
 }
 
-/// The dry law of the live pair entries [k0, k1) (LiveEntries; their
+/// M's law (law_lanes) on the live pair entries [k0, k1) (LiveEntries; their
 /// histories h[entry[k]]), in order: for an
 /// entry in reach (the rows way's test, !(d^2 >= cut^2)) what pair_entry
 /// gives, bit for bit, and its spring stored; for one out of reach the spring
@@ -679,8 +687,9 @@ inline ForcePass::SumArrays ForcePass::sum_arrays(const ForceInputs& in) {
           in.pairs.partner.data(), cross_f_.data(), cross_t_.data()};
 }
 
-// Row i's wall entries, added to its sums fi, ti (the lanes and screen
-// ways; the rows way has the loop written out, see there).
+// Row i's wall entries, added to its sums fi, ti (the screen way; the rows
+// way has the loop written out, and the lanes way evaluates them in
+// wall_chunk).
 template <class M>
 [[gnu::always_inline]] inline void ForcePass::add_walls(const M& wm, const BlockFrame& frame, const ForceInputs& in,
                                                         ContactEvents& ev, double& max_ov, std::size_t i, Vec& fi,
@@ -765,11 +774,8 @@ void ForcePass::lanes_way(const M& pm, const M& wm, const BlockFrame& frame, con
   ContactList& pairs = in.pairs;
   const std::size_t i0 = frame.i0, i1 = frame.i1;
   const double dt = frame.dt;
-  const LinearSpringDashpot::Dashpots pdp = frame.pdp;
   const std::uint32_t c = frame.c;  // the block's first cross slot
-  const LinearSpringDashpot& lin = pm.dry;
-  const lanes::DryConstants kc{lin.normal_stiffness, lin.tangential_stiffness * dt, lin.friction, pdp.normal,
-                               pdp.tangential};
+  const lanes::DryConstants kc = dry_constants(pm.dry, dt, frame.pdp);
   const SumArrays a = sum_arrays(in);
   std::size_t on = 0;
   // The largest overlap in a local: through the reference (a double, which
@@ -842,11 +848,8 @@ void ForcePass::lanes_way(const M& pm, const M& wm, const BlockFrame& frame, con
   }
   // The block's wall entries, each as one record (wall_chunk).
   if (const std::uint32_t w0 = in.walls.first[i0], w1 = in.walls.first[i1]; w0 < w1) {
-    const LinearSpringDashpot& wlin = wm.dry;
-    const lanes::DryConstants kw{wlin.normal_stiffness, wlin.tangential_stiffness * dt, wlin.friction,
-                                 frame.wdp.normal, frame.wdp.tangential};
-    wall_chunk(p, in.walls, wall_seg_.data(), wall_owner_.data(), w0, w1, wm, kw, ev, cf + wall_records_, loads_,
-               mo);
+    wall_chunk(p, in.walls, wall_seg_.data(), wall_owner_.data(), w0, w1, wm, dry_constants(wm.dry, dt, frame.wdp),
+               ev, cf + wall_records_, loads_, mo);
   }
   // The block's cross slots (partner in another block), in slot order. An
   // entry out of reach gives -0 where the other ways store +0: the same
@@ -1083,13 +1086,14 @@ ContactEvents ForcePass::run(const ModelSet<M>& models, const ForceInputs& in) {
     if (lanes && pair_root_.size() != pairs.size()) refresh_pair_roots(p, pairs);
     // A pick that lasted kLiveLong passes ends, for a smaller margin (pick_live).
     if (lanes && live_passes_ >= kLiveLong && live_skin_ > kLiveLeast * params.skin) live_stale_ = true;
-    if (lanes && live_stale_)
+    if (lanes && live_stale_) {
       pick_live(p, in.pairs, in.walls, in.built_at, models.particle.reach(), in.grown, params.skin, block,
                 in.radius_changes);
-    if (lanes) {
-      ++live_passes_;
+      // The walls are prepared with the lists (a change comes with
+      // lists_changed, so with a new pick).
       fill_wall_segments(in.prepared);
     }
+    if (lanes) ++live_passes_;
     // Screen the live entries first when fewer than kScreenLive of them
     // were in reach in the last lanes pass (the same bits either way).
     live_screened_ = lanes && static_cast<double>(lanes_in_reach_) < kScreenLive * static_cast<double>(live_k_.size());
