@@ -178,6 +178,28 @@ TEST(StudyCli, TrialRunAloneReproducesItsRow) {
   }
 }
 
+// `wetsilo run --trial` takes the picture keys of [output] (a study draws
+// none): a rerun of one trial with its plots and frames off draws neither
+// and gives the same run; a bad picture value stops it.
+TEST(StudyCli, ATrialRunAloneDrawsThePicturesItIsAskedFor) {
+  const auto dir = fresh_dir("study_trial_pictures");
+  const fs::path cfg = write_study(dir);
+  const std::string trial = "run " + cfg.string() + " --trial mono-dry/1/0 --quiet --out ";
+  const auto drawn = run_cli(trial + (dir / "drawn").string());
+  ASSERT_EQ(drawn.exit_code, 0) << drawn.output;
+  EXPECT_TRUE(fs::is_directory(dir / "drawn" / "plots"));
+  EXPECT_TRUE(fs::is_directory(dir / "drawn" / "frames"));
+  const auto bare = run_cli(trial + (dir / "bare").string() + " --set output.plots=false --set output.frames=false");
+  ASSERT_EQ(bare.exit_code, 0) << bare.output;
+  EXPECT_FALSE(fs::exists(dir / "bare" / "plots"));
+  EXPECT_FALSE(fs::exists(dir / "bare" / "frames"));
+  EXPECT_EQ(read_text(dir / "bare" / "timeseries.csv"), read_text(dir / "drawn" / "timeseries.csv"));
+  const auto bad = run_cli(trial + (dir / "bad").string() + " --set output.snapshot_format=\"gif\"");
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("output.snapshot_format"), std::string::npos) << bad.output;
+  EXPECT_FALSE(fs::exists(dir / "bad" / "summary.json"));
+}
+
 TEST(StudyCli, KilledStudyResumesWithEveryTrialOnce) {
   const auto dir = fresh_dir("study_kill");
   const fs::path cfg = write_study(dir);

@@ -203,6 +203,25 @@ TEST(StudyConfig, RefusesWhatAStudyCannotDo) {
             std::string::npos);
 }
 
+TEST(StudyConfig, PictureKeysAreCheckedThoughAStudyDrawsNone) {
+  // For `wetsilo run --trial`, which draws them: a study accepts the picture
+  // keys of [output] and checks them as a run would.
+  const std::string one = "[[study.conditions]]\nname = \"a\"\nset = { }\n";
+  const StudyConfig st =
+      read_study_config(parse(std::string(kBase) + "[output]\nmovie = true\nplots = false\n" + one), "s.toml");
+  EXPECT_EQ(st.conditions.size(), 1U);
+  const std::string format = error_of(std::string(kBase) + "[output]\nsnapshot_format = \"gif\"\n" + one);
+  EXPECT_NE(format.find("output.snapshot_format"), std::string::npos) << format;
+  EXPECT_NE(format.find("\"gif\""), std::string::npos) << format;
+  EXPECT_NE(format.find("\"png\""), std::string::npos) << format;
+  const std::string unknown = error_of(std::string(kBase) + "[output]\nmovi = true\n" + one);
+  EXPECT_NE(unknown.find("unknown key 'output.movi'"), std::string::npos) << unknown;
+  // The same checks for a condition's override.
+  const std::string over = error_of(std::string(kBase) + "[[study.conditions]]\nname = \"b\"\nset = { \"output.vtk_every\" = -1 }\n");
+  EXPECT_NE(over.find("condition \"b\""), std::string::npos) << over;
+  EXPECT_NE(over.find("output.vtk_every"), std::string::npos) << over;
+}
+
 TEST(StudyConfig, ABadXiIsReportedWithTheConditionAndTheOutletKey) {
   // Each xi goes through the silo's checks, not only the first (whose spec
   // the trials take): 0.9 x 2 mm is narrower than one particle, 200 x 2 mm

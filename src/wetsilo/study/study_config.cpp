@@ -15,6 +15,7 @@
 #include "wetsilo/config/avalanche_config.hpp"
 #include "wetsilo/config/config_reader.hpp"
 #include "wetsilo/config/silo_config.hpp"
+#include "wetsilo/pictures/run_pictures.hpp"
 #include "wetsilo/study/statistics.hpp"
 
 namespace wetsilo {
@@ -270,13 +271,15 @@ struct ConditionRead {
 
 ConditionRead read_condition_at(const StudyConfig& st, std::size_t condition, double xi) {
   toml::table t = trial_table(st, condition, xi, 0);
-  t.erase("pictures");  // for `wetsilo run --trial`; a study draws none
-  t.erase("seed");      // validate the base seed itself
+  t.erase("seed");  // validate the base seed itself
   if (const toml::node* s = st.base.get("seed")) set_path(t, "seed", *s, "study");
   ConfigReader cr(std::move(t));
   ConditionRead out;
   out.spec = read_silo_spec(cr);
   out.avalanche = read_avalanche_spec(cr, out.spec);
+  // The picture keys of [output] are checked here like every other key, but
+  // only `wetsilo run --trial` draws them: a study draws none.
+  (void)io::read_picture_options(cr);
   cr.finish();
   out.resolved = cr.resolved();
   return out;
