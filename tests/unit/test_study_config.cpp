@@ -217,7 +217,8 @@ TEST(StudyConfig, PictureKeysAreCheckedThoughAStudyDrawsNone) {
   const std::string unknown = error_of(std::string(kBase) + "[output]\nmovi = true\n" + one);
   EXPECT_NE(unknown.find("unknown key 'output.movi'"), std::string::npos) << unknown;
   // The same checks for a condition's override.
-  const std::string over = error_of(std::string(kBase) + "[[study.conditions]]\nname = \"b\"\nset = { \"output.vtk_every\" = -1 }\n");
+  const std::string over =
+      error_of(std::string(kBase) + "[[study.conditions]]\nname = \"b\"\nset = { \"output.vtk_every\" = -1 }\n");
   EXPECT_NE(over.find("condition \"b\""), std::string::npos) << over;
   EXPECT_NE(over.find("output.vtk_every"), std::string::npos) << over;
 }

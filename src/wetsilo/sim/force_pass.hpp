@@ -220,11 +220,11 @@ class ForcePass {
   // negated; each wall entry k one, record wall_records_ + k (wall_chunk);
   // record 0 adds nothing. Per particle the records its sums read, by index
   // in records_, in the rows way's order (slot_, rows slot_first_ by the
-  // particle's place in rest_), and, for a
-  // particle with at most 8 records, the same in 2, 4, 6 or 8 fixed slots
-  // (fixed_), padded with record 0, so that its gather has no branch. rest_: the particles that keep the rows. wall_owner_: each wall
-  // entry's particle; wall_seg_: each wall as kWallSegWidth numbers
-  // (wall_chunk), refilled every lanes pass.
+  // particle's place in rest_), and, for a particle with at most 8 records,
+  // the same in 2, 4, 6 or 8 fixed slots (fixed_), padded with record 0, so
+  // that its gather has no branch. rest_: the particles that keep the rows.
+  // wall_owner_: each wall entry's particle; wall_seg_: each wall as
+  // kWallSegWidth numbers (wall_chunk), refilled at each pick.
   struct FixedGather {
     std::vector<std::uint32_t> ids, slots;
   };
