@@ -47,8 +47,8 @@ Grid make_grid(const Particles& p, double cell) {
 }
 
 void bin_particles(const Particles& p, const Grid& g, std::vector<std::uint32_t>& start,
-                   std::vector<std::uint32_t>& items) {
-  std::vector<std::uint32_t> cell_of(p.size());
+                   std::vector<std::uint32_t>& items, std::vector<std::uint32_t>& cell_of) {
+  cell_of.resize(p.size());
   for (std::size_t i = 0; i < p.size(); ++i)
     cell_of[i] = static_cast<std::uint32_t>(g.cy(p.position[i].y) * g.nx + g.cx(p.position[i].x));
   fill_rows(static_cast<std::size_t>(g.nx * g.ny), start, items, [&](auto&& put) {
@@ -100,35 +100,55 @@ std::vector<long> pair_band_rows(const Grid& g, const std::vector<std::uint32_t>
 }
 
 /// The pairs closer than their radii plus `cut_extra`, as (owner << 32 |
-/// other) with the owner the smaller id: each cell against itself and the
-/// half of its neighbours ahead of it, one band of cell rows per thread.
+/// other) with the owner the smaller id: each particle against those after
+/// it in its own cell and in the half of the neighbour cells ahead of it,
+/// one band of cell rows per thread. In cell order, that half is two runs
+/// of cell_items: the rest of its cell with the cell to its right, and the
+/// three cells above. The particles are visited, not the cells (most of a
+/// discharging silo's grid is empty), and each run is tested without a
+/// branch on the outcome. The order of the candidates does not matter: the
+/// rows are ordered by partner id after (order_pairs_with_histories).
 void find_pair_candidates(const Particles& p, const Grid& g, const std::vector<std::uint32_t>& cell_start,
-                          const std::vector<std::uint32_t>& cell_items, const std::vector<long>& band_row,
-                          double cut_extra, std::vector<std::vector<std::uint64_t>>& bands) {
-  static constexpr long kStencil[5][2] = {{0, 0}, {1, 0}, {-1, 1}, {0, 1}, {1, 1}};
+                          const std::vector<std::uint32_t>& cell_items, const std::vector<std::uint32_t>& cell_of,
+                          const std::vector<long>& band_row, double cut_extra,
+                          std::vector<std::vector<std::uint64_t>>& bands) {
+  const Vec* const x = p.position.data();
+  const double* const r = p.radius.data();
+  const ParticleId* const id = p.id.data();
+  const std::uint32_t* const start = cell_start.data();
+  const std::uint32_t* const items = cell_items.data();
+  const auto nx = static_cast<std::uint32_t>(g.nx), ny = static_cast<std::uint32_t>(g.ny);
   fill_bands(bands, [&](int t, std::vector<std::uint64_t>& out) {
-    for (long cy = band_row[static_cast<std::size_t>(t)]; cy < band_row[static_cast<std::size_t>(t) + 1]; ++cy)
-      for (long cx = 0; cx < g.nx; ++cx) {
-        const auto c = static_cast<std::size_t>(cy * g.nx + cx);
-        for (const auto& s : kStencil) {
-          const long ox = cx + s[0], oy = cy + s[1];
-          if (ox < 0 || ox >= g.nx || oy >= g.ny) continue;
-          const auto o = static_cast<std::size_t>(oy * g.nx + ox);
-          const bool same = (o == c);
-          for (std::uint32_t a = cell_start[c]; a < cell_start[c + 1]; ++a) {
-            const std::uint32_t i = cell_items[a];
-            const std::uint32_t b0 = same ? a + 1 : cell_start[o];
-            for (std::uint32_t b = b0; b < cell_start[o + 1]; ++b) {
-              const std::uint32_t j = cell_items[b];
-              const double cut = p.radius[i] + p.radius[j] + cut_extra;
-              if (norm2(p.position[j] - p.position[i]) >= cut * cut) continue;
-              const bool i_owns = p.id[i] < p.id[j];
-              const std::uint64_t owner = i_owns ? i : j, other = i_owns ? j : i;
-              out.push_back(owner << 32 | other);
-            }
-          }
-        }
+    const std::uint32_t a0 = start[static_cast<std::size_t>(band_row[static_cast<std::size_t>(t)] * g.nx)];
+    const std::uint32_t a1 = start[static_cast<std::size_t>(band_row[static_cast<std::size_t>(t) + 1] * g.nx)];
+    std::size_t n = 0;
+    for (std::uint32_t a = a0; a < a1; ++a) {
+      const std::uint32_t i = items[a], c = cell_of[i];
+      const std::uint32_t cx = c % nx, cy = c / nx;
+      const std::uint32_t run1_end = start[cx + 1 < nx ? c + 2 : c + 1];
+      std::uint32_t run2 = 0, run2_end = 0;
+      if (cy + 1 < ny) {
+        const std::uint32_t row = (cy + 1) * nx;
+        run2 = start[row + (cx > 0 ? cx - 1 : 0)];
+        run2_end = start[row + std::min(cx + 1, nx - 1) + 1];
       }
+      if (out.size() < n + (run1_end - a) + (run2_end - run2)) out.resize(2 * (n + (run1_end - a) + (run2_end - run2)));
+      std::uint64_t* const o = out.data();
+      const Vec xi = x[i];
+      const double ri = r[i];
+      const ParticleId idi = id[i];
+      const auto test = [&](std::uint32_t b) {
+        const std::uint32_t j = items[b];
+        const double cut = ri + r[j] + cut_extra;
+        const bool i_owns = idi < id[j];
+        const std::uint64_t owner = i_owns ? i : j, other = i_owns ? j : i;
+        o[n] = owner << 32 | other;
+        n += norm2(x[j] - xi) >= cut * cut ? 0 : 1;
+      };
+      for (std::uint32_t b = a + 1; b < run1_end; ++b) test(b);
+      for (std::uint32_t b = run2; b < run2_end; ++b) test(b);
+    }
+    out.resize(n);
   });
 }
 
@@ -258,8 +278,8 @@ std::vector<std::size_t> NeighborSearch::spatial_order(const Particles& p, doubl
   std::vector<std::size_t> order;
   if (p.empty()) return order;
   const Grid g = make_grid(p, cell);
-  std::vector<std::uint32_t> start, items;
-  bin_particles(p, g, start, items);
+  std::vector<std::uint32_t> start, items, cell_of;
+  bin_particles(p, g, start, items, cell_of);
   order.assign(items.begin(), items.end());
   return order;
 }
@@ -285,9 +305,9 @@ void NeighborSearch::build(const Particles& p, const std::vector<Segment>& walls
   Grid g;
   if (n > 0) {
     g = make_grid(p, cell);
-    bin_particles(p, g, cell_start_, cell_items_);
-    find_pair_candidates(p, g, cell_start_, cell_items_, pair_band_rows(g, cell_start_, n, nt), pair_cut_extra,
-                         bands_);
+    bin_particles(p, g, cell_start_, cell_items_, cell_of_);
+    find_pair_candidates(p, g, cell_start_, cell_items_, cell_of_, pair_band_rows(g, cell_start_, n, nt),
+                         pair_cut_extra, bands_);
   }
   to_rows(bands_, n, pairs);
   order_pairs_with_histories(p, archive_pairs_, nt, pairs);
@@ -315,7 +335,7 @@ std::size_t ContactList::memory_bytes() const {
 }
 
 std::size_t NeighborSearch::memory_bytes() const {
-  std::size_t b = bytes_of(cell_start_) + bytes_of(cell_items_) + bytes_of(wall_cell_start_) +
+  std::size_t b = bytes_of(cell_start_) + bytes_of(cell_items_) + bytes_of(cell_of_) + bytes_of(wall_cell_start_) +
                   bytes_of(wall_cell_items_);
   for (const auto& band : bands_) b += bytes_of(band);
   for (const HistoryArchive* a : {&archive_pairs_, &archive_walls_})

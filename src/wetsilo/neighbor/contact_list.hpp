@@ -69,7 +69,7 @@ class NeighborSearch {
   [[nodiscard]] const HistoryArchive& archive_walls() const { return archive_walls_; }
 
  private:
-  std::vector<std::uint32_t> cell_start_, cell_items_;
+  std::vector<std::uint32_t> cell_start_, cell_items_, cell_of_;  // particles by cell, and each one's cell
   std::vector<std::uint32_t> wall_cell_start_, wall_cell_items_;  // walls by cell (compressed rows)
   std::vector<std::vector<std::uint64_t>> bands_;  // candidates, one vector per thread's band
   int threads_ = 1;
