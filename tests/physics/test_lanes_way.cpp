@@ -139,6 +139,23 @@ Simulation bare_simulation(ForceWay way, Vec gravity, double mass, double radius
   return sim;
 }
 
+// Pairs of disks (the left one of each with an even id) run the rows way
+// and the lanes way: the same bits, and each pair moving apart at the end.
+void expect_pairs_bits_and_parted(const Simulation& rows, const Simulation& lanes) {
+  const Particles &a = rows.particles(), &b = lanes.particles();
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a.id[i], b.id[i]);
+    EXPECT_EQ(bits(a.position[i].x), bits(b.position[i].x)) << "particle " << a.id[i];
+    EXPECT_EQ(bits(a.position[i].y), bits(b.position[i].y)) << "particle " << a.id[i];
+    EXPECT_EQ(bits(a.velocity[i].x), bits(b.velocity[i].x)) << "particle " << a.id[i];
+    EXPECT_EQ(bits(a.angular_velocity[i]), bits(b.angular_velocity[i])) << "particle " << a.id[i];
+    if (a.id[i] % 2 == 0) {
+      EXPECT_LT(b.velocity[i].x, 0.0) << "particle " << a.id[i];  // the left disk moves left
+    }
+  }
+}
+
 // The lanes way evaluates only the entries that can come within reach
 // before a particle moves past its bound (the live entries, ForcePass); a
 // pair that closes a gap larger than that margin but smaller than half the
@@ -164,17 +181,7 @@ TEST(LanesWay, LiveEntriesFollowApproachesWithinTheSkin) {
     return sim;
   };
   const Simulation rows = run(ForceWay::rows), lanes = run(ForceWay::lanes);
-  const Particles &a = rows.particles(), &b = lanes.particles();
-  ASSERT_EQ(a.size(), b.size());
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    EXPECT_EQ(bits(a.position[i].x), bits(b.position[i].x)) << "particle " << i;
-    EXPECT_EQ(bits(a.velocity[i].x), bits(b.velocity[i].x)) << "particle " << i;
-    EXPECT_EQ(bits(a.angular_velocity[i]), bits(b.angular_velocity[i])) << "particle " << i;
-    // Bounced: the left disk of each pair moves left again.
-    if (i % 2 == 0) {
-      EXPECT_LT(b.velocity[i].x, 0.0) << "particle " << i;
-    }
-  }
+  expect_pairs_bits_and_parted(rows, lanes);  // bounced
   EXPECT_EQ(lanes.list_builds(), 1u);  // no rebuild: the live entries alone saw the approaches
 }
 
@@ -290,6 +297,36 @@ TEST(LanesWay, SetRadiiGrowsAsSetRadiusDoes) {
   EXPECT_THROW(sim.set_radii({std::nan(""), kR}), std::invalid_argument);
   EXPECT_EQ(sim.particles().radius[0], kR);
   EXPECT_EQ(sim.particles().radius[1], kR);
+}
+
+// While the radii grow (the expansion generation), the lanes way reads each
+// entry's radii from the particles, not those it stored at the pick: eight
+// pairs of unequal disks (0.8 and 0.6 mm, each growing by a quarter over 400
+// steps, each step one set_radii) pressed apart, then 400 steps more, give
+// the rows way's bits, and the growth does push them.
+TEST(LanesWay, GrowingRadiiGiveTheRowsWaysBits) {
+  constexpr double kR = 1e-3, kRho = 2000.0;
+  const double mass = kRho * kPi * kR * kR;
+  const auto run = [&](ForceWay way) {
+    Simulation sim = bare_simulation(way, {0.0, 0.0}, mass, kR);
+    for (int k = 0; k < 8; ++k) {
+      const double y = 10.0 * kR * k;
+      sim.add_particle({-0.7 * kR - 0.01 * kR * k, y}, 0.8 * kR, mass, 0.5);
+      sim.add_particle({0.65 * kR, y + 0.1 * kR}, 0.6 * kR, 0.6 * mass, 0.5);
+    }
+    sim.initialize();
+    std::vector<double> r(sim.particles().size());
+    for (int s = 1; s <= 400; ++s) {
+      const double f = 1.0 + 0.25 * s / 400.0;
+      for (std::size_t i = 0; i < r.size(); ++i) r[i] = f * (sim.particles().id[i] % 2 == 0 ? 0.8 : 0.6) * kR;
+      sim.set_radii(r);
+      sim.advance(1, {});
+    }
+    sim.advance(400, {});
+    return sim;
+  };
+  const Simulation rows = run(ForceWay::rows), lanes = run(ForceWay::lanes);
+  expect_pairs_bits_and_parted(rows, lanes);  // pushed apart by the growth
 }
 
 }  // namespace

@@ -59,41 +59,52 @@ void ForcePass::pick_live(const Particles& p, ContactList& pairs, const ContactL
     live_skin_ = std::max(kLiveLeast * skin, 0.5 * live_skin_);
   }
   const std::size_t n = p.size();
-  live_k_.clear();
-  live_owner_.clear();
-  live_partner_.clear();
-  live_root_.clear();
-  live_cut2_.clear();
+  // Each entry's fields are written at the next live index, which moves on
+  // only for a live one (the arrays sized for every entry, then cut).
+  const std::size_t cap = pairs.size();
+  live_k_.resize(cap);
+  live_owner_.resize(cap);
+  live_partner_.resize(cap);
+  live_root_.resize(cap);
+  live_cut2_.resize(cap);
+  live_ri_.resize(cap);
+  live_rj_.resize(cap);
   live_radius_changes_ = radius_changes;
   live_first_.assign(n + 1, 0);
   std::vector<std::uint32_t> live_of(pairs.size(), kNotLive);
   live_allow_.assign(n, std::numeric_limits<double>::infinity());
   constexpr std::uint32_t kKept = ContactHistory::kBonded | ContactHistory::kBridge;
+  std::uint32_t m = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    live_first_[i] = static_cast<std::uint32_t>(live_k_.size());
+    live_first_[i] = m;
     const Vec xi = p.position[i];
     const double ri = p.radius[i];
     for (std::uint32_t k = pairs.first[i]; k < pairs.first[i + 1]; ++k) {
       const std::uint32_t j = pairs.partner[k];
       ContactHistory& h = pairs.history[k];
-      const double reach_ij = (ri + p.radius[j]) + reach, cut = reach_ij + live_skin_;
+      const double rj = p.radius[j];
+      const double reach_ij = (ri + rj) + reach, cut = reach_ij + live_skin_;
       const double d2 = norm2(p.position[j] - xi);
       const bool live = !(d2 >= cut * cut) || (h.flags & kKept) != 0;
+      live_k_[m] = k;
+      live_owner_[m] = static_cast<std::uint32_t>(i);
+      live_partner_[m] = j;
+      live_root_[m] = pair_root_[k];
+      live_cut2_[m] = reach_ij * reach_ij;  // as the screen has it
+      live_ri_[m] = ri;
+      live_rj_[m] = rj;
+      live_of[k] = live ? m : kNotLive;
+      m += live ? 1 : 0;
       if (!live) {
         h.shear = Tangent{};  // out of reach now: what this pass would do
         const double allow = (0.5 - 0.5e-6) * (std::sqrt(d2) - reach_ij);
         live_allow_[i] = std::min(live_allow_[i], allow);
         live_allow_[j] = std::min(live_allow_[j], allow);
-        continue;
       }
-      live_of[k] = static_cast<std::uint32_t>(live_k_.size());
-      live_k_.push_back(k);
-      live_owner_.push_back(static_cast<std::uint32_t>(i));
-      live_partner_.push_back(j);
-      live_root_.push_back(pair_root_[k]);
-      live_cut2_.push_back(reach_ij * reach_ij);  // as the screen has it
     }
   }
+  for (auto* v : {&live_k_, &live_owner_, &live_partner_}) v->resize(m);
+  for (auto* v : {&live_root_, &live_cut2_, &live_ri_, &live_rj_}) v->resize(m);
   live_first_[n] = static_cast<std::uint32_t>(live_k_.size());
   live_cross_.resize(cross_entry_.size());
   for (std::size_t c = 0; c < cross_entry_.size(); ++c) live_cross_[c] = live_of[cross_entry_[c]];
@@ -274,7 +285,7 @@ std::size_t ForcePass::memory_bytes() const {
   return tiers + bytes(cross_block_first_) + bytes(cross_in_first_) + bytes(cross_in_) +
          bytes(cross_receivers_) + bytes(cross_f_) + bytes(cross_t_) + bytes(pair_root_) + bytes(slot_first_) +
          bytes(slot_) + bytes(rest_) + bytes(partner_first_) + bytes(partner_q_) + bytes(wall_owner_) +
-         bytes(wall_seg_) + bytes(records_) + bytes(listed_[0]) + bytes(listed_[1]) + bytes(listed_count_) + bytes(listed_valid_) + bytes(listed_side_) + bytes(live_cut2_) +
+         bytes(wall_seg_) + bytes(records_) + bytes(listed_[0]) + bytes(listed_[1]) + bytes(listed_count_) + bytes(listed_valid_) + bytes(listed_side_) + bytes(live_cut2_) + bytes(live_ri_) + bytes(live_rj_) +
          bytes(listed_mark_) + bytes(listed_stamp_) + bytes(cross_entry_) + bytes(live_k_) +
          bytes(live_first_) + bytes(live_owner_) + bytes(live_partner_) + bytes(live_cross_) + bytes(live_root_) +
          bytes(live_at_) + bytes(live_allow_) + bytes(live_filter_);

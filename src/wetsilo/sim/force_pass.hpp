@@ -250,10 +250,11 @@ class ForcePass {
   // Per live entry the number of the last screened pass of its block that
   // listed it; per block its screened passes since the pick.
   std::vector<std::uint64_t> listed_mark_, listed_stamp_;
-  // Per live entry its (R_i + R_j + reach)^2 at the pick, and the radii's
-  // count then (ForceInputs::radius_changes): the screen's cut while no
-  // radius has changed since.
-  std::vector<double> live_cut2_;
+  // Per live entry its (R_i + R_j + reach)^2 at the pick, its row's and
+  // partner's radii, and the radii's count then
+  // (ForceInputs::radius_changes): the screen's cut and dense_chunk's radii
+  // while no radius has changed since.
+  std::vector<double> live_cut2_, live_ri_, live_rj_;
   std::uint64_t live_radius_changes_ = 0;
   // Pair entries whose partner lies in another force block: per block its
   // first slot (slots run row after row), per partner the slots it receives,

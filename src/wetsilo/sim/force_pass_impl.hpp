@@ -275,12 +275,16 @@ inline void record_events(ContactHistory& h, bool broke, bool formed, bool ruptu
 }
 
 /// The lanes way's live pair entries (ForcePass): by live index q, the entry
-/// of the lists, its row, its partner and its mass root.
+/// of the lists, its row, its partner and its mass root; and, while no
+/// radius has changed since the pick, its row's and partner's radii (else
+/// nullptr: read by index).
 struct LiveEntries {
   const std::uint32_t* entry;
   const std::uint32_t* owner;
   const std::uint32_t* partner;
   const double* root;
+  const double* ri = nullptr;
+  const double* rj = nullptr;
 };
 
 /// The dry law's constants of a pass (lanes.hpp) from the law, the step and
@@ -428,8 +432,13 @@ inline std::size_t dense_chunk(const Particles& p, ContactHistory* h, const Live
       lanes::DryIn<D> in;
       in.dx = xj - xo;
       in.dy = yj - yo;
-      in.ri = Kit::get(r, o);
-      in.rj = Kit::get(r, j);
+      if (!Listed && live.ri != nullptr) {
+        in.ri = Kit::load(live.ri + kn);
+        in.rj = Kit::load(live.rj + kn);
+      } else {
+        in.ri = Kit::get(r, o);
+        in.rj = Kit::get(r, j);
+      }
       in.dvx = vxo - vxj;
       in.dvy = vyo - vyj;
       in.spin = Kit::get(w, o) * in.ri + Kit::get(w, j) * in.rj;
@@ -788,7 +797,13 @@ void ForcePass::lanes_way(const M& pm, const M& wm, const BlockFrame& frame, con
   // a partner.
   // The block's live entries [k0, k1); the others are out of reach (pick_live).
   const std::uint32_t k0 = live_first_[i0], k1 = live_first_[i1];
-  const LiveEntries live{live_k_.data(), live_owner_.data(), live_partner_.data(), live_root_.data()};
+  const bool radii_kept = in.radius_changes == live_radius_changes_;
+  const LiveEntries live{live_k_.data(),
+                         live_owner_.data(),
+                         live_partner_.data(),
+                         live_root_.data(),
+                         radii_kept ? live_ri_.data() : nullptr,
+                         radii_kept ? live_rj_.data() : nullptr};
   // The records (ForcePass::records_): live entry q's at 2 q + 1 (its
   // owner's) and 2 q + 2 (its partner's: the force negated); record 0 is an
   // entry out of reach (force and torque factor -0, which change no sum),
@@ -807,7 +822,7 @@ void ForcePass::lanes_way(const M& pm, const M& wm, const BlockFrame& frame, con
     const std::uint32_t before_n = listed_count_[b];
     listed_side_[b] ^= 1;
     std::uint32_t* const list = listed_[listed_side_[b]].data() + k0 + kListPad * b;
-    const double* const cut2 = in.radius_changes == live_radius_changes_ ? live_cut2_.data() : nullptr;
+    const double* const cut2 = radii_kept ? live_cut2_.data() : nullptr;
     const std::uint32_t listed = screen_live<M>(p, pairs.history.data(), live, k0, k1, pm.reach(), cut2, list);
     on += dense_chunk<M, true>(p, pairs.history.data(), live, k0, k1, pm, kc, ev, cf, mo, list, listed);
     ContactHistory* const h = pairs.history.data();
