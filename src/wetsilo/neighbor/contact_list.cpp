@@ -132,7 +132,9 @@ void find_pair_candidates(const Particles& p, const Grid& g, const std::vector<s
         run2 = start[row + (cx > 0 ? cx - 1 : 0)];
         run2_end = start[row + std::min(cx + 1, nx - 1) + 1];
       }
-      if (out.size() < n + (run1_end - a) + (run2_end - run2)) out.resize(2 * (n + (run1_end - a) + (run2_end - run2)));
+      // Room for every candidate of the two runs (each is written, kept or not).
+      const std::size_t room = n + (run1_end - a) + (run2_end - run2);
+      if (out.size() < room) out.resize(2 * room);
       std::uint64_t* const o = out.data();
       const Vec xi = x[i];
       const double ri = r[i];

@@ -285,7 +285,8 @@ std::size_t ForcePass::memory_bytes() const {
   return tiers + bytes(cross_block_first_) + bytes(cross_in_first_) + bytes(cross_in_) +
          bytes(cross_receivers_) + bytes(cross_f_) + bytes(cross_t_) + bytes(pair_root_) + bytes(slot_first_) +
          bytes(slot_) + bytes(rest_) + bytes(partner_first_) + bytes(partner_q_) + bytes(wall_owner_) +
-         bytes(wall_seg_) + bytes(records_) + bytes(listed_[0]) + bytes(listed_[1]) + bytes(listed_count_) + bytes(listed_valid_) + bytes(listed_side_) + bytes(live_cut2_) + bytes(live_ri_) + bytes(live_rj_) +
+         bytes(wall_seg_) + bytes(records_) + bytes(listed_[0]) + bytes(listed_[1]) + bytes(listed_count_) +
+         bytes(listed_valid_) + bytes(listed_side_) + bytes(live_cut2_) + bytes(live_ri_) + bytes(live_rj_) +
          bytes(listed_mark_) + bytes(listed_stamp_) + bytes(cross_entry_) + bytes(live_k_) +
          bytes(live_first_) + bytes(live_owner_) + bytes(live_partner_) + bytes(live_cross_) + bytes(live_root_) +
          bytes(live_at_) + bytes(live_allow_) + bytes(live_filter_);
