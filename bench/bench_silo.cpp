@@ -12,6 +12,7 @@
 #include <cmath>
 #include <optional>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "wetsilo/core/rng.hpp"
@@ -48,14 +49,17 @@ wetsilo::Simulation state_after_gate(const wetsilo::SiloSpec& spec, double after
   return *std::move(state);
 }
 
-// examples/paper/dry.toml's silo.
-wetsilo::SiloSpec paper_dry_spec() {
-  wetsilo::ConfigReader r(wetsilo::parse_config_file(WETSILO_SOURCE_DIR "/examples/paper/dry.toml"));
+// The silo of examples/paper/NAME.toml.
+wetsilo::SiloSpec paper_spec(const char* name) {
+  wetsilo::ConfigReader r(
+      wetsilo::parse_config_file(std::string(WETSILO_SOURCE_DIR "/examples/paper/") + name + ".toml"));
   const wetsilo::SiloSpec spec = wetsilo::read_silo_spec(r);
   (void)wetsilo::io::read_picture_options(r);
   r.finish();
   return spec;
 }
+
+wetsilo::SiloSpec paper_dry_spec() { return paper_spec("dry"); }
 
 const wetsilo::Simulation& discharging_silo() {
   static std::optional<wetsilo::Simulation> state;
@@ -87,10 +91,8 @@ BENCHMARK(BM_SiloForces)->Unit(benchmark::kMicrosecond);
 
 // The settled pile just before the gate opens (the same run): every contact
 // of the packing in reach, as in a trial's settling and jam window.
-const wetsilo::Simulation& settled_silo() {
-  static std::optional<wetsilo::Simulation> state;
-  if (state) return *state;
-  const wetsilo::SiloSpec spec = paper_dry_spec();
+wetsilo::Simulation settled_pile(const wetsilo::SiloSpec& spec) {
+  std::optional<wetsilo::Simulation> state;
   wetsilo::SiloCallbacks cb;
   cb.on_gate_open = [&](const wetsilo::Simulation& sim, const std::vector<wetsilo::Vec>&) { state.emplace(sim); };
   cb.stop = [&](double) { return state.has_value(); };
@@ -99,7 +101,25 @@ const wetsilo::Simulation& settled_silo() {
   } catch (const wetsilo::RunStopped&) {
   }
   if (!state) throw std::runtime_error("bench: the silo never opened its gate");
-  return *state;
+  return *std::move(state);
+}
+
+const wetsilo::Simulation& settled_silo() {
+  static const wetsilo::Simulation state = settled_pile(paper_dry_spec());
+  return state;
+}
+
+// The same pile of examples/paper/wet-0.0005N.toml (the paper's bridge
+// law, F_cmax = 0.0005 N), wetted with the gate still closed and run 200
+// steps, so that a bridge holds at every contact: a wet trial's jam window.
+const wetsilo::Simulation& wet_settled_silo() {
+  static const wetsilo::Simulation state = [] {
+    wetsilo::Simulation sim = settled_pile(paper_spec("wet-0.0005N"));
+    sim.start_wetting();
+    sim.advance(200, {});
+    return sim;
+  }();
+  return state;
 }
 
 /// The share of the pair entries whose disks overlap.
@@ -139,9 +159,9 @@ BENCHMARK(BM_SettledSiloForces)->ArgName("lanes")->Arg(0)->Arg(1)->Unit(benchmar
 void BM_SiloForcesWays(benchmark::State& state) { forces_by_way(state, discharging_silo()); }
 BENCHMARK(BM_SiloForcesWays)->ArgName("lanes")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
-// Whole steps of the settled pile, the gate closed (a trial's settling).
-void BM_SettledSiloStep(benchmark::State& state) {
-  wetsilo::Simulation sim = settled_silo();
+// Whole steps of a settled pile, runs of 20 (the gate closed).
+void settled_steps(benchmark::State& state, const wetsilo::Simulation& pile) {
+  wetsilo::Simulation sim = pile;
   for (auto _ : state) sim.advance(20, {});
   counters(state, sim);
   state.counters["particle_steps_per_s"] = benchmark::Counter(
@@ -149,7 +169,17 @@ void BM_SettledSiloStep(benchmark::State& state) {
       benchmark::Counter::kIsRate);
   state.counters["touching_share"] = touching_share(sim);
 }
+
+// The dry pile (a trial's settling).
+void BM_SettledSiloStep(benchmark::State& state) { settled_steps(state, settled_silo()); }
 BENCHMARK(BM_SettledSiloStep)->Unit(benchmark::kMicrosecond);
+
+// The wet pile (wet_settled_silo): the bridge law's kernel.
+void BM_WetSettledSiloStep(benchmark::State& state) {
+  settled_steps(state, wet_settled_silo());
+  state.counters["bridges_formed_at_wetting"] = static_cast<double>(wet_settled_silo().events().bridges_formed);
+}
+BENCHMARK(BM_WetSettledSiloStep)->Unit(benchmark::kMicrosecond);
 
 void BM_SiloStep(benchmark::State& state) {
   wetsilo::Simulation sim = discharging_silo();

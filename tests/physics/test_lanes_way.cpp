@@ -25,9 +25,10 @@ namespace {
 
 std::uint64_t bits(double v) { return std::bit_cast<std::uint64_t>(v); }
 
-Simulation run_silo_way(const SiloSpec& spec, ForceWay way, bool wet_at_gate) {
+Simulation run_silo_way(const SiloSpec& spec, ForceWay way, bool wet_at_gate, bool dry_before_wetting = true) {
   Simulation sim = make_silo_simulation(spec);
   sim.set_force_way(way);
+  sim.set_dry_before_wetting(dry_before_wetting);
   Rng rng(spec.seed);
   for (const Disk& d : generate_sample(SiloGeometry(spec.geometry), spec.sample, rng))
     sim.add_particle(d.position, d.radius, particle_mass(spec.sample, spec.geometry.thickness, d.radius),
@@ -46,14 +47,19 @@ Simulation run_silo_way(const SiloSpec& spec, ForceWay way, bool wet_at_gate) {
   return sim;
 }
 
-void expect_same_bits(const std::string& extra, bool bond, bool bridge = false) {
-  // Polydisperse (unequal masses: the other sqrt(m_eff) branch).
+// The small silo with polydisperse disks (unequal masses: the other
+// sqrt(m_eff) branch) and the contact table `extra`.
+SiloSpec poly_silo(const std::string& extra) {
   std::string toml = testing::small_silo_toml(4.0, 9, extra);
   const std::string mono = "radius_max = 0.001\n";
   toml.replace(toml.find(mono), mono.size(), "radius_max = 0.00125\n");
-  const SiloSpec spec = testing::spec_from_toml(toml);
-  const Simulation rows = run_silo_way(spec, ForceWay::rows, bond || bridge);
-  const Simulation lanes = run_silo_way(spec, ForceWay::lanes, bond || bridge);
+  return testing::spec_from_toml(toml);
+}
+
+// Every particle's state and force, the events, the largest overlap and
+// the walls' loads of two runs agree bit for bit; some particles left
+// through the outlet, and the pile pressed on the walls.
+void expect_equal_bits(const Simulation& rows, const Simulation& lanes) {
   const Particles &a = rows.particles(), &b = lanes.particles();
   ASSERT_EQ(a.size(), b.size());
   ASSERT_LT(a.size(), 150u);  // some left through the outlet
@@ -70,13 +76,6 @@ void expect_same_bits(const std::string& extra, bool bond, bool bridge = false) 
   EXPECT_EQ(rows.events().bonds_broken, lanes.events().bonds_broken);
   EXPECT_EQ(rows.events().bridges_formed, lanes.events().bridges_formed);
   EXPECT_EQ(rows.events().bridges_ruptured, lanes.events().bridges_ruptured);
-  if (bond) {
-    EXPECT_GT(lanes.events().bonds_broken, 0u);
-  }
-  if (bridge) {  // bridges formed at touch and ruptured in the flow
-    EXPECT_GT(lanes.events().bridges_formed, 0u);
-    EXPECT_GT(lanes.events().bridges_ruptured, 0u);
-  }
   EXPECT_EQ(bits(rows.max_overlap_fraction()), bits(lanes.max_overlap_fraction()));
   // The walls' loads (the pressure probes read them), entry by entry.
   const WallLoads &la = rows.wall_loads(), &lb = lanes.wall_loads();
@@ -91,6 +90,20 @@ void expect_same_bits(const std::string& extra, bool bond, bool bridge = false) 
     touching += la.normal_force[k] > 0.0 ? 1 : 0;
   }
   EXPECT_GT(touching, 5u);  // the pile presses on the walls
+}
+
+void expect_same_bits(const std::string& extra, bool bond, bool bridge = false) {
+  const SiloSpec spec = poly_silo(extra);
+  const Simulation rows = run_silo_way(spec, ForceWay::rows, bond || bridge);
+  const Simulation lanes = run_silo_way(spec, ForceWay::lanes, bond || bridge);
+  expect_equal_bits(rows, lanes);
+  if (bond) {
+    EXPECT_GT(lanes.events().bonds_broken, 0u);
+  }
+  if (bridge) {  // bridges formed at touch and ruptured in the flow
+    EXPECT_GT(lanes.events().bridges_formed, 0u);
+    EXPECT_GT(lanes.events().bridges_ruptured, 0u);
+  }
 }
 
 TEST(LanesWay, DrySiloGivesTheRowsWaysBits) { expect_same_bits("", false); }
@@ -119,6 +132,29 @@ TEST(LanesWay, LiquidBridgeSiloGivesTheRowsWaysBits) {
       "[contact]\nmodel = \"bridge_linear\"\nmax_bridge_force = 0.002\nrupture_distance = 2.0e-5\n"
       "wetting_start = \"discharge\"\n",
       false, true);
+}
+
+// Until wetting starts, the wet laws run as the dry law
+// (SimulationParams::dry_before_wetting): the silo filled and settled that
+// way and then wetted at the gate's opening gives the bits of the law's own
+// kernel throughout, events included. Fails if a law declared dry until
+// wetting acts before it (its lanes bridge made active from the start), or
+// if the dry law still runs once wetting has started.
+TEST(LanesWay, WetLawsRunAsTheDryLawUntilWetting) {
+  const std::string bridge = "max_bridge_force = 0.002\nrupture_distance = 2.0e-5\nwetting_start = \"discharge\"\n";
+  for (const std::string& contact :
+       {std::string("model = \"bond\"\nmax_bridge_force = 0.002\nwetting_start = \"discharge\"\nwet_walls = true\n"),
+        std::string("model = \"bond\"\nmax_bridge_force = 0.002\nwetting_start = \"discharge\"\n"
+                    "bond_new_contacts = true\n"),
+        "model = \"bridge_linear\"\n" + bridge + "wet_walls = true\n",
+        std::string("model = \"willett\"\nrupture_distance = 2.0e-5\nwetting_start = \"discharge\"\n")}) {
+    SCOPED_TRACE(contact);
+    const SiloSpec spec = poly_silo("[contact]\n" + contact);
+    const Simulation own = run_silo_way(spec, ForceWay::automatic, true, false);
+    const Simulation dry_first = run_silo_way(spec, ForceWay::automatic, true, true);
+    expect_equal_bits(own, dry_first);
+    EXPECT_GT(dry_first.events().bonds_broken + dry_first.events().bridges_ruptured, 0u);  // the law acted
+  }
 }
 
 // A simulation with no walls, the dry linear law (k = 1e6 N/m, damping 0.3,

@@ -39,6 +39,18 @@ constexpr bool bonds_at_wetting_v = [] {
   else
     return false;
 }();
+/// True when the law is the dry law, bit for bit, until wetting starts:
+/// while `active` is false its update() returns {} and sets no flag, and no
+/// flag it reads can exist, as only wetting makes them. The engine then
+/// evaluates the dry law before wetting (sim/law_engine_impl.hpp), at the dry
+/// law's cost. A law that does not say: false (its own law throughout).
+template <class L>
+constexpr bool dry_until_wet_v = [] {
+  if constexpr (requires { L::dry_until_wet; })
+    return bool{L::dry_until_wet};
+  else
+    return false;
+}();
 template <class L>
 constexpr std::uint32_t drawn_flag_v = [] {
   if constexpr (requires { L::drawn_flag; })

@@ -70,6 +70,7 @@ void ForcePass::pick_live(const Particles& p, ContactList& pairs, const ContactL
   live_ri_.resize(cap);
   live_rj_.resize(cap);
   live_radius_changes_ = radius_changes;
+  live_reach_ = reach;
   live_first_.assign(n + 1, 0);
   std::vector<std::uint32_t> live_of(pairs.size(), kNotLive);
   live_allow_.assign(n, std::numeric_limits<double>::infinity());

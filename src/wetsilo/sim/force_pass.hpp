@@ -200,6 +200,7 @@ class ForcePass {
   std::vector<double> live_allow_;
   std::vector<double> live_filter_;  // LiveBounds::filter
   double live_skin_ = 0.0;   ///< the margin beyond reach of the last pick (m)
+  double live_reach_ = -1.0;  ///< the pair law's reach at the last pick (another law's: stale)
   double live_grown_ = 0.0;  ///< the lists' radius growth at the last pick
   std::uint64_t live_passes_ = 0;  ///< lanes passes since the last pick
   bool live_stale_ = true;

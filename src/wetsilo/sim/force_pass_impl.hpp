@@ -1101,6 +1101,9 @@ ContactEvents ForcePass::run(const ModelSet<M>& models, const ForceInputs& in) {
     if (lanes && pair_root_.size() != pairs.size()) refresh_pair_roots(p, pairs);
     // A pick that lasted kLiveLong passes ends, for a smaller margin (pick_live).
     if (lanes && live_passes_ >= kLiveLong && live_skin_ > kLiveLeast * params.skin) live_stale_ = true;
+    // The entries left out are out of the reach they were picked for: a law
+    // of another reach (the wet law once wetting starts) picks them anew.
+    if (lanes && models.particle.reach() != live_reach_) live_stale_ = true;
     if (lanes && live_stale_) {
       pick_live(p, in.pairs, in.walls, in.built_at, models.particle.reach(), in.grown, params.skin, block,
                 in.radius_changes);

@@ -21,7 +21,10 @@ template <class M>
 class LawEngineOf final : public LawEngine {
  public:
   using Law = typename M::Law;
-  explicit LawEngineOf(ModelSet<M> m) : m_(std::move(m)) {}
+  explicit LawEngineOf(ModelSet<M> m) : m_(std::move(m)) {
+    dry_.particle.dry = m_.particle.dry;
+    dry_.wall.dry = m_.wall.dry;
+  }
   [[nodiscard]] std::unique_ptr<LawEngine> clone() const override { return std::make_unique<LawEngineOf>(*this); }
   [[nodiscard]] std::string_view keyword() const override { return Law::keyword; }
   [[nodiscard]] bool wet() const override { return Law::wet; }
@@ -41,7 +44,14 @@ class LawEngineOf final : public LawEngine {
     m_.particle.cohesion.active = wet;
     m_.wall.cohesion.active = wet && m_.wet_walls;
   }
-  ContactEvents compute_forces(ForcePass& pass, const ForceInputs& in) const override { return pass.run(m_, in); }
+  ContactEvents compute_forces(ForcePass& pass, const ForceInputs& in) const override {
+    // Before wetting, a law that is the dry law until then runs as the dry
+    // law: the same forces, bit for bit, at the dry law's cost (the lanes
+    // way for every law, and no cohesion terms in the kernel).
+    if constexpr (kDryBeforeWetting)
+      if (!m_.particle.cohesion.active && in.params.dry_before_wetting) return pass.run(dry_, in);
+    return pass.run(m_, in);
+  }
   [[nodiscard]] std::vector<double> pair_normal_forces(const Particles& p, const ContactList& pairs,
                                                        double dt) const override {
     std::vector<double> fn(pairs.size(), 0.0);
@@ -61,7 +71,9 @@ class LawEngineOf final : public LawEngine {
   [[nodiscard]] const ModelSet<M>& models() const { return m_; }
 
  private:
+  static constexpr bool kDryBeforeWetting = dry_until_wet_v<Law> && !std::is_same_v<M, DryModel>;
   ModelSet<M> m_;
+  ModelSet<DryModel> dry_;  ///< m_'s dry laws alone (kDryBeforeWetting)
 };
 
 /// The engine of cohesion law `law` with the dry laws and wet_walls of spec.

@@ -66,6 +66,8 @@ class Simulation {
   void set_gravity(Vec g) { params_.gravity = g; }
   /// SimulationParams::force_way, from the next force pass on.
   void set_force_way(ForceWay way) { params_.force_way = way; }
+  /// SimulationParams::dry_before_wetting, from the next force pass on.
+  void set_dry_before_wetting(bool on) { params_.dry_before_wetting = on; }
 
   /// Builds the lists and computes the forces of the current state.
   void initialize();

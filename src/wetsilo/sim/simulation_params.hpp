@@ -64,6 +64,16 @@ struct SimulationParams {
   /// a discharging trial 0.96x the CPU time of 0.5, which kept the rows way
   /// in the discharge (docs/performance.md). Speed, not physics: the same bits.
   double lanes_min_in_reach = 0.0;
+  /// Until wetting starts, a law that is the dry law until then
+  /// (dry_until_wet_v: the built-in wet laws) is evaluated as the dry law
+  /// (sim/law_engine_impl.hpp): the same forces, bit for bit, at the dry
+  /// law's cost (fig8 poly-wet-0.0005N/2/0: its filling 0.40 -> 0.27 CPU s,
+  /// its settling 0.97 -> 0.77). Speed, not physics; off, the law's own
+  /// kernel runs (tests).
+  /// The in-reach counts that choose the screen way (above) are then the dry
+  /// law's, so a system of screen_entries entries or more may take another
+  /// way at another step than the law's own kernel would (the last bits).
+  bool dry_before_wetting = true;
 };
 
 }  // namespace wetsilo

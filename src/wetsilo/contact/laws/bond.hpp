@@ -42,6 +42,9 @@ struct ContactBond {
   /// An intact bond is seen out of reach (to break it there); a broken one
   /// (kBondBroken) apart is a dry pair apart: nothing (contact/pipeline.hpp).
   static constexpr std::uint32_t live_flags = ContactHistory::kBonded;
+  /// Bonds exist only once wetting starts (Simulation::start_wetting, or
+  /// update() while active): until then this is the dry law.
+  static constexpr bool dry_until_wet = true;
   double normal_strength = 0.0;  ///< N, tension at which the bond breaks
   double shear_strength = 0.0;   ///< N, shear force at which the bond breaks
   bool bond_new_contacts = false;

@@ -49,6 +49,8 @@ struct LinearBridge {
   }
   /// A living bridge is seen out of reach, to rupture it (contact/pipeline.hpp).
   static constexpr std::uint32_t live_flags = ContactHistory::kBridge;
+  /// No bridge forms before wetting starts (update() returns {}).
+  static constexpr bool dry_until_wet = true;
   double max_force = 0.0;         ///< F_cmax (N)
   double rupture_distance = 0.0;  ///< delta_n (m)
   double rupture_fraction = 0.1;  ///< force left at delta_n, as a fraction of F_cmax

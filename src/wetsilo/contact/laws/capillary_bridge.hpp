@@ -70,6 +70,8 @@ struct CapillaryBridge {
   double viscosity = 0.0;        ///< eta (Pa s); 0: no viscous force
   double viscous_cutoff = 1e-6;  ///< s_min (m)
   bool active = false;
+  /// No bridge, film move or viscous force before wetting starts (update() returns {}).
+  static constexpr bool dry_until_wet = true;
   LiquidMigration migration;     ///< used when Migrate (migration.max_bridge_volume == volume)
 
   /// V (or delta_n, V from eq. 8), the liquid, an optional initial film
