@@ -109,16 +109,24 @@ const wetsilo::Simulation& settled_silo() {
   return state;
 }
 
-// The same pile of examples/paper/wet-0.0005N.toml (the paper's bridge
-// law, F_cmax = 0.0005 N), wetted with the gate still closed and run 200
-// steps, so that a bridge holds at every contact: a wet trial's jam window.
+// The same pile of examples/paper/NAME.toml, wetted with the gate still
+// closed and run 200 steps: a bridge or a bond at every contact, as in a wet
+// trial's jam window.
+wetsilo::Simulation wetted_pile(const char* name) {
+  wetsilo::Simulation sim = settled_pile(paper_spec(name));
+  sim.start_wetting();
+  sim.advance(200, {});
+  return sim;
+}
+
+// The paper's bridge law (wet-0.0005N.toml, F_cmax = 0.0005 N) and its
+// contact bond (bond.toml).
 const wetsilo::Simulation& wet_settled_silo() {
-  static const wetsilo::Simulation state = [] {
-    wetsilo::Simulation sim = settled_pile(paper_spec("wet-0.0005N"));
-    sim.start_wetting();
-    sim.advance(200, {});
-    return sim;
-  }();
+  static const wetsilo::Simulation state = wetted_pile("wet-0.0005N");
+  return state;
+}
+const wetsilo::Simulation& bonded_settled_silo() {
+  static const wetsilo::Simulation state = wetted_pile("bond");
   return state;
 }
 
@@ -180,6 +188,10 @@ void BM_WetSettledSiloStep(benchmark::State& state) {
   state.counters["bridges_formed_at_wetting"] = static_cast<double>(wet_settled_silo().events().bridges_formed);
 }
 BENCHMARK(BM_WetSettledSiloStep)->Unit(benchmark::kMicrosecond);
+
+// The bonded pile (bonded_settled_silo): the contact bond's kernel.
+void BM_BondedSettledSiloStep(benchmark::State& state) { settled_steps(state, bonded_settled_silo()); }
+BENCHMARK(BM_BondedSettledSiloStep)->Unit(benchmark::kMicrosecond);
 
 void BM_SiloStep(benchmark::State& state) {
   wetsilo::Simulation sim = discharging_silo();

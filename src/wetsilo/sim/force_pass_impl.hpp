@@ -392,7 +392,7 @@ inline std::size_t dense_chunk(const Particles& p, ContactHistory* h, const Live
   const std::uint32_t count = Listed ? listed : k1 - k0;
   std::uint32_t n = 0;
   // Kit::W entries at a time, the widest kit first (lane_kits.hpp).
-  widest_first([&]<class Kit>(Kit) {
+  widest_first<!std::is_same_v<M, LinearBridgeModel>>([&]<class Kit>(Kit) {
     using D = typename Kit::D;
     using Mask = typename Kit::Mask;
     constexpr std::uint32_t W = Kit::W;

@@ -285,10 +285,10 @@ struct KitTwice {
 /// Runs body(Kit{}) for each kit from the widest this build has down to
 /// one lane: body advances its cursor while a whole group of Kit::W is
 /// left, so that the narrower kits take what remains.
-template <class Body>
+template <bool Twice = true, class Body>
 [[gnu::always_inline]] inline void widest_first(const Body& body) {
 #if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
-  body(KitTwice<Kit8>{});
+  if constexpr (Twice) body(KitTwice<Kit8>{});
   body(Kit8{});
 #endif
 #if defined(__AVX2__)
