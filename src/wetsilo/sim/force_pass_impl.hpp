@@ -391,7 +391,8 @@ inline std::size_t dense_chunk(const Particles& p, ContactHistory* h, const Live
   // The live entries evaluated: [k0, k1), or (Listed) those of list[0, listed).
   const std::uint32_t count = Listed ? listed : k1 - k0;
   std::uint32_t n = 0;
-  // Kit::W entries at a time, the widest kit first (lane_kits.hpp).
+  // Kit::W entries at a time, the widest kit first (lane_kits.hpp); the
+  // bridge law from eight, as its sixteen spilled to the stack.
   widest_first<!std::is_same_v<M, LinearBridgeModel>>([&]<class Kit>(Kit) {
     using D = typename Kit::D;
     using Mask = typename Kit::Mask;
