@@ -59,8 +59,8 @@ SiloSpec poly_silo(const std::string& extra) {
 // Every particle's state and force, the events, the largest overlap and
 // the walls' loads of two runs agree bit for bit; some particles left
 // through the outlet, and the pile pressed on the walls.
-void expect_equal_bits(const Simulation& rows, const Simulation& lanes) {
-  const Particles &a = rows.particles(), &b = lanes.particles();
+void expect_equal_bits(const Simulation& one, const Simulation& other) {
+  const Particles &a = one.particles(), &b = other.particles();
   ASSERT_EQ(a.size(), b.size());
   ASSERT_LT(a.size(), 150u);  // some left through the outlet
   for (std::size_t i = 0; i < a.size(); ++i) {
@@ -73,12 +73,12 @@ void expect_equal_bits(const Simulation& rows, const Simulation& lanes) {
     ASSERT_EQ(bits(a.force[i].x), bits(b.force[i].x)) << "particle " << a.id[i];
     ASSERT_EQ(bits(a.torque[i]), bits(b.torque[i])) << "particle " << a.id[i];
   }
-  EXPECT_EQ(rows.events().bonds_broken, lanes.events().bonds_broken);
-  EXPECT_EQ(rows.events().bridges_formed, lanes.events().bridges_formed);
-  EXPECT_EQ(rows.events().bridges_ruptured, lanes.events().bridges_ruptured);
-  EXPECT_EQ(bits(rows.max_overlap_fraction()), bits(lanes.max_overlap_fraction()));
+  EXPECT_EQ(one.events().bonds_broken, other.events().bonds_broken);
+  EXPECT_EQ(one.events().bridges_formed, other.events().bridges_formed);
+  EXPECT_EQ(one.events().bridges_ruptured, other.events().bridges_ruptured);
+  EXPECT_EQ(bits(one.max_overlap_fraction()), bits(other.max_overlap_fraction()));
   // The walls' loads (the pressure probes read them), entry by entry.
-  const WallLoads &la = rows.wall_loads(), &lb = lanes.wall_loads();
+  const WallLoads &la = one.wall_loads(), &lb = other.wall_loads();
   ASSERT_EQ(la.size(), lb.size());
   std::size_t touching = 0;
   for (std::size_t k = 0; k < la.size(); ++k) {
@@ -141,12 +141,12 @@ TEST(LanesWay, LiquidBridgeSiloGivesTheRowsWaysBits) {
 // wetting acts before it (its lanes bridge made active from the start), or
 // if the dry law still runs once wetting has started.
 TEST(LanesWay, WetLawsRunAsTheDryLawUntilWetting) {
-  const std::string bridge = "max_bridge_force = 0.002\nrupture_distance = 2.0e-5\nwetting_start = \"discharge\"\n";
   for (const std::string& contact :
        {std::string("model = \"bond\"\nmax_bridge_force = 0.002\nwetting_start = \"discharge\"\nwet_walls = true\n"),
         std::string("model = \"bond\"\nmax_bridge_force = 0.002\nwetting_start = \"discharge\"\n"
                     "bond_new_contacts = true\n"),
-        "model = \"bridge_linear\"\n" + bridge + "wet_walls = true\n",
+        std::string("model = \"bridge_linear\"\nmax_bridge_force = 0.002\nrupture_distance = 2.0e-5\n"
+                    "wetting_start = \"discharge\"\nwet_walls = true\n"),
         std::string("model = \"willett\"\nrupture_distance = 2.0e-5\nwetting_start = \"discharge\"\n")}) {
     SCOPED_TRACE(contact);
     const SiloSpec spec = poly_silo("[contact]\n" + contact);

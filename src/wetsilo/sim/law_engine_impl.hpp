@@ -21,10 +21,7 @@ template <class M>
 class LawEngineOf final : public LawEngine {
  public:
   using Law = typename M::Law;
-  explicit LawEngineOf(ModelSet<M> m) : m_(std::move(m)) {
-    dry_.particle.dry = m_.particle.dry;
-    dry_.wall.dry = m_.wall.dry;
-  }
+  explicit LawEngineOf(ModelSet<M> m) : m_(std::move(m)) {}
   [[nodiscard]] std::unique_ptr<LawEngine> clone() const override { return std::make_unique<LawEngineOf>(*this); }
   [[nodiscard]] std::string_view keyword() const override { return Law::keyword; }
   [[nodiscard]] bool wet() const override { return Law::wet; }
@@ -49,7 +46,8 @@ class LawEngineOf final : public LawEngine {
     // law: the same forces, bit for bit, at the dry law's cost (the lanes
     // way for every law, and no cohesion terms in the kernel).
     if constexpr (kDryBeforeWetting)
-      if (!m_.particle.cohesion.active && in.params.dry_before_wetting) return pass.run(dry_, in);
+      if (!m_.particle.cohesion.active && in.params.dry_before_wetting)
+        return pass.run(ModelSet<DryModel>{{m_.particle.dry, {}}, {m_.wall.dry, {}}, false}, in);
     return pass.run(m_, in);
   }
   [[nodiscard]] std::vector<double> pair_normal_forces(const Particles& p, const ContactList& pairs,
@@ -73,7 +71,6 @@ class LawEngineOf final : public LawEngine {
  private:
   static constexpr bool kDryBeforeWetting = dry_until_wet_v<Law> && !std::is_same_v<M, DryModel>;
   ModelSet<M> m_;
-  ModelSet<DryModel> dry_;  ///< m_'s dry laws alone (kDryBeforeWetting)
 };
 
 /// The engine of cohesion law `law` with the dry laws and wet_walls of spec.
