@@ -115,13 +115,18 @@ std::string hms(double s) {
 }
 
 /// What the trials of an output folder depend on besides their seeds: the
-/// base config and each condition's overrides (not the trial count or the xi
-/// grid, which a rerun may extend).
+/// base config and each condition's overrides, and whether its samples are
+/// paired (not the trial count or the xi grid, which a rerun may extend).
 std::string study_key(const StudyConfig& st) {
   std::ostringstream os;
   os << "# wetsilo study key: the base config and the conditions' overrides of the trials in this folder\n";
   os << st.base << "\n";
-  for (const auto& c : st.conditions) os << "\n[condition." << c.name << "]\n" << c.set << "\n";
+  for (const auto& c : st.conditions) {
+    os << "\n[condition." << c.name << "]\n" << c.set << "\n";
+    // A paired wet condition's trials are made dry until the gate, from
+    // another condition's seeds: not the fresh study's.
+    if (c.dry_until_gate) os << "\"study.samples\" = \"paired\"\n";
+  }
   return os.str();
 }
 
@@ -496,6 +501,7 @@ int study_command(const StudyOptions& opt) {
   ro.progress = progress_printer(opt, tty, details ? &*details : nullptr, aval, paths.rerun_prefix);
   // A trial whose avalanches were not saved (a crash after its trials.csv line) runs again.
   if (aval) ro.is_saved = [aval](const TrialSpec& s, const TrialResult&) { return aval->find(s).has_value(); };
+  use_paired_samples(st, ro);  // study.samples = "paired": one sample for the trials that share it
   const std::optional<StudyRun> run =
       run_study_trials(specs, fn, paths.out, ro, mpi.has_value(), rank, tty && !opt.quiet);
   if (!run) return kExitFailure;

@@ -144,5 +144,92 @@ TEST(Silo, ExpansionGrowsTheSampleInPlace) {
   EXPECT_LT(g.settled_porosity, 0.3);
 }
 
+
+// Paired samples (SiloSpec::dry_until_gate, run_silo_group): specs that
+// differ only from the gate on discharge one sample, made once; each result
+// equals the spec's own run_silo bit for bit, the samples are the same, and
+// each discharge is its own law's (the 1 N bridges change it).
+TEST(Silo, PairedSpecsDischargeOneSampleAsEachWouldAlone) {
+  const std::string stages = "[settle]\nmin_time = 0.1\n[jam]\nquiet_time = 0.2\n[discharge]\nmax_time = 0.6\n";
+  const SiloSpec dry = testing::spec_from_toml(testing::small_silo_toml(4.0, 9, stages));
+  const SiloSpec wet = testing::spec_from_toml(testing::small_silo_toml(
+      4.0, 9,
+      stages + "[contact]\nmodel = \"bridge_linear\"\nmax_bridge_force = 1.0\nrupture_distance = 2.0e-5\n"
+               "dry_until_gate = true\n"));
+  const SiloSpec bond = testing::spec_from_toml(testing::small_silo_toml(
+      4.0, 9,
+      stages + "[contact]\nmodel = \"bond\"\nmax_bridge_force = \"toroidal\"\nrupture_distance = 2.0e-5\n"
+               "surface_tension = 0.0728\ndry_until_gate = true\n"));
+  ASSERT_TRUE(wet.dry_until_gate);
+  EXPECT_TRUE(sample_key(wet) == sample_key(dry));
+  EXPECT_TRUE(sample_key(bond) == sample_key(dry));
+  std::vector<double> wall;
+  const std::vector<SiloResult> group = run_silo_group({dry, wet, bond}, wall);
+  ASSERT_EQ(group.size(), 3U);
+  ASSERT_EQ(wall.size(), 3U);
+  const SiloSpec* specs[] = {&dry, &wet, &bond};
+  for (std::size_t i = 0; i < 3; ++i) {
+    SCOPED_TRACE(specs[i]->contact.model);
+    const SiloResult alone = run_silo(*specs[i]);
+    const SiloResult& g = group[i];
+    EXPECT_GT(wall[i], 0.0);
+    EXPECT_EQ(g.outcome, alone.outcome);
+    EXPECT_EQ(g.discharged, alone.discharged);
+    EXPECT_EQ(g.discharge_time, alone.discharge_time);
+    EXPECT_EQ(g.gate_open_time, alone.gate_open_time);
+    EXPECT_EQ(g.settled_porosity, alone.settled_porosity);
+    EXPECT_EQ(g.steps, alone.steps);
+    EXPECT_EQ(g.events.bridges_formed, alone.events.bridges_formed);
+    EXPECT_EQ(g.events.bonds_broken, alone.events.bonds_broken);
+    ASSERT_EQ(g.rows.size(), alone.rows.size());
+    for (std::size_t r = 0; r < g.rows.size(); ++r) {
+      EXPECT_EQ(g.rows[r].kinetic_energy, alone.rows[r].kinetic_energy) << r;
+      EXPECT_EQ(g.rows[r].pressure, alone.rows[r].pressure) << r;
+      EXPECT_EQ(g.rows[r].bridges, alone.rows[r].bridges) << r;
+    }
+    EXPECT_EQ(g.exits, alone.exits);
+    // One sample: the gate opens on the dry spec's settled pile.
+    EXPECT_EQ(g.gate_open_time, group[0].gate_open_time);
+    EXPECT_EQ(g.settled_porosity, group[0].settled_porosity);
+    EXPECT_EQ(g.fill_height, group[0].fill_height);
+  }
+  // Before the gate the wet spec's rows are the dry spec's; after it the
+  // bridges act (1 N is some 16 disk weights).
+  std::size_t before = 0;
+  bool differs = false;
+  for (std::size_t r = 0; r < group[0].rows.size() && r < group[1].rows.size(); ++r) {
+    if (group[0].rows[r].phase != Phase::discharge) {
+      EXPECT_EQ(group[1].rows[r].kinetic_energy, group[0].rows[r].kinetic_energy) << r;
+      ++before;
+    } else {
+      differs = differs || group[1].rows[r].kinetic_energy != group[0].rows[r].kinetic_energy;
+    }
+  }
+  EXPECT_GT(before, 10U);
+  EXPECT_TRUE(differs);
+  EXPECT_GT(group[1].events.bridges_formed, 0U);
+  EXPECT_EQ(group[0].events.bridges_formed, 0U);
+
+  // Specs that make their samples otherwise are refused.
+  SiloSpec slippery = dry;
+  slippery.contact.particle.friction = 0.3;
+  std::vector<double> w;
+  try {
+    (void)run_silo_group({dry, slippery}, w);
+    ADD_FAILURE() << "no refusal";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "run_silo_group: spec 1 does not share the sample of spec 0");
+  }
+  SiloSpec own_law = wet;
+  own_law.dry_until_gate = false;
+  try {
+    (void)run_silo_group({dry, own_law}, w);
+    ADD_FAILURE() << "no refusal";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(),
+                 "run_silo_group: spec 1 (contact.model = \"bridge_linear\") is not made dry until the gate");
+  }
+}
+
 }  // namespace
 }  // namespace wetsilo

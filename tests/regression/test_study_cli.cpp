@@ -178,6 +178,74 @@ TEST(StudyCli, TrialRunAloneReproducesItsRow) {
   }
 }
 
+// study.samples = "paired": poly-wet-1N discharges poly-dry's sample at each
+// xi and trial (its seed, its settled pile), mono-dry its own; the dry
+// conditions' trials are their fresh ones; the same trials.csv with one or
+// two threads and over MPI (a unit of two trials to a rank); a wet trial
+// re-run alone with `wetsilo run --trial` gives its row.
+TEST(StudyCli, PairedSamplesShareTheSampleAndRerunAlone) {
+  const auto dir = fresh_dir("study_paired");
+  const fs::path cfg = write_study(dir);
+  const std::string paired = "--set study.samples=paired ";
+  const auto fresh = run_cli(study(cfg, dir / "fresh", "--jobs 1"));
+  ASSERT_EQ(fresh.exit_code, 0) << fresh.output;
+  const auto one = run_cli(study(cfg, dir / "p1", paired + "--jobs 1"));
+  ASSERT_EQ(one.exit_code, 0) << one.output;
+  const std::string reference = read_text(dir / "p1" / "trials.csv");
+  const auto rows = rows_by_key(reference);
+  ASSERT_EQ(rows.size(), kTrials) << reference;
+  const auto fresh_rows = rows_by_key(read_text(dir / "fresh" / "trials.csv"));
+  const auto details = rows_by_key(read_text(dir / "p1" / "trial_details.csv"));
+  std::size_t wet_differs = 0;
+  for (const auto& [k, row] : rows) {
+    const auto& [cond, xi, trial] = k;
+    if (cond != "poly-wet-1N") {
+      EXPECT_EQ(row, fresh_rows.at(k)) << "a dry condition's trial is its fresh one";
+      continue;
+    }
+    const Key dry{"poly-dry", xi, trial};
+    const auto f = split(row, ','), d = split(rows.at(dry), ',');
+    EXPECT_EQ(f[3], d[3]) << "the wet trial has the dry one's seed: " << row;
+    EXPECT_NE(f[3], split(fresh_rows.at(k), ',')[3]) << row;
+    // The same settled sample: mean radius, outlet, settled, fill height,
+    // porosity and the bottom probe's peaks before the gate opens.
+    const auto wd = split(details.at(k), ','), dd = split(details.at(dry), ',');
+    ASSERT_EQ(wd.size(), 10U);  // rows_by_key drops the last column (p1_peak_discharge_pa)
+    for (std::size_t c = 3; c < 10; ++c) EXPECT_EQ(wd[c], dd[c]) << "column " << c << " of " << details.at(k);
+    wet_differs += f[4] != d[4] || f[6] != d[6];
+  }
+  EXPECT_GT(wet_differs, 0U) << "the 1 N bridges change some discharge";
+
+  const auto two = run_cli(study(cfg, dir / "p2", paired + "--jobs 2"));
+  ASSERT_EQ(two.exit_code, 0) << two.output;
+  EXPECT_EQ(without_wall_time(read_text(dir / "p2" / "trials.csv")), without_wall_time(reference));
+  EXPECT_EQ(read_text(dir / "p2" / "trial_details.csv"), read_text(dir / "p1" / "trial_details.csv"));
+#ifdef WETSILO_MPIEXEC
+  const std::string mpi_cmd = "ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0 " +
+                              std::string(WETSILO_MPIEXEC) + " --allow-run-as-root --oversubscribe -np 3 " +
+                              WETSILO_BINARY + " " + study(cfg, dir / "mpi", paired) + " 2>&1";
+  const int status = std::system(mpi_cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << mpi_cmd;
+  EXPECT_EQ(without_wall_time(read_text(dir / "mpi" / "trials.csv")), without_wall_time(reference));
+  EXPECT_EQ(read_text(dir / "mpi" / "trial_details.csv"), read_text(dir / "p1" / "trial_details.csv"));
+#endif
+
+  for (const char* ref : {"poly-wet-1N/1/0", "poly-wet-1N/0/1"}) {
+    const fs::path out = dir / "alone";
+    const auto alone = run_cli("run " + cfg.string() + " " + paired + "--trial " + ref + " --out " + out.string() +
+                               " --quiet --set output.plots=false --set output.frames=false");
+    ASSERT_EQ(alone.exit_code, 0) << alone.output;
+    const auto j = nlohmann::json::parse(read_text(out / "summary.json"));
+    const std::string r(ref);
+    const Key k{"poly-wet-1N", r[12] == '1' ? "4" : "2", std::string(1, r.back())};
+    const auto f = split(rows.at(k), ',');
+    EXPECT_EQ(std::to_string(j.at("seed").get<std::uint64_t>()), f[3]) << ref;
+    EXPECT_EQ(j.at("outcome").get<std::string>(), f[4]) << ref;
+    EXPECT_EQ(std::to_string(j.at("particles_discharged").get<std::size_t>()), f[5]) << ref;
+    EXPECT_EQ(j.at("discharge_time_s").get<double>(), std::stod(f[6])) << ref;
+  }
+}
+
 // `wetsilo run --trial` takes the picture keys of [output] (a study draws
 // none): a rerun of one trial with its plots and frames off draws neither
 // and gives the same run; a bad picture value stops it.

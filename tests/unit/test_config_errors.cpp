@@ -127,5 +127,25 @@ TEST(ConfigErrors, ResolvedConfigHoldsDefaultsAndDerivedValues) {
   EXPECT_NEAR(s.dt, 0.02 * 1.7609e-4, 1e-9);  // docs/physics.md §1: dt = t_c / 50
 }
 
+
+// contact.dry_until_gate (a study's paired samples): only for a wet law that
+// waits for the gate and keeps its liquid in its bridges.
+TEST(ConfigErrors, DryUntilTheGateOnlyWhereTheCohesionWaitsForIt) {
+  EXPECT_EQ(error_of("[contact]\nmodel = \"dry\"\ndry_until_gate = true\n"),
+            "config error: contact.dry_until_gate is set but contact.model = \"dry\" does not use it (only the wet "
+            "models do)");
+  EXPECT_EQ(error_of("[contact]\nmodel = \"bridge_linear\"\nmax_bridge_force = 1.0\nrupture_distance = 2.0e-5\n"
+                     "wetting_start = \"generation\"\ndry_until_gate = true\n"),
+            "config error: contact.dry_until_gate = true cannot hold: contact.wetting_start = \"generation\": the "
+            "cohesion acts before the gate opens");
+  EXPECT_EQ(error_of("[contact]\nmodel = \"willett\"\nliquid_per_particle = 1.0e-11\nrupture_distance = 2.0e-5\ndry_until_gate = true\n"),
+            "config error: contact.dry_until_gate = true cannot hold: contact.model = \"willett\" moves liquid: its "
+            "films come with the particles");
+  EXPECT_EQ(error_of("[contact]\nmodel = \"bond\"\nmax_bridge_force = 1.0e-3\ndry_until_gate = 1\n"),
+            "config error: contact.dry_until_gate = 1: expected true or false, not an integer");
+  EXPECT_TRUE(testing::spec_from_toml("[contact]\nmodel = \"bond\"\nmax_bridge_force = 1.0e-3\ndry_until_gate = true\n")
+                  .dry_until_gate);
+}
+
 }  // namespace
 }  // namespace wetsilo

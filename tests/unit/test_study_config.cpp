@@ -9,6 +9,9 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
+#include <optional>
+#include <tuple>
 #include <string>
 
 #include "wetsilo/config/config_reader.hpp"
@@ -175,6 +178,69 @@ std::string error_of(const std::string& text) {
     return e.what();
   }
   return "";
+}
+
+// study.samples = "paired": the conditions whose samples are made alike
+// share their leader's seed at each xi and trial; a condition that makes
+// its sample otherwise (another friction), or a xi no earlier condition
+// lists, keeps its own; the dry leader's trials are its fresh ones; the wet
+// conditions are made dry until the gate, in the spec and in the table
+// `wetsilo run --trial` reads.
+TEST(StudyConfig, PairedSamplesShareTheLeadersSeed) {
+  const std::string conds = R"([[study.conditions]]
+name = "dry"
+set = { }
+[[study.conditions]]
+name = "wet"
+xi = [3.0, 4.5, 6.0]
+set = { contact = { model = "bridge_linear", max_bridge_force = 1.0, rupture_distance = 2.0e-5 } }
+[[study.conditions]]
+name = "slippery"
+set = { contact = { friction = 0.3 } }
+[[study.conditions]]
+name = "bond"
+set = { contact = { model = "bond", max_bridge_force = 1.0e-3 } }
+)";
+  const StudyConfig fresh = read_study_config(parse(std::string(kBase) + conds), "s.toml");
+  const StudyConfig paired =
+      read_study_config(parse(std::string(kBase) + "samples = \"paired\"\n" + conds), "s.toml");
+  EXPECT_FALSE(fresh.paired);
+  ASSERT_TRUE(paired.paired);
+  EXPECT_EQ(sample_leader(fresh, 1, 3.0), 1U);
+  EXPECT_EQ(sample_leader(paired, 1, 3.0), 0U);
+  EXPECT_EQ(sample_leader(paired, 1, 6.0), 1U);  // no earlier condition has xi = 6
+  EXPECT_EQ(sample_leader(paired, 2, 3.0), 2U);  // friction 0.3: another sample
+  EXPECT_EQ(sample_leader(paired, 3, 4.5), 0U);
+  EXPECT_FALSE(paired.conditions[0].dry_until_gate);
+  EXPECT_TRUE(paired.conditions[1].dry_until_gate);
+  EXPECT_FALSE(paired.conditions[2].dry_until_gate);
+  EXPECT_TRUE(paired.conditions[3].dry_until_gate);
+  EXPECT_FALSE(fresh.conditions[1].dry_until_gate);
+  const auto f = make_trial_specs(fresh), p = make_trial_specs(paired);
+  ASSERT_EQ(f.size(), p.size());
+  std::map<std::tuple<std::size_t, double, std::size_t>, std::uint64_t> seed_of;
+  for (const auto& s : p) seed_of[{s.condition, s.xi, s.trial}] = s.seed;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const TrialSpec& s = p[i];
+    const std::size_t leader = s.condition == 2 || s.xi == 6.0 ? s.condition : 0;
+    EXPECT_EQ(s.seed, study_trial_seed(42, paired.conditions[leader].name, s.xi, s.trial)) << s.condition_name;
+    if (leader == s.condition) {
+      EXPECT_EQ(s.seed, f[i].seed) << s.condition_name;
+    } else {
+      EXPECT_NE(s.seed, f[i].seed) << s.condition_name;
+    }
+    EXPECT_EQ(trial_silo_spec(paired, s.condition, s.xi, s.seed).dry_until_gate, s.condition == 1 || s.condition == 3);
+  }
+  // `wetsilo run --trial wet/0/2` runs the study's trial: its seed and the key.
+  const ResolvedTrial r = resolve_trial(paired, parse_trial_ref("wet/0/2"));
+  EXPECT_EQ(r.spec.seed, (seed_of[{0, 3.0, 2}]));
+  EXPECT_EQ(r.table["contact"]["dry_until_gate"].value<bool>(), std::optional<bool>(true));
+  ConfigReader cr(r.table);
+  const SiloSpec from_table = read_silo_spec(cr);
+  EXPECT_TRUE(from_table == trial_silo_spec(paired, 1, 3.0, r.spec.seed));
+
+  EXPECT_EQ(error_of(std::string(kBase) + "samples = \"shared\"\n" + conds),
+            "config error: study.samples = \"shared\": expected one of \"fresh\" | \"paired\"");
 }
 
 TEST(StudyConfig, RefusesWhatAStudyCannotDo) {

@@ -338,5 +338,103 @@ TEST(StudyRunner, BadSpecsAreRefused) {
   EXPECT_THROW(run_trials(same_xi, fake_trial, log), std::invalid_argument);
 }
 
+
+// Grouped trials (RunOptions::group_of, run_group: paired samples): each
+// group runs in one call with all its pending trials, whatever the job
+// count; a group that throws makes each of its trials an error; a resumed
+// study calls a group with only its trials not yet logged.
+TEST(StudyRunner, GroupsRunTogetherAndResumeWithTheirMissingTrials) {
+  const auto specs = fake_specs(11, 3);  // 2 conditions x 3 xi x 3 trials
+  // One group per (xi, trial): the two conditions' trials.
+  const auto group_of = [](const TrialSpec& s) { return static_cast<std::uint64_t>(s.xi_index * 100 + s.trial); };
+  std::mutex mutex;
+  std::vector<std::vector<TrialKey>> calls;
+  const TrialGroupFn group = [&](const std::vector<TrialSpec>& g) {
+    {
+      const std::lock_guard lock(mutex);
+      std::vector<TrialKey> keys;
+      for (const auto& s : g) keys.push_back(key_of(s));
+      calls.push_back(keys);
+    }
+    std::vector<TrialResult> out;
+    for (const auto& s : g) {
+      if (s.xi_index == 1 && s.trial == 2) throw std::runtime_error("the sample blew up");
+      out.push_back(fake_trial(s));
+    }
+    return out;
+  };
+  const TrialFn alone = [](const TrialSpec&) -> TrialResult { throw std::logic_error("a grouped trial ran alone"); };
+  for (const std::size_t jobs : {1U, 3U}) {
+    TempDir dir(fmt::format("runner_groups_{}", jobs));
+    calls.clear();
+    TrialLog log(dir.path / "trials.csv");
+    RunOptions opts;
+    opts.jobs = jobs;
+    opts.group_of = group_of;
+    opts.run_group = group;
+    const StudyRun run = run_trials(specs, alone, log, opts);
+    ASSERT_EQ(run.records.size(), specs.size());
+    EXPECT_EQ(calls.size(), 9U) << "one call per (xi, trial)";
+    for (const auto& keys : calls) {
+      ASSERT_EQ(keys.size(), 2U);
+      EXPECT_EQ(keys[0].condition, 0U);
+      EXPECT_EQ(keys[1].condition, 1U);
+      EXPECT_EQ(keys[0].xi_index, keys[1].xi_index);
+      EXPECT_EQ(keys[0].trial, keys[1].trial);
+    }
+    for (const auto& r : run.records) {
+      if (r.spec.xi_index == 1 && r.spec.trial == 2) {
+        EXPECT_EQ(r.result.outcome, "error");
+        EXPECT_EQ(r.result.message, "the sample blew up");
+      } else {
+        EXPECT_EQ(r.result.outcome, fake_trial(r.spec).outcome);
+        EXPECT_EQ(r.result.time_s, fake_trial(r.spec).time_s);
+      }
+    }
+  }
+  // A log that holds one condition's trials of a group: the resume calls the
+  // group with the other's alone.
+  TempDir dir("runner_groups_resume");
+  const auto path = dir.path / "trials.csv";
+  {
+    TrialLog log(path);
+    std::vector<TrialSpec> first;
+    for (const auto& s : specs)
+      if (s.condition == 0) first.push_back(s);
+    (void)run_trials(first, fake_trial, log);
+  }
+  calls.clear();
+  TrialLog log(path);
+  RunOptions opts;
+  opts.group_of = group_of;
+  opts.run_group = [&](const std::vector<TrialSpec>& g) {
+    std::vector<TrialKey> keys;
+    for (const auto& s : g) keys.push_back(key_of(s));
+    calls.push_back(keys);
+    std::vector<TrialResult> out;
+    for (const auto& s : g) out.push_back(fake_trial(s));
+    return out;
+  };
+  const StudyRun run = run_trials(specs, alone, log, opts);
+  EXPECT_EQ(run.resumed, specs.size() / 2);
+  EXPECT_EQ(run.ran, specs.size() / 2);
+  ASSERT_EQ(calls.size(), 9U);
+  for (const auto& keys : calls) {
+    ASSERT_EQ(keys.size(), 1U);
+    EXPECT_EQ(keys[0].condition, 1U);
+  }
+  // A group that returns too few results: each of its trials is an error.
+  TempDir short_dir("runner_groups_short");
+  TrialLog short_log(short_dir.path / "trials.csv");
+  RunOptions short_opts;
+  short_opts.group_of = group_of;
+  short_opts.run_group = [](const std::vector<TrialSpec>&) { return std::vector<TrialResult>(1); };
+  const StudyRun short_run = run_trials(specs, alone, short_log, short_opts);
+  for (const auto& r : short_run.records) {
+    EXPECT_EQ(r.result.outcome, "error");
+    EXPECT_EQ(r.result.message, "trial group returned 1 results for 2 trials");
+  }
+}
+
 }  // namespace
 }  // namespace wetsilo

@@ -118,6 +118,7 @@ void read_contact(ConfigReader& r, const SampleSpec& sa, SiloSpec& s) {
   if (only_wet("contact.wet_walls")) c.wet_walls = r.get_bool("contact.wet_walls", false);
   if (only_wet("contact.wetting_start"))
     s.wetting_start = r.get_choice("contact.wetting_start", "discharge", {"generation", "discharge"});
+  if (only_wet("contact.dry_until_gate")) s.dry_until_gate = r.get_bool("contact.dry_until_gate", false);
 }
 
 // silo.*: the silo's dimensions.
@@ -330,6 +331,9 @@ SiloSpec read_silo_spec(ConfigReader& r) {
   read_time_step(r, s);
   read_stages(r, s);
   read_probes_and_output(r, s);
+  if (s.dry_until_gate)
+    if (const std::string why = dry_until_gate_refusal(s); !why.empty())
+      throw ConfigError("config error: contact.dry_until_gate = true cannot hold: " + why);
   return s;
 }
 

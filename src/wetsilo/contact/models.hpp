@@ -46,6 +46,7 @@ struct ContactSpec {
   LinearSpringDashpot wall;
   bool wet_walls = false;
   ParamMap params;
+  friend bool operator==(const ContactSpec&, const ContactSpec&) = default;
 };
 
 }  // namespace wetsilo

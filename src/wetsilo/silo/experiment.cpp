@@ -35,6 +35,46 @@ double particle_mass(const SampleSpec& s, double thickness, double r) {
 
 double inertia_factor(const SampleSpec& s) { return s.mass_model == "sphere" ? 0.4 : 0.5; }
 
+namespace {
+
+/// contact's dry law: its spring-dashpots, no cohesion.
+ContactSpec dry_contact(const ContactSpec& contact) {
+  ContactSpec dry;
+  dry.particle = contact.particle;
+  dry.wall = contact.wall;
+  return dry;
+}
+
+}  // namespace
+
+std::string dry_until_gate_refusal(const SiloSpec& spec) {
+  if (spec.sample.source == "file")
+    return "sample.source = \"file\": the sample is read, not made";
+  if (!is_wet_model(spec.contact.model)) return "";
+  if (spec.wetting_start != "discharge")
+    return fmt::format("contact.wetting_start = \"{}\": the cohesion acts before the gate opens", spec.wetting_start);
+  const LawHandle law = make_law(spec.contact);
+  if (!law->dry_until_wet())
+    return fmt::format("contact.model = \"{}\" does not say it is the dry law until wetting", spec.contact.model);
+  if (law->migration().first)
+    return fmt::format("contact.model = \"{}\" moves liquid: its films come with the particles",
+                       spec.contact.model);
+  return "";
+}
+
+SiloSpec sample_key(const SiloSpec& spec) {
+  SiloSpec k = spec;
+  k.seed = 0;
+  k.discharge = {};
+  k.jam = {};
+  if (dry_until_gate_refusal(spec).empty()) {
+    k.contact = dry_contact(spec.contact);
+    k.wetting_start = "discharge";
+    k.dry_until_gate = false;
+  }
+  return k;
+}
+
 Simulation make_silo_simulation(const SiloSpec& spec) {
   SimulationParams p;
   p.dt = spec.dt;
@@ -43,7 +83,7 @@ Simulation make_silo_simulation(const SiloSpec& spec) {
   p.max_overlap_fraction = spec.max_overlap_fraction;
   p.sort_every = spec.sort_every;
   p.threads = spec.threads;
-  Simulation sim(p, make_law(spec.contact));
+  Simulation sim(p, make_law(spec.dry_until_gate ? dry_contact(spec.contact) : spec.contact));
   const SiloGeometry g(spec.geometry);
   for (const Segment& w : g.walls()) sim.add_wall(w);
   return sim;
@@ -243,10 +283,17 @@ struct SiloRun {
   std::vector<std::pair<ParticleId, double>> removed;
   const double removal_y = -spec.discharge.removal_depth;
 
+  // run_silo_group: the sample's run stops where the gate would open, with
+  // the state there in gate_state (save_state, phase settling); a spec's
+  // run starts from it with open_gate().
+  bool stop_at_gate = false;
+  std::string gate_state;
+
   SiloRun(const SiloSpec& s, const SiloCallbacks& c) : spec(s), cb(c) {}
 
-  /// The whole experiment; `resume` empty: from the start, else from a checkpoint.
-  SiloResult run(std::string_view resume) {
+  /// The whole experiment; `resume` empty: from the start, else from a
+  /// checkpoint (at_gate: from a gate_state, the gate opening first).
+  SiloResult run(std::string_view resume, bool at_gate = false) {
     if (resume.empty())
       place_sample();
     else
@@ -255,6 +302,7 @@ struct SiloRun {
     last_progress = Clock::now();
     cost.start(sim.time(), particle_steps);
     if (resume.empty() && spec.sample.source == "file" && spec.sample.file_settled) open_settled_packing();
+    if (at_gate) open_gate();
     for (;;) {
       // Row boundary: the state here is complete (a resumed run starts here).
       checkpoint_or_stop();
@@ -266,7 +314,10 @@ struct SiloRun {
       const double t = sim.time();
       report_progress(row, t);
       if (phase == Phase::filling) end_filling_when_done(row, t);
-      if (open_gate_when_settled(row, n, t)) continue;
+      if (open_gate_when_settled(row, n, t)) {
+        if (stop_at_gate) return std::move(res);
+        continue;
+      }
       if (phase == Phase::discharge && discharge_ended(row, n, t)) break;
     }
     return finish();
@@ -347,6 +398,7 @@ struct SiloRun {
     r.get(phase);
     if (phase != Phase::filling && phase != Phase::settling && phase != Phase::discharge)
       throw std::runtime_error("checkpoint: corrupt phase");
+    if (spec.dry_until_gate && phase == Phase::discharge) sim.set_law(make_law(spec.contact));  // as open_gate()
     r.get(ke_peak);
     r.get(particle_steps);
     r.get(discharged_mass);
@@ -450,6 +502,7 @@ struct SiloRun {
       for (std::size_t k = 0; k < spec.probes.count; ++k) points.push_back(probes.probe_point(k));
       cb.on_gate_open(sim, points);
     }
+    if (spec.dry_until_gate) sim.set_law(make_law(spec.contact));  // before the gate's rebuild
     sim.set_wall_active(SiloGeometry::kGate, false);
     cost.close(phase_cost(), sim.time(), particle_steps);
     res.gate_open_time = sim.time();
@@ -562,6 +615,11 @@ struct SiloRun {
       cb.warning(fmt::format("settling did not reach {} J per particle by settle.max_time = {} s "
                              "(kinetic energy per particle {:.3g} J); opening the gate anyway",
                              spec.settle.ke_per_particle, spec.settle.max_time, ke_pp));
+    if (stop_at_gate) {
+      cost.close(phase_cost(), sim.time(), particle_steps);
+      gate_state = save_state();
+      return true;
+    }
     open_gate();
     return true;
   }
@@ -638,6 +696,41 @@ struct SiloRun {
 }  // namespace
 
 SiloResult run_silo(const SiloSpec& spec, const SiloCallbacks& cb) { return SiloRun(spec, cb).run({}); }
+
+std::vector<SiloResult> run_silo_group(const std::vector<SiloSpec>& specs, std::vector<double>& wall_s,
+                                       const SiloCallbacks& cb) {
+  if (specs.empty()) throw std::invalid_argument("run_silo_group: no specs");
+  const SiloSpec key = sample_key(specs.front());
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    const SiloSpec& s = specs[i];
+    if (s.seed != specs.front().seed || !(sample_key(s) == key))
+      throw std::invalid_argument(fmt::format("run_silo_group: spec {} does not share the sample of spec 0", i));
+    if (is_wet_model(s.contact.model) && !s.dry_until_gate)
+      throw std::invalid_argument(fmt::format("run_silo_group: spec {} (contact.model = \"{}\") is not made dry until "
+                                              "the gate", i, s.contact.model));
+  }
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  SiloRun sample(specs.front(), cb);
+  sample.stop_at_gate = true;
+  SiloResult made = sample.run({});
+  const double shared = std::chrono::duration<double>(Clock::now() - t0).count();
+  std::vector<SiloResult> out;
+  wall_s.clear();
+  if (sample.gate_state.empty()) {  // cannot happen for a generated sample: the loop ends only at the gate
+    throw std::logic_error("run_silo_group: the sample's run ended before the gate opened");
+  }
+  for (const SiloSpec& s : specs) {
+    const auto t1 = Clock::now();
+    SiloResult r = SiloRun(s, cb).run(sample.gate_state, true);
+    r.costs.filling = made.costs.filling;
+    r.costs.settling = made.costs.settling;
+    out.push_back(std::move(r));
+    wall_s.push_back(shared / static_cast<double>(specs.size()) +
+                     std::chrono::duration<double>(Clock::now() - t1).count());
+  }
+  return out;
+}
 
 SiloResult resume_silo(const SiloSpec& spec, std::string_view state, const SiloCallbacks& cb) {
   if (state.empty()) throw std::runtime_error("checkpoint: empty run state");

@@ -147,8 +147,36 @@ class RunStopped : public std::runtime_error {
 double particle_mass(const SampleSpec& s, double thickness, double r);
 double inertia_factor(const SampleSpec& s);
 
-/// Builds the simulation of a silo (walls, model, time step) without particles.
+/// Builds the simulation of a silo (walls, model, time step) without
+/// particles. With spec.dry_until_gate its law is the dry law of
+/// spec.contact's spring-dashpots; the run puts contact.model in at the gate.
 Simulation make_silo_simulation(const SiloSpec& spec);
+
+/// Why spec cannot be made dry until the gate (SiloSpec::dry_until_gate), or
+/// "" when it can: wetting must start at the gate, the law must be the dry
+/// law until wetting (LawEngine::dry_until_wet) and must not move liquid
+/// (its films come with the particles), and the sample must be generated
+/// (not read from a file).
+std::string dry_until_gate_refusal(const SiloSpec& spec);
+
+/// What makes a run's settled sample: `spec` with what acts only from the
+/// gate opening on cleared (the cohesion law, for a spec that is or may be
+/// made dry until the gate; discharge.*, jam.*; the seed). Two specs whose
+/// sample_key is equal, run with dry_until_gate (or the dry law) and the same
+/// seed, open the gate on the same sample, bit for bit; a study's paired
+/// samples are made once for all such conditions (run_silo_group).
+SiloSpec sample_key(const SiloSpec& spec);
+
+/// Runs the experiment for several specs that share their sample (equal
+/// sample_key and seed, each dry_until_gate or dry): the sample is made and
+/// settled once, with specs[0], and each spec discharges it from the gate
+/// on. results[i] equals run_silo(specs[i]) bit for bit (except the
+/// wall-clock and cost fields: a result's filling and settling costs are
+/// the shared sample's). wall_s[i]: the sample's wall seconds divided among
+/// the specs plus spec i's own discharge. cb applies to each spec's part.
+/// Throws std::invalid_argument for specs that do not share a sample.
+std::vector<SiloResult> run_silo_group(const std::vector<SiloSpec>& specs, std::vector<double>& wall_s,
+                                       const SiloCallbacks& cb = {});
 
 /// Runs the whole experiment. Throws SimulationError if the run blows up.
 SiloResult run_silo(const SiloSpec& spec, const SiloCallbacks& cb = {});

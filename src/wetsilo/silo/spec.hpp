@@ -17,6 +17,7 @@ struct SiloGeometrySpec {
   double hopper_angle_deg = 60.0;  ///< alpha, hopper wall angle with the horizontal (0: flat bottom)
   double outlet_width = 0.01;      ///< D (m)
   double thickness = 1.0;          ///< out-of-plane thickness (m), for masses and pressures
+  friend bool operator==(const SiloGeometrySpec&, const SiloGeometrySpec&) = default;
 };
 
 /// A disk read from a state file (e.g. a settled packing from another code).
@@ -25,6 +26,7 @@ struct InitialDisk {
   double radius = 0.0;
   Vec velocity;
   double spin = 0.0;
+  friend bool operator==(const InitialDisk&, const InitialDisk&) = default;
 };
 
 struct SampleSpec {
@@ -45,6 +47,7 @@ struct SampleSpec {
   std::string file;                  ///< source = file: the state file
   bool file_settled = true;          ///< the file holds a settled packing: open the gate at t = 0
   std::vector<InitialDisk> initial;  ///< source = file: the disks, in id order
+  friend bool operator==(const SampleSpec&, const SampleSpec&) = default;
 };
 
 struct SettleSpec {
@@ -52,16 +55,19 @@ struct SettleSpec {
   double max_time = 2.0;             ///< s from the start; past it the run goes on, flagged unsettled
   double ke_per_particle = 1e-10;    ///< J
   double fill_end_ke_ratio = 0.01;   ///< filling ends when KE falls below this fraction of its peak
+  friend bool operator==(const SettleSpec&, const SettleSpec&) = default;
 };
 
 struct DischargeSpec {
   double max_time = 20.0;       ///< s after the gate opens -> outcome timeout
   double removal_depth = 0.03;  ///< m below the outlet line at which particles are removed
+  friend bool operator==(const DischargeSpec&, const DischargeSpec&) = default;
 };
 
 struct JamSpec {
   double quiet_time = 0.5;        ///< s with no particle leaving
   double ke_per_particle = 1e-6;  ///< J, the silo must also be this still
+  friend bool operator==(const JamSpec&, const JamSpec&) = default;
 };
 
 struct ProbeSpec {
@@ -70,6 +76,7 @@ struct ProbeSpec {
   double start = 0.0;          ///< custom: arc length along the right wall from the outlet edge (m)
   double end = 0.0;
   double bin_width = 0.0;      ///< resolution of the force record along the wall (m); 0: radius_min/2
+  friend bool operator==(const ProbeSpec&, const ProbeSpec&) = default;
 };
 
 struct SiloSpec {
@@ -78,6 +85,12 @@ struct SiloSpec {
   SampleSpec sample;
   ContactSpec contact;
   std::string wetting_start = "discharge";  ///< generation | discharge (gate opening)
+  /// The sample is made with the dry law (contact's spring-dashpots, no
+  /// cohesion) and contact.model takes over at the gate opening, so that
+  /// conditions that differ only from the gate on discharge the same sample
+  /// (a study's paired samples, docs/physics.md §6). Needs wetting_start =
+  /// "discharge" and a law that is dry until wetting.
+  bool dry_until_gate = false;
   double dt = 0.0;                          ///< s (resolved)
   double gravity = 9.8;
   double skin = 0.0;  ///< m (resolved)
@@ -89,6 +102,7 @@ struct SiloSpec {
   JamSpec jam;
   ProbeSpec probes;
   double output_interval = 2e-3;  ///< s between timeseries rows
+  friend bool operator==(const SiloSpec&, const SiloSpec&) = default;
 };
 
 }  // namespace wetsilo

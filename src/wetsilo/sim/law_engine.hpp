@@ -25,6 +25,9 @@ class LawEngine {
   [[nodiscard]] virtual std::string_view keyword() const = 0;
   /// The law has a cohesion that wetting switches on.
   [[nodiscard]] virtual bool wet() const = 0;
+  /// The law is the dry law, bit for bit, until wetting starts
+  /// (contact/law_concept.hpp, dry_until_wet_v).
+  [[nodiscard]] virtual bool dry_until_wet() const = 0;
   /// Wetting bonds every pair (and, with wet walls, wall contact) in contact.
   [[nodiscard]] virtual bool bonds_at_wetting() const = 0;
   /// The cohesion acts on wall contacts once wetting starts.

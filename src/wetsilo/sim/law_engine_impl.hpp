@@ -25,6 +25,7 @@ class LawEngineOf final : public LawEngine {
   [[nodiscard]] std::unique_ptr<LawEngine> clone() const override { return std::make_unique<LawEngineOf>(*this); }
   [[nodiscard]] std::string_view keyword() const override { return Law::keyword; }
   [[nodiscard]] bool wet() const override { return Law::wet; }
+  [[nodiscard]] bool dry_until_wet() const override { return dry_until_wet_v<Law> || !Law::wet; }
   [[nodiscard]] bool bonds_at_wetting() const override { return bonds_at_wetting_v<Law>; }
   [[nodiscard]] bool wet_walls() const override { return m_.wet_walls; }
   [[nodiscard]] std::uint32_t drawn_flag() const override { return drawn_flag_v<Law>; }

@@ -107,6 +107,17 @@ void Simulation::set_wall_active(std::size_t wall, bool active) {
   dirty_ = true;
 }
 
+void Simulation::set_law(LawHandle law) {
+  if (!law) throw std::invalid_argument("Simulation::set_law: no contact law");
+  if (wet_) throw std::logic_error("Simulation::set_law: wetting has started");
+  if (law_->migration().first || law->migration().first)
+    throw std::logic_error("Simulation::set_law: a law that moves liquid cannot be swapped (its films come with the particles)");
+  law_ = std::move(law);
+  law_->set_wet(false);
+  dirty_ = true;  // the next step builds the lists for the new law's reach
+  force_.lists_changed();
+}
+
 void Simulation::start_wetting() {
   wet_ = true;
   law_->set_wet(true);

@@ -91,6 +91,13 @@ class Simulation {
   template <class Pred>
   void remove_if(Pred pred, std::vector<std::pair<ParticleId, double>>* removed = nullptr);
 
+  /// Replaces the contact law before wetting has started (a sample made with
+  /// the dry law, then discharged with a wet one: silo/experiment.cpp,
+  /// contact.dry_until_gate). The lists are rebuilt for the new law's reach
+  /// at the next step. Throws std::logic_error once wetting has started, or
+  /// when either law moves liquid (its films are made with the particles).
+  void set_law(LawHandle law);
+
   /// Starts wetting: switches the cohesion law on (walls too if the model
   /// says so) and, for bond models, bonds every particle pair in contact now.
   void start_wetting();

@@ -212,31 +212,44 @@ void share_status(int rank, int size, const std::string& error) {
   }
 }
 
-StudyRun run_worker(const std::vector<TrialSpec>& specs, const TrialFn& fn) {
+StudyRun run_worker(const std::vector<TrialSpec>& specs, const TrialFn& fn, const RunOptions& opts) {
   StudyRun run;
   check_mpi(MPI_Send(nullptr, 0, MPI_BYTE, 0, tag_ready, MPI_COMM_WORLD), "MPI_Send");
   for (;;) {
     const MPI_Status st = probe_politely(0);
     const std::string msg = recv_bytes(st);
     if (st.MPI_TAG == tag_stop) return run;
-    std::uint64_t index = 0;
-    if (msg.size() == sizeof index) BinaryReader(msg).get(index);
-    if (st.MPI_TAG != tag_work || msg.size() != sizeof index || index >= specs.size()) {
-      throw std::runtime_error(fmt::format("MPI worker: unexpected message (tag {})", st.MPI_TAG));
+    // A unit: u64 count, then that many u64 spec indices.
+    std::vector<std::size_t> unit;
+    bool ok = st.MPI_TAG == tag_work && msg.size() >= sizeof(std::uint64_t);
+    if (ok) {
+      BinaryReader r(msg);
+      const auto n = r.get<std::uint64_t>();
+      ok = n > 0 && msg.size() == (n + 1) * sizeof(std::uint64_t);
+      for (std::uint64_t k = 0; ok && k < n; ++k) {
+        const auto index = r.get<std::uint64_t>();
+        ok = index < specs.size();
+        unit.push_back(static_cast<std::size_t>(index));
+      }
     }
-    const TrialResult result = run_one_trial(fn, specs[index]);
-    ++run.ran;
-    send_bytes(encode_trial_result(index, result), 0, tag_result);
+    if (!ok) throw std::runtime_error(fmt::format("MPI worker: unexpected message (tag {})", st.MPI_TAG));
+    std::vector<TrialRecord> records = run_unit(fn, opts, specs, unit);
+    for (std::size_t k = 0; k < unit.size(); ++k) {
+      ++run.ran;
+      send_bytes(encode_trial_result(unit[k], records[k].result), 0, tag_result);
+    }
   }
 }
 
 StudyRun run_master(const std::vector<TrialSpec>& specs, TrialLog& log, const RunOptions& opts, int size) {
   StudyRun run;
   const std::vector<std::size_t> pending = split_logged(specs, log, opts, run);
+  const std::vector<std::vector<std::size_t>> units = make_units(specs, pending, opts);
   ProgressMeter meter(specs.size(), run.records);
 
   std::size_t next = 0;
-  std::vector<std::optional<std::size_t>> assigned(static_cast<std::size_t>(size));
+  // Per rank, the trials of its unit whose results have not come back yet.
+  std::vector<std::vector<std::size_t>> assigned(static_cast<std::size_t>(size));
   std::exception_ptr fatal;
   int active = size - 1;
   while (active > 0) {
@@ -246,7 +259,9 @@ StudyRun run_master(const std::vector<TrialSpec>& specs, TrialLog& log, const Ru
     const auto slot = static_cast<std::size_t>(src);
     if (st.MPI_TAG == tag_result) {
       auto decoded = decode_trial_result(msg);
-      if (!decoded || !assigned[slot] || decoded->first != *assigned[slot]) {
+      std::vector<std::size_t>& mine = assigned[slot];
+      const auto at = decoded ? std::find(mine.begin(), mine.end(), decoded->first) : mine.end();
+      if (at == mine.end()) {
         if (!fatal) {
           fatal = std::make_exception_ptr(
               std::runtime_error(fmt::format("MPI master: malformed or unexpected result from rank {}", src)));
@@ -263,7 +278,9 @@ StudyRun run_master(const std::vector<TrialSpec>& specs, TrialLog& log, const Ru
           fatal = std::current_exception();
         }
       }
-      assigned[slot].reset();
+      if (at != mine.end()) mine.erase(at);
+      else mine.clear();  // malformed: fatal is set; the rank is stopped below
+      if (!mine.empty()) continue;  // the rest of its unit is still coming
     } else if (st.MPI_TAG != tag_ready) {
       if (!fatal) {
         fatal = std::make_exception_ptr(
@@ -271,11 +288,12 @@ StudyRun run_master(const std::vector<TrialSpec>& specs, TrialLog& log, const Ru
       }
     }
     const bool stopping = fatal || (opts.stop != nullptr && opts.stop->load());
-    if (!stopping && next < pending.size()) {
-      const std::size_t index = pending[next++];
-      assigned[slot] = index;
+    if (!stopping && next < units.size()) {
+      const std::vector<std::size_t>& unit = units[next++];
+      assigned[slot] = unit;
       BinaryWriter work;
-      work.put<std::uint64_t>(index);
+      work.put<std::uint64_t>(unit.size());
+      for (const std::size_t index : unit) work.put<std::uint64_t>(index);
       send_bytes(work.bytes(), src, tag_work);
     } else {
       check_mpi(MPI_Send(nullptr, 0, MPI_BYTE, src, tag_stop, MPI_COMM_WORLD), "MPI_Send");
@@ -351,7 +369,7 @@ StudyRun run_trials_mpi(const std::vector<TrialSpec>& specs, const TrialFn& fn, 
     }
   }
   share_status(rank, size, error);
-  return rank == 0 ? run_master(specs, *log, opts, size) : run_worker(specs, fn);
+  return rank == 0 ? run_master(specs, *log, opts, size) : run_worker(specs, fn, opts);
 }
 
 #endif

@@ -92,6 +92,63 @@ std::vector<std::size_t> split_logged(const std::vector<TrialSpec>& specs, const
   return pending;
 }
 
+std::vector<std::vector<std::size_t>> make_units(const std::vector<TrialSpec>& specs,
+                                                 const std::vector<std::size_t>& pending, const RunOptions& opts) {
+  std::vector<std::vector<std::size_t>> units;
+  const bool grouped = opts.group_of && opts.run_group;
+  std::map<std::uint64_t, std::size_t> unit_of;
+  for (const std::size_t i : pending) {
+    if (grouped) {
+      const auto [it, fresh] = unit_of.try_emplace(opts.group_of(specs[i]), units.size());
+      if (!fresh) {
+        units[it->second].push_back(i);
+        continue;
+      }
+    }
+    units.push_back({i});
+  }
+  return units;
+}
+
+std::vector<TrialRecord> run_unit(const TrialFn& fn, const RunOptions& opts, const std::vector<TrialSpec>& specs,
+                                  const std::vector<std::size_t>& unit) {
+  std::vector<TrialRecord> out;
+  if (!(opts.group_of && opts.run_group)) {
+    for (const std::size_t i : unit) out.push_back({specs[i], run_one_trial(fn, specs[i])});
+    return out;
+  }
+  std::vector<TrialSpec> group;
+  for (const std::size_t i : unit) group.push_back(specs[i]);
+  std::vector<TrialResult> results;
+  std::string error;
+  try {
+    results = opts.run_group(group);
+    if (results.size() != group.size())
+      error = fmt::format("trial group returned {} results for {} trials", results.size(), group.size());
+  } catch (const std::exception& e) {
+    error = e.what();
+  } catch (...) {
+    error = "unknown exception";
+  }
+  for (std::size_t k = 0; k < group.size(); ++k) {
+    TrialResult r;
+    if (error.empty()) {
+      r = std::move(results[k]);
+      if (!is_valid_outcome(r.outcome)) {
+        const std::string bad = r.outcome;
+        r = TrialResult{};
+        r.outcome = trial_outcome::error;
+        r.message = fmt::format("trial returned unknown outcome '{}'", bad);
+      }
+    } else {
+      r.outcome = trial_outcome::error;
+      r.message = error;
+    }
+    out.push_back({group[k], std::move(r)});
+  }
+  return out;
+}
+
 void sort_canonical(std::vector<TrialRecord>& records) {
   std::sort(records.begin(), records.end(),
             [](const TrialRecord& a, const TrialRecord& b) { return key_of(a.spec) < key_of(b.spec); });
@@ -123,6 +180,7 @@ StudyRun run_trials(const std::vector<TrialSpec>& specs, const TrialFn& fn, Tria
   check_trial_specs(specs);
   StudyRun run;
   const std::vector<std::size_t> pending = split_logged(specs, log, opts, run);
+  const std::vector<std::vector<std::size_t>> units = make_units(specs, pending, opts);
   ProgressMeter meter(specs.size(), run.records);
 
   std::atomic<std::size_t> next{0};
@@ -134,16 +192,17 @@ StudyRun run_trials(const std::vector<TrialSpec>& specs, const TrialFn& fn, Tria
     for (;;) {
       if (abort.load() || (opts.stop != nullptr && opts.stop->load())) return;
       const std::size_t slot = next.fetch_add(1);
-      if (slot >= pending.size()) return;
-      const TrialSpec& spec = specs[pending[slot]];
-      TrialRecord record{spec, run_one_trial(fn, spec)};
+      if (slot >= units.size()) return;
+      std::vector<TrialRecord> records = run_unit(fn, opts, specs, units[slot]);
       const std::lock_guard lock(mutex);
       try {
-        log.append(record.spec, record.result);
-        run.records.push_back(std::move(record));
-        ++run.ran;
-        const StudyProgress p = meter.finished(run.records.back());
-        if (opts.progress) opts.progress(p);
+        for (TrialRecord& record : records) {
+          log.append(record.spec, record.result);
+          run.records.push_back(std::move(record));
+          ++run.ran;
+          const StudyProgress p = meter.finished(run.records.back());
+          if (opts.progress) opts.progress(p);
+        }
       } catch (...) {
         if (!fatal) fatal = std::current_exception();
         abort.store(true);
@@ -153,7 +212,7 @@ StudyRun run_trials(const std::vector<TrialSpec>& specs, const TrialFn& fn, Tria
   };
 
   std::size_t jobs = opts.jobs == 0 ? std::max(1U, std::thread::hardware_concurrency()) : opts.jobs;
-  jobs = std::min(jobs, std::max<std::size_t>(pending.size(), 1));
+  jobs = std::min(jobs, std::max<std::size_t>(units.size(), 1));
   if (jobs <= 1) {
     work();
   } else {

@@ -35,6 +35,11 @@ struct StudyProgress {
 /// trial arrives here with last->result.message set: that is the report.
 using ProgressFn = std::function<void(const StudyProgress&)>;
 
+/// Trials run by one call (paired samples: the trials that discharge one
+/// sample, study/silo_trial.hpp): one result per spec, in their order, each
+/// with its own wall_s (the runner does not time a group).
+using TrialGroupFn = std::function<std::vector<TrialResult>(const std::vector<TrialSpec>&)>;
+
 struct RunOptions {
   std::size_t jobs = 1;               ///< threads; 0 = std::thread::hardware_concurrency()
   std::atomic<bool>* stop = nullptr;  ///< checked before each trial starts (SIGINT sets it)
@@ -46,6 +51,13 @@ struct RunOptions {
   /// after the line) was saved too; false runs it again. Empty: every listed
   /// trial counts. (A crash between the line and the save loses nothing.)
   std::function<bool(const TrialSpec&, const TrialResult&)> is_saved;
+  /// With both set, the trials to run of equal group_of(spec) run together
+  /// in one call of run_group (a unit, handed to one thread or rank, in the
+  /// canonical order of its first trial); else each alone through the
+  /// TrialFn. A group that throws, or returns another number of results,
+  /// makes each of its trials outcome "error" with the message.
+  std::function<std::uint64_t(const TrialSpec&)> group_of;
+  TrialGroupFn run_group;
 };
 
 struct StudyRun {
@@ -76,6 +88,16 @@ void check_trial_specs(const std::vector<TrialSpec>& specs);
 TrialResult run_one_trial(const TrialFn& fn, const TrialSpec& spec);
 
 void sort_canonical(std::vector<TrialRecord>& records);
+
+/// The pending trials (indices into specs, canonical order) as units of
+/// work: each alone, or by opts.group_of when opts.run_group is set.
+std::vector<std::vector<std::size_t>> make_units(const std::vector<TrialSpec>& specs,
+                                                 const std::vector<std::size_t>& pending, const RunOptions& opts);
+
+/// Runs one unit: its trial through run_one_trial, or the group through
+/// opts.run_group (errors as RunOptions says). One record per index.
+std::vector<TrialRecord> run_unit(const TrialFn& fn, const RunOptions& opts, const std::vector<TrialSpec>& specs,
+                                  const std::vector<std::size_t>& unit);
 
 /// The trials the log holds (and opts.is_saved accepts) go into run.records
 /// (run.resumed counts them); returns the indices of the others, to run, in

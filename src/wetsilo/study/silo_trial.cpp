@@ -7,6 +7,7 @@
 
 #include "wetsilo/config/config_reader.hpp"
 #include "wetsilo/core/text.hpp"
+#include "wetsilo/study/runner.hpp"
 #include "wetsilo/study/seeds.hpp"
 
 namespace wetsilo {
@@ -20,9 +21,11 @@ std::vector<TrialSpec> make_trial_specs(const StudyConfig& study) {
   std::vector<TrialSpec> specs;
   for (std::size_t c = 0; c < study.conditions.size(); ++c) {
     const auto& cond = study.conditions[c];
+    std::vector<std::string_view> seed_names;  // per xi: the condition whose sample it discharges
+    for (const double xi : cond.xi) seed_names.push_back(study.conditions[sample_leader(study, c, xi)].name);
     for (std::size_t x = 0; x < cond.xi.size(); ++x)
       for (std::size_t t = 0; t < study.trials; ++t)
-        specs.push_back({c, cond.name, x, cond.xi[x], t, study_trial_seed(study.base_seed, cond.name, cond.xi[x], t)});
+        specs.push_back({c, cond.name, x, cond.xi[x], t, study_trial_seed(study.base_seed, seed_names[x], cond.xi[x], t)});
   }
   return specs;
 }
@@ -43,7 +46,8 @@ ResolvedTrial resolve_trial(const StudyConfig& study, const TrialRef& ref) {
                                     study.trials - 1));
     const double xi = cond.xi[ref.xi_index];
     ResolvedTrial r;
-    r.spec = {c, cond.name, ref.xi_index, xi, ref.trial, study_trial_seed(study.base_seed, cond.name, xi, ref.trial)};
+    const std::string& seed_name = study.conditions[sample_leader(study, c, xi)].name;
+    r.spec = {c, cond.name, ref.xi_index, xi, ref.trial, study_trial_seed(study.base_seed, seed_name, xi, ref.trial)};
     r.table = trial_table(study, c, xi, r.spec.seed);
     return r;
   }
@@ -107,6 +111,37 @@ TrialFn make_silo_trial_fn(const StudyConfig& study) {
     const SiloResult res = run_silo(spec);  // SimulationError -> outcome "error" (run_one_trial)
     return trial_result_of(res, spec);
   };
+}
+
+TrialGroupFn make_silo_group_fn(const StudyConfig& study) {
+  return [&study](const std::vector<TrialSpec>& group) {
+    std::vector<SiloSpec> specs;
+    for (const TrialSpec& t : group) specs.push_back(trial_silo_spec(study, t.condition, t.xi, t.seed));
+    std::vector<TrialResult> out;
+    std::vector<double> wall;
+    std::vector<SiloResult> results;
+    try {
+      results = run_silo_group(specs, wall);
+    } catch (const SimulationError&) {
+      // One discharge blew up: each trial alone (the same bits), so that
+      // only that one is an error.
+      const TrialFn one = make_silo_trial_fn(study);
+      for (const TrialSpec& t : group) out.push_back(run_one_trial(one, t));
+      return out;
+    }
+    for (std::size_t i = 0; i < specs.size(); ++i) {
+      TrialResult r = trial_result_of(results[i], specs[i]);
+      r.wall_s = wall[i];
+      out.push_back(std::move(r));
+    }
+    return out;
+  };
+}
+
+void use_paired_samples(const StudyConfig& study, RunOptions& opts) {
+  if (!study.paired) return;
+  opts.group_of = [](const TrialSpec& s) { return s.seed; };  // the sample's seed (its leader's, sample_leader)
+  opts.run_group = make_silo_group_fn(study);
 }
 
 TrialDetailsLog::TrialDetailsLog(std::filesystem::path path)

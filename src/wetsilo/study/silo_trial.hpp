@@ -18,6 +18,7 @@
 
 #include "wetsilo/study/study_config.hpp"
 #include "wetsilo/silo/experiment.hpp"
+#include "wetsilo/study/runner.hpp"
 #include "wetsilo/study/trial.hpp"
 #include "wetsilo/study/trial_rows.hpp"
 
@@ -46,6 +47,16 @@ TrialResult trial_result_of(const SiloResult& res, const SiloSpec& spec);
 
 /// The TrialFn of a study (captures `study` by reference; thread-safe).
 TrialFn make_silo_trial_fn(const StudyConfig& study);
+
+/// The TrialGroupFn of a study with paired samples: the trials of one
+/// sample (equal seeds) through run_silo_group, each trial's wall_s its share
+/// of the sample plus its own discharge. A discharge that blows up makes the
+/// group run again trial by trial, so that only that trial is an error.
+TrialGroupFn make_silo_group_fn(const StudyConfig& study);
+
+/// study.samples = "paired": opts groups the trials by their sample (the
+/// seed) and runs each group with make_silo_group_fn; else opts is left as is.
+void use_paired_samples(const StudyConfig& study, RunOptions& opts);
 
 /// trial_details.csv: one row per trial that reported details, appended
 /// durably (one write + fdatasync) as trials finish, read back on resume

@@ -16,6 +16,8 @@
 #include "wetsilo/config/config_reader.hpp"
 #include "wetsilo/config/silo_config.hpp"
 #include "wetsilo/pictures/run_pictures.hpp"
+#include "wetsilo/silo/experiment.hpp"
+#include "wetsilo/sim/laws.hpp"
 #include "wetsilo/study/statistics.hpp"
 
 namespace wetsilo {
@@ -228,6 +230,7 @@ std::optional<std::vector<double>> read_study_keys(toml::table study, StudyConfi
   st.title = r.get_string("study.title", std::filesystem::path(st.source).stem().string(), "plot and report title");
   st.notes = r.get_string("study.notes", "", "text copied into report.md");
   st.compare_jamming = r.get_string("study.compare_jamming", "", "a jamming study's jamming.csv");
+  st.paired = r.get_choice("study.samples", "fresh", {"fresh", "paired"}) == "paired";
   r.finish();
   return grid_xi;
 }
@@ -389,6 +392,14 @@ StudyConfig read_study_config(toml::table root, std::string source) {
   }
   check_every_condition_at_every_xi(st);
   check_compare_jamming(st);
+  if (st.paired && st.avalanches)
+    ConfigReader::fail("study.samples", "\"paired\"",
+                       "\"fresh\" in an avalanche study (its trials discharge the same sample again and again; "
+                       "paired samples are for jamming studies)");
+  if (st.paired)
+    for (StudyCondition& c : st.conditions)
+      c.spec.dry_until_gate = c.dry_until_gate =
+          is_wet_model(c.spec.contact.model) && dry_until_gate_refusal(c.spec).empty();
   return st;
 }
 
@@ -399,8 +410,20 @@ toml::table trial_table(const StudyConfig& study, std::size_t condition, double 
   toml::table t = study.base;
   for (const auto& [k, v] : c.set) set_path(t, k.str(), v, fmt::format("condition \"{}\"", c.name));
   set_path(t, "silo.outlet_width", toml::value<double>(outlet_width(c, xi)), "study");
+  if (c.dry_until_gate) set_path(t, "contact.dry_until_gate", toml::value<bool>(true), "study.samples = \"paired\"");
   t.insert_or_assign("seed", static_cast<std::int64_t>(config_seed(seed)));
   return t;
+}
+
+std::size_t sample_leader(const StudyConfig& study, std::size_t condition, double xi) {
+  if (!study.paired) return condition;
+  const SiloSpec key = sample_key(trial_silo_spec(study, condition, xi, 0));
+  for (std::size_t c = 0; c < condition; ++c) {
+    const auto& other = study.conditions[c].xi;
+    if (std::find(other.begin(), other.end(), xi) == other.end()) continue;
+    if (sample_key(trial_silo_spec(study, c, xi, 0)) == key) return c;
+  }
+  return condition;
 }
 
 SiloSpec trial_silo_spec(const StudyConfig& study, std::size_t condition, double xi, std::uint64_t seed) {

@@ -9,6 +9,8 @@
 //   title = "..."                # optional: plot and report title
 //   notes = "..."                # optional: copied into report.md
 //   compare_jamming = "..."      # avalanche studies only: a jamming.csv to compare J(N) with
+//   samples = "fresh"            # or "paired": conditions that differ only from the
+//                                # gate on discharge one sample per (xi, trial)
 //
 //   [[study.conditions]]         # explicit conditions ...
 //   name = "mono-dry"
@@ -63,6 +65,10 @@ struct StudyCondition {
   std::string size_key;     ///< the resolved [sample], as text: the report pairs dry and wet on it
   std::string model_key;    ///< the resolved [contact] less what the radii derive: pairs mono and poly
   std::optional<AvalancheSpec> avalanche;  ///< its [avalanche] table (read at xi[0]): an avalanche study
+  /// study.samples = "paired" and a wet law that can wait for the gate
+  /// (dry_until_gate_refusal): its trials make their sample with the dry law
+  /// (contact.dry_until_gate = true in trial_table and the spec).
+  bool dry_until_gate = false;
 };
 
 struct StudyConfig {
@@ -76,6 +82,12 @@ struct StudyConfig {
   /// Every condition has an [avalanche] table: each trial is an avalanche run
   /// (docs/avalanches.md §7), not a fresh-sample discharge. All or none.
   bool avalanches = false;
+  /// study.samples = "paired" (docs/physics.md §6): at each xi and trial
+  /// index, the conditions whose samples are made alike (equal sample_key,
+  /// silo/experiment.hpp) discharge one sample, made with the seed of the
+  /// first of them in the study's order (sample_leader). Default "fresh":
+  /// every trial its own sample.
+  bool paired = false;
   /// study.compare_jamming: a fresh-sample study's jamming.csv whose P_J the
   /// avalanche study's J(N) is set beside in report.md ("" for none).
   std::string compare_jamming;
@@ -98,6 +110,12 @@ toml::table trial_table(const StudyConfig& study, std::size_t condition, double 
 /// Throws std::invalid_argument for an xi not in the condition's list (the
 /// silo was checked at those only).
 SiloSpec trial_silo_spec(const StudyConfig& study, std::size_t condition, double xi, std::uint64_t seed);
+
+/// The condition whose sample condition `condition` discharges at xi: with
+/// paired samples, the first condition in the study's order that lists xi
+/// and makes its sample alike (equal sample_key at xi); else, and when there
+/// is none before it, `condition` itself. Its name seeds the trial.
+std::size_t sample_leader(const StudyConfig& study, std::size_t condition, double xi);
 
 /// `CONDITION/XI_INDEX/TRIAL`, as `wetsilo run CONFIG --trial` takes it.
 struct TrialRef {

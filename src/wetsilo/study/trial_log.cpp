@@ -198,7 +198,7 @@ std::vector<std::optional<TrialResult>> TrialLog::resume(const std::vector<Trial
       throw std::runtime_error(
           fmt::format("trial log '{}': condition '{}' xi {} trial {} was run with seed {} "
                       "but this study derives seed {}: the "
-                      "log is from a study with another base seed; choose another output "
+                      "log is from a study with another base seed or study.samples; choose another output "
                       "directory",
                       path_.string(), s.condition_name, s.xi, s.trial, row.seed, s.seed));
     }

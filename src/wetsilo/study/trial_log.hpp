@@ -69,7 +69,7 @@ class TrialLog {
   /// For each spec, the last recovered result for its key, if any; a row
   /// with outcome "error" counts only if retry_errors is false. Rows match on
   /// (condition_name, xi to 1e-9, trial). Throws std::runtime_error if a
-  /// matching row carries another seed (the log is from another base seed).
+  /// matching row carries another seed (the log is from another base seed, or study.samples).
   std::vector<std::optional<TrialResult>> resume(const std::vector<TrialSpec>& specs, bool retry_errors = true) const;
   /// The keys resume() finds finished: a rerun skips them.
   std::set<TrialKey> finished_keys(const std::vector<TrialSpec>& specs, bool retry_errors = true) const;

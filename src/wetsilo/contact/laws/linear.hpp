@@ -24,6 +24,7 @@ struct LinearSpringDashpot {
   double normal_damping = 0.02;         ///< beta_n, fraction of critical
   double tangential_damping = 0.02;     ///< beta_s, fraction of critical
   double friction = 0.5;                ///< mu
+  friend bool operator==(const LinearSpringDashpot&, const LinearSpringDashpot&) = default;
 
   /// 2 beta sqrt(k) of each dashpot (times sqrt(m_eff): the coefficient c).
   /// The engine computes them once per force pass, not per contact.
