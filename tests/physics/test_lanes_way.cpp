@@ -25,10 +25,12 @@ namespace {
 
 std::uint64_t bits(double v) { return std::bit_cast<std::uint64_t>(v); }
 
-Simulation run_silo_way(const SiloSpec& spec, ForceWay way, bool wet_at_gate, bool dry_before_wetting = true) {
+Simulation run_silo_way(const SiloSpec& spec, ForceWay way, bool wet_at_gate, bool dry_before_wetting = true,
+                        bool dry_when_spent = true) {
   Simulation sim = make_silo_simulation(spec);
   sim.set_force_way(way);
   sim.set_dry_before_wetting(dry_before_wetting);
+  sim.set_dry_when_spent(dry_when_spent);
   Rng rng(spec.seed);
   for (const Disk& d : generate_sample(SiloGeometry(spec.geometry), spec.sample, rng))
     sim.add_particle(d.position, d.radius, particle_mass(spec.sample, spec.geometry.thickness, d.radius),
@@ -155,6 +157,31 @@ TEST(LanesWay, WetLawsRunAsTheDryLawUntilWetting) {
     expect_equal_bits(own, dry_first);
     EXPECT_GT(dry_first.events().bonds_broken + dry_first.events().bridges_ruptured, 0u);  // the law acted
   }
+}
+
+// Once every bond has broken (and none can form: bond_new_contacts off), the
+// bond law runs as the dry law (SimulationParams::dry_when_spent): the same
+// bits as the bond law's own kernel to the end, events and wall loads
+// included. Fails if the switch comes while a bond is left (a bonded contact
+// does not slide, the dry one does), or if it never comes.
+TEST(LanesWay, BondLawRunsAsTheDryLawOnceEveryBondIsBroken) {
+  for (const std::string& contact :
+       {std::string("model = \"bond\"\nmax_bridge_force = 0.0005\nwetting_start = \"discharge\"\n"),
+        std::string("model = \"bond\"\nmax_bridge_force = 0.0005\nwetting_start = \"discharge\"\nwet_walls = true\n")}) {
+    SCOPED_TRACE(contact);
+    const SiloSpec spec = poly_silo("[contact]\n" + contact);
+    const Simulation own = run_silo_way(spec, ForceWay::automatic, true, true, false);
+    const Simulation spent = run_silo_way(spec, ForceWay::automatic, true, true, true);
+    expect_equal_bits(own, spent);
+    EXPECT_GT(spent.events().bonds_broken, 0u);
+    EXPECT_TRUE(spent.cohesion_spent());
+    EXPECT_FALSE(own.cohesion_spent());
+    EXPECT_EQ(spent.count_pairs_with(ContactHistory::kBonded), 0u);
+  }
+  // A law that bonds new contacts is never spent.
+  const SiloSpec renewing = poly_silo(
+      "[contact]\nmodel = \"bond\"\nmax_bridge_force = 0.0005\nwetting_start = \"discharge\"\nbond_new_contacts = true\n");
+  EXPECT_FALSE(run_silo_way(renewing, ForceWay::automatic, true).cohesion_spent());
 }
 
 // A simulation with no walls, the dry linear law (k = 1e6 N/m, damping 0.3,

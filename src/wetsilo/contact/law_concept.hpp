@@ -51,6 +51,19 @@ constexpr bool dry_until_wet_v = [] {
   else
     return false;
 }();
+/// True when the law, once wetting has started, is the dry law bit for bit
+/// while no history holds one of its live_flags and it makes none
+/// (makes_flags() false): a bond law whose bonds have all broken and that
+/// bonds no new contacts. The engine then evaluates the dry law
+/// (sim/law_engine_impl.hpp, Simulation's cohesion_spent()). A law that
+/// does not say: false.
+template <class L>
+constexpr bool dry_when_unflagged_v = [] {
+  if constexpr (requires { L::dry_when_unflagged; })
+    return bool{L::dry_when_unflagged};
+  else
+    return false;
+}();
 template <class L>
 constexpr std::uint32_t drawn_flag_v = [] {
   if constexpr (requires { L::drawn_flag; })

@@ -166,6 +166,7 @@ void Simulation::load_state(BinaryReader& r) {
   if (pairs_.first.size() == p_.size() + 1) force_.index(pairs_, p_.size(), params_);
   // The model is rebuilt from the config; only its on/off switch is state.
   law_->set_wet(wet_);
+  update_spent();
 }
 
 }  // namespace wetsilo

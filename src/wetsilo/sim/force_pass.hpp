@@ -79,6 +79,9 @@ struct ForceInputs {
   /// How many radii were set so far (Simulation::set_radius): the same
   /// count as at a pick of the live entries means the same radii.
   std::uint64_t radius_changes = 0;
+  /// Wetting has started and no contact holds the flags of the law's
+  /// LawEngine::spent_without() (Simulation::cohesion_spent()).
+  bool cohesion_spent = false;
 };
 
 class ForcePass {

@@ -28,6 +28,10 @@ class LawEngine {
   /// The law is the dry law, bit for bit, until wetting starts
   /// (contact/law_concept.hpp, dry_until_wet_v).
   [[nodiscard]] virtual bool dry_until_wet() const = 0;
+  /// The history flags whose absence from every contact makes the law the
+  /// dry law for good once wetting has started (dry_when_unflagged_v: a bond
+  /// law that bonds no new contacts, kBonded); 0 for none.
+  [[nodiscard]] virtual std::uint32_t spent_without() const = 0;
   /// Wetting bonds every pair (and, with wet walls, wall contact) in contact.
   [[nodiscard]] virtual bool bonds_at_wetting() const = 0;
   /// The cohesion acts on wall contacts once wetting starts.

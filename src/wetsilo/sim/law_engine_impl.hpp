@@ -26,6 +26,12 @@ class LawEngineOf final : public LawEngine {
   [[nodiscard]] std::string_view keyword() const override { return Law::keyword; }
   [[nodiscard]] bool wet() const override { return Law::wet; }
   [[nodiscard]] bool dry_until_wet() const override { return dry_until_wet_v<Law> || !Law::wet; }
+  [[nodiscard]] std::uint32_t spent_without() const override {
+    if constexpr (dry_when_unflagged_v<Law>)
+      return m_.particle.cohesion.makes_flags() ? 0 : Law::live_flags;
+    else
+      return 0;
+  }
   [[nodiscard]] bool bonds_at_wetting() const override { return bonds_at_wetting_v<Law>; }
   [[nodiscard]] bool wet_walls() const override { return m_.wet_walls; }
   [[nodiscard]] std::uint32_t drawn_flag() const override { return drawn_flag_v<Law>; }
@@ -46,9 +52,13 @@ class LawEngineOf final : public LawEngine {
     // Before wetting, a law that is the dry law until then runs as the dry
     // law: the same forces, bit for bit, at the dry law's cost (the lanes
     // way for every law, and no cohesion terms in the kernel).
+    // After it, a law whose flags are all gone and that makes none
+    // (cohesion_spent: a bond law's bonds all broken) likewise.
+    const auto as_dry = [&] { return pass.run(ModelSet<DryModel>{{m_.particle.dry, {}}, {m_.wall.dry, {}}, false}, in); };
     if constexpr (kDryBeforeWetting)
-      if (!m_.particle.cohesion.active && in.params.dry_before_wetting)
-        return pass.run(ModelSet<DryModel>{{m_.particle.dry, {}}, {m_.wall.dry, {}}, false}, in);
+      if (!m_.particle.cohesion.active && in.params.dry_before_wetting) return as_dry();
+    if constexpr (dry_when_unflagged_v<Law>)
+      if (in.cohesion_spent) return as_dry();
     return pass.run(m_, in);
   }
   [[nodiscard]] std::vector<double> pair_normal_forces(const Particles& p, const ContactList& pairs,

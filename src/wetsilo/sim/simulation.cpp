@@ -114,6 +114,7 @@ void Simulation::set_law(LawHandle law) {
     throw std::logic_error("Simulation::set_law: a law that moves liquid cannot be swapped (its films come with the particles)");
   law_ = std::move(law);
   law_->set_wet(false);
+  spent_ = false;
   dirty_ = true;  // the next step builds the lists for the new law's reach
   force_.lists_changed();
 }
@@ -121,7 +122,7 @@ void Simulation::set_law(LawHandle law) {
 void Simulation::start_wetting() {
   wet_ = true;
   law_->set_wet(true);
-  if (!law_->bonds_at_wetting()) return;
+  if (!law_->bonds_at_wetting()) return update_spent();
   // Bond every pair in contact now (paper 2.1); walls too when asked.
   const auto bond = [](ContactHistory& h) {
     h.clear(ContactHistory::kBondBroken);
@@ -137,6 +138,7 @@ void Simulation::start_wetting() {
       for (std::uint32_t k = wall_list_.first[i]; k < wall_list_.first[i + 1]; ++k)
         if (closest_on_segment(walls_[wall_list_.partner[k]], p_.position[i]).distance <= p_.radius[i])
           bond(wall_list_.history[k]);
+  update_spent();
 }
 
 void Simulation::rebuild() {
@@ -159,6 +161,7 @@ void Simulation::rebuild() {
   ++builds_;
   dirty_ = false;
   force_.index(pairs_, p_.size(), params_);
+  if (!spent_) update_spent();  // the discharged particles took their bonds
 }
 
 void Simulation::set_threads(int threads) {
@@ -371,8 +374,9 @@ void Simulation::advance(std::uint64_t count, const std::function<void()>& after
 void Simulation::compute_forces(bool weights_set) {
   const ContactEvents ev =
       law_->compute_forces(force_, ForceInputs{p_, pairs_, wall_list_, walls_prepared_, params_, weights_set, grown_,
-                                               built_at_.data(), radius_changes_});
+                                               built_at_.data(), radius_changes_, spent_});
   events_ += ev;
+  if (ev.bonds_broken > 0 && !spent_) update_spent();
   if (liquid_.migrating() && ev.bridges_formed + ev.bridges_ruptured > 0) {
     const auto [pair_rules, wall_rules] = law_->migration();
     liquid_.move(*pair_rules, *wall_rules, p_, pairs_, wall_list_);
@@ -408,6 +412,17 @@ std::size_t Simulation::memory_bytes() const {
 }
 
 std::vector<double> Simulation::pair_normal_forces() const { return law_->pair_normal_forces(p_, pairs_, params_.dt); }
+
+void Simulation::update_spent() {
+  const std::uint32_t flags = law_->spent_without();
+  spent_ = false;
+  if (!wet_ || flags == 0 || !params_.dry_when_spent) return;
+  const auto holds = [flags](const std::vector<ContactHistory>& hs) {
+    return std::any_of(hs.begin(), hs.end(), [flags](const ContactHistory& h) { return (h.flags & flags) != 0; });
+  };
+  spent_ = !holds(pairs_.history) && !holds(wall_list_.history) && !holds(search_.archive_pairs().history) &&
+           !holds(search_.archive_walls().history);
+}
 
 std::size_t Simulation::count_pairs_with(std::uint32_t flag) const {
   std::size_t c = 0;

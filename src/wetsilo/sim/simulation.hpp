@@ -68,6 +68,11 @@ class Simulation {
   void set_force_way(ForceWay way) { params_.force_way = way; }
   /// SimulationParams::dry_before_wetting, from the next force pass on.
   void set_dry_before_wetting(bool on) { params_.dry_before_wetting = on; }
+  /// SimulationParams::dry_when_spent, from the next force pass on.
+  void set_dry_when_spent(bool on) {
+    params_.dry_when_spent = on;
+    update_spent();
+  }
 
   /// Builds the lists and computes the forces of the current state.
   void initialize();
@@ -102,6 +107,11 @@ class Simulation {
   /// says so) and, for bond models, bonds every particle pair in contact now.
   void start_wetting();
   [[nodiscard]] bool wetting_started() const { return wet_; }
+  /// Wetting has started, and no contact (pair or wall, listed or archived)
+  /// holds a flag of the law's spent_without(): the law's cohesion is gone
+  /// for good and the force pass runs the dry law (with
+  /// SimulationParams::dry_when_spent). Derived from the histories.
+  [[nodiscard]] bool cohesion_spent() const { return spent_; }
 
   [[nodiscard]] const Particles& particles() const { return p_; }
   [[nodiscard]] Particles& particles() { return p_; }
@@ -168,6 +178,9 @@ class Simulation {
   template <class Fn>
   void for_ranges(std::size_t n, Fn&& fn, int& flag) const;
   void compact_removed();  // removal.cpp
+  /// spent_ from the histories (after wetting, a pass that broke bonds, a
+  /// build, a load).
+  void update_spent();
   void check_health() const;
 
   SimulationParams params_;
@@ -183,6 +196,7 @@ class Simulation {
   LiquidBook liquid_;
   bool dirty_ = true;
   bool wet_ = false;
+  bool spent_ = false;  // cohesion_spent()
   ParticleId next_id_ = 0;
   double time_ = 0.0;
   std::uint64_t steps_ = 0;

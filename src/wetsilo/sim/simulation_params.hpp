@@ -74,6 +74,13 @@ struct SimulationParams {
   /// law's, so a system of screen_entries entries or more may take another
   /// way at another step than the law's own kernel would (the last bits).
   bool dry_before_wetting = true;
+  /// Once wetting has started, a law that is the dry law while no contact
+  /// holds its flags and that makes none (dry_when_unflagged_v: the bond law
+  /// without bond_new_contacts) is evaluated as the dry law when its last
+  /// flag is gone (every bond broken or discharged): the same forces, bit
+  /// for bit, at the dry law's cost. Speed, not physics; off for tests.
+  /// The in-reach counts are then the dry law's, as for dry_before_wetting.
+  bool dry_when_spent = true;
 };
 
 }  // namespace wetsilo

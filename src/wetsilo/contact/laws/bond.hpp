@@ -45,6 +45,11 @@ struct ContactBond {
   /// Bonds exist only once wetting starts (Simulation::start_wetting, or
   /// update() while active): until then this is the dry law.
   static constexpr bool dry_until_wet = true;
+  /// A contact without kBonded (never bonded, or broken: kBondBroken) is the
+  /// dry law op for op (update() gives {0, false}); with no bond left and
+  /// none made, the whole law is the dry law.
+  static constexpr bool dry_when_unflagged = true;
+  [[nodiscard]] bool makes_flags() const { return bond_new_contacts; }
   double normal_strength = 0.0;  ///< N, tension at which the bond breaks
   double shear_strength = 0.0;   ///< N, shear force at which the bond breaks
   bool bond_new_contacts = false;
