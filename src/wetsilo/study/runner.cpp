@@ -50,17 +50,28 @@ void check_trial_specs(const std::vector<TrialSpec>& specs) {
   }
 }
 
+namespace {
+
+/// A result whose outcome is not one of the four words becomes an error
+/// saying so (run_one_trial, run_unit).
+void refuse_unknown_outcome(TrialResult& r) {
+  if (is_valid_outcome(r.outcome)) return;
+  const std::string bad = r.outcome;
+  r = TrialResult{};
+  r.outcome = trial_outcome::error;
+  r.message = fmt::format("trial returned unknown outcome '{}'", bad);
+}
+
+bool is_grouped(const RunOptions& opts) { return opts.group_of && opts.run_group; }
+
+}  // namespace
+
 TrialResult run_one_trial(const TrialFn& fn, const TrialSpec& spec) {
   const auto t0 = std::chrono::steady_clock::now();
   TrialResult r;
   try {
     r = fn(spec);
-    if (!is_valid_outcome(r.outcome)) {
-      const std::string bad = r.outcome;
-      r = TrialResult{};
-      r.outcome = trial_outcome::error;
-      r.message = fmt::format("trial returned unknown outcome '{}'", bad);
-    }
+    refuse_unknown_outcome(r);
   } catch (const std::exception& e) {
     r = TrialResult{};
     r.outcome = trial_outcome::error;
@@ -95,7 +106,7 @@ std::vector<std::size_t> split_logged(const std::vector<TrialSpec>& specs, const
 std::vector<std::vector<std::size_t>> make_units(const std::vector<TrialSpec>& specs,
                                                  const std::vector<std::size_t>& pending, const RunOptions& opts) {
   std::vector<std::vector<std::size_t>> units;
-  const bool grouped = opts.group_of && opts.run_group;
+  const bool grouped = is_grouped(opts);
   std::map<std::uint64_t, std::size_t> unit_of;
   for (const std::size_t i : pending) {
     if (grouped) {
@@ -113,7 +124,7 @@ std::vector<std::vector<std::size_t>> make_units(const std::vector<TrialSpec>& s
 std::vector<TrialRecord> run_unit(const TrialFn& fn, const RunOptions& opts, const std::vector<TrialSpec>& specs,
                                   const std::vector<std::size_t>& unit) {
   std::vector<TrialRecord> out;
-  if (!(opts.group_of && opts.run_group)) {
+  if (!is_grouped(opts)) {
     for (const std::size_t i : unit) out.push_back({specs[i], run_one_trial(fn, specs[i])});
     return out;
   }
@@ -134,12 +145,7 @@ std::vector<TrialRecord> run_unit(const TrialFn& fn, const RunOptions& opts, con
     TrialResult r;
     if (error.empty()) {
       r = std::move(results[k]);
-      if (!is_valid_outcome(r.outcome)) {
-        const std::string bad = r.outcome;
-        r = TrialResult{};
-        r.outcome = trial_outcome::error;
-        r.message = fmt::format("trial returned unknown outcome '{}'", bad);
-      }
+      refuse_unknown_outcome(r);
     } else {
       r.outcome = trial_outcome::error;
       r.message = error;
