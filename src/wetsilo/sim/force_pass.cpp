@@ -155,8 +155,6 @@ void ForcePass::pick_gather(std::size_t n, const ContactList& walls, std::size_t
   listed_count_.assign(blocks, 0);
   listed_valid_.assign(blocks, 0);
   listed_side_.assign(blocks, 0);
-  listed_mark_.assign(live, 0);
-  listed_stamp_.assign(blocks, 0);
   // Per particle the live entries of its block whose partner it is, by
   // ascending live index: their owners ascend too, so those of earlier rows
   // (owner below it) come first, then those of later rows.
@@ -288,7 +286,7 @@ std::size_t ForcePass::memory_bytes() const {
          bytes(slot_) + bytes(rest_) + bytes(partner_first_) + bytes(partner_q_) + bytes(wall_owner_) +
          bytes(wall_seg_) + bytes(records_) + bytes(listed_[0]) + bytes(listed_[1]) + bytes(listed_count_) +
          bytes(listed_valid_) + bytes(listed_side_) + bytes(live_cut2_) + bytes(live_ri_) + bytes(live_rj_) +
-         bytes(listed_mark_) + bytes(listed_stamp_) + bytes(cross_entry_) + bytes(live_k_) +
+         bytes(cross_entry_) + bytes(live_k_) +
          bytes(live_first_) + bytes(live_owner_) + bytes(live_partner_) + bytes(live_cross_) + bytes(live_root_) +
          bytes(live_at_) + bytes(live_allow_) + bytes(live_filter_);
 }

@@ -251,9 +251,6 @@ class ForcePass {
   std::vector<PairRecord> records_;
   std::vector<std::uint32_t> listed_[2], listed_count_;
   std::vector<unsigned char> listed_valid_, listed_side_;
-  // Per live entry the number of the last screened pass of its block that
-  // listed it; per block its screened passes since the pick.
-  std::vector<std::uint64_t> listed_mark_, listed_stamp_;
   // Per live entry its (R_i + R_j + reach)^2 at the pick, its row's and
   // partner's radii, and the radii's count then
   // (ForceInputs::radius_changes): the screen's cut and dense_chunk's radii

@@ -8,6 +8,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <type_traits>
 #include <utility>
@@ -845,16 +846,30 @@ void ForcePass::lanes_way(const M& pm, const M& wm, const BlockFrame& frame, con
       h[lk[q]].shear = Tangent{};
     };
 #endif
-    // The entries listed now, stamped with this pass's number (no branch).
-    const std::uint64_t stamp = ++listed_stamp_[b];
-    std::uint64_t* const mark = listed_mark_.data();
-    for (std::uint32_t e = 0; e < listed; ++e) mark[list[e]] = stamp;
+    // The entries of before (or of [k0, k1)) not listed now. Both lists
+    // ascend, so a merge finds them; from pass to pass they are mostly the
+    // same, so their common runs are skipped eight at a time. (A mark per
+    // live entry, stamped for those listed, cost a scatter per entry listed
+    // and a random load per entry before.)
+    std::uint32_t e = 0;
+    const auto clear_unless_listed = [&](std::uint32_t q) {  // q ascending from call to call
+      while (e < listed && list[e] < q) ++e;
+      if (e < listed && list[e] == q)
+        ++e;
+      else
+        clear(q);
+    };
     if (valid) {
-      for (std::uint32_t d = 0; d < before_n; ++d)
-        if (mark[before[d]] != stamp) clear(before[d]);
+      for (std::uint32_t d = 0; d < before_n;) {
+        if (d + 8 <= before_n && e + 8 <= listed && std::memcmp(before + d, list + e, 8 * sizeof(std::uint32_t)) == 0) {
+          d += 8;
+          e += 8;
+        } else {
+          clear_unless_listed(before[d++]);
+        }
+      }
     } else {
-      for (std::uint32_t q = k0; q < k1; ++q)
-        if (mark[q] != stamp) clear(q);
+      for (std::uint32_t q = k0; q < k1; ++q) clear_unless_listed(q);
     }
     listed_count_[b] = listed;
     listed_valid_[b] = 1;
