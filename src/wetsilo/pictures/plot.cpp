@@ -13,21 +13,16 @@
 
 #include <fmt/format.h>
 
+#include "wetsilo/pictures/cairo_draw.hpp"
+
 namespace wetsilo::io {
 
 namespace {
-
-using CairoPtr = std::unique_ptr<cairo_t, decltype(&cairo_destroy)>;
-using SurfacePtr = std::unique_ptr<cairo_surface_t, decltype(&cairo_surface_destroy)>;
 
 constexpr Rgb ink{0.13, 0.13, 0.13};
 constexpr Rgb grid_ink{0.88, 0.88, 0.88};
 constexpr std::array<Rgb, 3> shade_colors{{
     {0.93, 0.93, 0.93}, {0.88, 0.93, 0.98}, {0.98, 0.94, 0.86}}};
-
-void set_color(cairo_t* cr, Rgb c, double alpha = 1.0) {
-  cairo_set_source_rgba(cr, c.r, c.g, c.b, alpha);
-}
 
 void draw_text(cairo_t* cr, double x, double y, const std::string& text, double ax, double ay) {
   cairo_text_extents_t e;
@@ -362,27 +357,7 @@ double top_pad(const PlotOptions& o) {
 template <class Draw>
 Image render(const PlotOptions& o, Draw&& draw) {
   check_size(o);
-  SurfacePtr surface(cairo_image_surface_create(CAIRO_FORMAT_ARGB32, o.width_px, o.height_px),
-                     cairo_surface_destroy);
-  CairoPtr cr(cairo_create(surface.get()), cairo_destroy);
-  draw(cr.get());
-  if (cairo_status(cr.get()) != CAIRO_STATUS_SUCCESS) {
-    throw std::runtime_error(std::string("plot: cairo: ") +
-                             cairo_status_to_string(cairo_status(cr.get())));
-  }
-  cairo_surface_flush(surface.get());
-  Image img;
-  img.width = o.width_px;
-  img.height = o.height_px;
-  const auto row = static_cast<std::size_t>(img.width) * 4;
-  img.bgra.resize(row * static_cast<std::size_t>(img.height));
-  const unsigned char* src = cairo_image_surface_get_data(surface.get());
-  const auto stride = static_cast<std::size_t>(cairo_image_surface_get_stride(surface.get()));
-  for (int y = 0; y < img.height; ++y) {
-    std::memcpy(img.bgra.data() + static_cast<std::size_t>(y) * row,
-                src + static_cast<std::size_t>(y) * stride, row);
-  }
-  return img;
+  return draw_image(o.width_px, o.height_px, "plot", draw);
 }
 
 }  // namespace

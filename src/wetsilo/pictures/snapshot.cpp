@@ -18,6 +18,7 @@
 
 #include <fmt/format.h>
 
+#include "wetsilo/pictures/cairo_draw.hpp"
 #include "wetsilo/pictures/plot.hpp"
 
 namespace wetsilo::io {
@@ -48,13 +49,6 @@ constexpr Rgb bond_color{0.10, 0.35, 0.85};
 constexpr Rgb bridge_color{0.95, 0.50, 0.05};
 constexpr Rgb highlight_color{0.90, 0.05, 0.05};
 constexpr Rgb probe_color{0.85, 0.10, 0.10};
-
-using CairoPtr = std::unique_ptr<cairo_t, decltype(&cairo_destroy)>;
-using SurfacePtr = std::unique_ptr<cairo_surface_t, decltype(&cairo_surface_destroy)>;
-
-void set_color(cairo_t* cr, Rgb c, double alpha = 1.0) {
-  cairo_set_source_rgba(cr, c.r, c.g, c.b, alpha);
-}
 
 double pt_to_px(double pt, const SnapshotOptions& o) { return pt * o.dpi / 72.0; }
 
@@ -602,28 +596,8 @@ ViewTransform make_view_transform(const Frame& frame, const SnapshotOptions& opt
 
 Image render_snapshot_image(const Frame& frame, const SnapshotOptions& options) {
   check_options(options);
-  SurfacePtr surface(
-      cairo_image_surface_create(CAIRO_FORMAT_ARGB32, options.width_px, options.height_px),
-      cairo_surface_destroy);
-  CairoPtr cr(cairo_create(surface.get()), cairo_destroy);
-  draw_snapshot(cr.get(), frame, options);
-  if (cairo_status(cr.get()) != CAIRO_STATUS_SUCCESS) {
-    throw std::runtime_error(std::string("snapshot: cairo: ") +
-                             cairo_status_to_string(cairo_status(cr.get())));
-  }
-  cairo_surface_flush(surface.get());
-  Image img;
-  img.width = options.width_px;
-  img.height = options.height_px;
-  const auto row = static_cast<std::size_t>(img.width) * 4;
-  img.bgra.resize(row * static_cast<std::size_t>(img.height));
-  const unsigned char* src = cairo_image_surface_get_data(surface.get());
-  const auto stride = static_cast<std::size_t>(cairo_image_surface_get_stride(surface.get()));
-  for (int y = 0; y < img.height; ++y) {
-    std::memcpy(img.bgra.data() + static_cast<std::size_t>(y) * row,
-                src + static_cast<std::size_t>(y) * stride, row);
-  }
-  return img;
+  return draw_image(options.width_px, options.height_px, "snapshot",
+                    [&](cairo_t* cr) { draw_snapshot(cr, frame, options); });
 }
 
 void render_snapshot(const Frame& frame, const SnapshotOptions& options,

@@ -6,36 +6,19 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 
+#include "wetsilo/contact/bridge/checks.hpp"
 #include "wetsilo/core/constants.hpp"
 
 namespace wetsilo {
 namespace {
 
-std::string fmt(double value) {
-  std::ostringstream out;
-  out.precision(10);
-  out << value;
-  return out.str();
-}
-
-[[noreturn]] void fail(const std::string& where, const std::string& name, double value,
-                       const std::string& unit, const std::string& range) {
-  throw std::invalid_argument(where + ": " + name + " = " + fmt(value) + unit +
-                              " is out of range; allowed: " + range);
-}
-
-void check_positive(const char* where, const char* name, double value, const char* unit) {
-  if (!(value > 0.0) || !std::isfinite(value)) fail(where, name, value, unit, "finite and > 0");
-}
-
-void check_contact_angle(const char* where, double theta) {
-  if (!(theta >= 0.0 && theta < 0.5 * kPi))
-    fail(where, "contact_angle", theta, " rad", "[0, pi/2) = [0, " + fmt(0.5 * kPi) + ")");
-}
+using bridge_checks::check_contact_angle;
+using bridge_checks::check_positive;
+using bridge_checks::fail;
+using bridge_checks::fmt;
 
 void check_parameters(const char* where, const CapillaryParameters& p) {
   check_positive(where, "radius1", p.radius1, " m");
