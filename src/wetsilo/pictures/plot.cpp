@@ -24,19 +24,6 @@ constexpr Rgb grid_ink{0.88, 0.88, 0.88};
 constexpr std::array<Rgb, 3> shade_colors{{
     {0.93, 0.93, 0.93}, {0.88, 0.93, 0.98}, {0.98, 0.94, 0.86}}};
 
-void draw_text(cairo_t* cr, double x, double y, const std::string& text, double ax, double ay) {
-  cairo_text_extents_t e;
-  cairo_text_extents(cr, text.c_str(), &e);
-  cairo_move_to(cr, x - e.x_bearing - ax * e.width, y - e.y_bearing - ay * e.height);
-  cairo_show_text(cr, text.c_str());
-}
-
-double text_width(cairo_t* cr, const std::string& text) {
-  cairo_text_extents_t e;
-  cairo_text_extents(cr, text.c_str(), &e);
-  return e.x_advance;
-}
-
 /// Data range accumulated from everything a plot shows.
 struct Range {
   double lo = std::numeric_limits<double>::infinity();
@@ -154,7 +141,7 @@ Axes lay_out_axes(cairo_t* cr, const PlotOptions& o, std::pair<double, double> x
                   std::pair<double, double> yr, const std::vector<double>& yt, double f) {
   const double m = frame_margin(f);
   double ytick_w = 0.0;
-  for (double v : yt) ytick_w = std::max(ytick_w, text_width(cr, y_tick_label(o, v, yt)));
+  for (double v : yt) ytick_w = std::max(ytick_w, text_advance(cr, y_tick_label(o, v, yt)));
   const double tick = tick_length(f);
 
   Axes a{};
@@ -291,7 +278,7 @@ void draw_marks(cairo_t* cr, const PlotOptions& o, const Axes& a) {
     cairo_stroke(cr);
     if (mk.label.empty()) continue;
     // Label to the right, or to the left near the right edge; kept inside the box.
-    const double w = text_width(cr, mk.label);
+    const double w = text_advance(cr, mk.label);
     const bool left = x + 0.8 * f + w > a.x1 - 0.3 * f;
     const double ty = std::clamp(y, a.y0 + 0.6 * f, a.y1 - 0.6 * f);
     draw_text(cr, left ? x - 0.8 * f : x + 0.8 * f, ty, mk.label, left ? 1.0 : 0.0, 0.5);
@@ -304,7 +291,7 @@ void draw_legend(cairo_t* cr, const PlotOptions& o, const Axes& a,
   const double f = a.font_px;
   cairo_set_font_size(cr, 0.9 * f);
   double w = 0.0;
-  for (const auto& e : entries) w = std::max(w, text_width(cr, e.label));
+  for (const auto& e : entries) w = std::max(w, text_advance(cr, e.label));
   const double row = 1.4 * f;
   const double sample = 2.2 * f;
   const double bw = w + sample + 1.6 * f;

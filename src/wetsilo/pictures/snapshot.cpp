@@ -52,21 +52,6 @@ constexpr Rgb probe_color{0.85, 0.10, 0.10};
 
 double pt_to_px(double pt, const SnapshotOptions& o) { return pt * o.dpi / 72.0; }
 
-/// Draws `text` with its anchor at (x, y): ax, ay in {0, 0.5, 1} are the
-/// fraction of the text's width / height left of / above the anchor.
-void draw_text(cairo_t* cr, double x, double y, const std::string& text, double ax, double ay) {
-  cairo_text_extents_t e;
-  cairo_text_extents(cr, text.c_str(), &e);
-  cairo_move_to(cr, x - e.x_bearing - ax * e.width, y - e.y_bearing - ay * e.height);
-  cairo_show_text(cr, text.c_str());
-}
-
-double text_advance(cairo_t* cr, const std::string& text) {
-  cairo_text_extents_t e;
-  cairo_text_extents(cr, text.c_str(), &e);
-  return e.x_advance;
-}
-
 struct Layout {
   double x0, y0, x1, y1;  // drawing area [px]
   double font_px;
