@@ -268,12 +268,7 @@ StudyRun run_master(const std::vector<TrialSpec>& specs, TrialLog& log, const Ru
         }
       } else if (!fatal) {
         try {
-          TrialRecord record{specs[decoded->first], std::move(decoded->second)};
-          log.append(record.spec, record.result);
-          run.records.push_back(std::move(record));
-          ++run.ran;
-          const StudyProgress p = meter.finished(run.records.back());
-          if (opts.progress) opts.progress(p);
+          keep_finished(TrialRecord{specs[decoded->first], std::move(decoded->second)}, log, run, meter, opts);
         } catch (...) {
           fatal = std::current_exception();
         }

@@ -182,6 +182,14 @@ StudyProgress ProgressMeter::finished(const TrialRecord& record) {
   return out;
 }
 
+void keep_finished(TrialRecord record, TrialLog& log, StudyRun& run, ProgressMeter& meter, const RunOptions& opts) {
+  log.append(record.spec, record.result);
+  run.records.push_back(std::move(record));
+  ++run.ran;
+  const StudyProgress p = meter.finished(run.records.back());
+  if (opts.progress) opts.progress(p);
+}
+
 StudyRun run_trials(const std::vector<TrialSpec>& specs, const TrialFn& fn, TrialLog& log, const RunOptions& opts) {
   check_trial_specs(specs);
   StudyRun run;
@@ -202,13 +210,7 @@ StudyRun run_trials(const std::vector<TrialSpec>& specs, const TrialFn& fn, Tria
       std::vector<TrialRecord> records = run_unit(fn, opts, specs, units[slot]);
       const std::lock_guard lock(mutex);
       try {
-        for (TrialRecord& record : records) {
-          log.append(record.spec, record.result);
-          run.records.push_back(std::move(record));
-          ++run.ran;
-          const StudyProgress p = meter.finished(run.records.back());
-          if (opts.progress) opts.progress(p);
-        }
+        for (TrialRecord& record : records) keep_finished(std::move(record), log, run, meter, opts);
       } catch (...) {
         if (!fatal) fatal = std::current_exception();
         abort.store(true);

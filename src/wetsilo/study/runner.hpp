@@ -117,4 +117,9 @@ class ProgressMeter {
   std::size_t new_done_ = 0;
 };
 
+/// A trial just run, kept: appended to the log (which may throw), added to
+/// run.records and counted, then reported through opts.progress. Both
+/// runners (threads and MPI) keep their trials so.
+void keep_finished(TrialRecord record, TrialLog& log, StudyRun& run, ProgressMeter& meter, const RunOptions& opts);
+
 }  // namespace wetsilo
