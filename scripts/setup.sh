@@ -6,7 +6,7 @@ PACKAGES=(
   build-essential cmake pkg-config
   libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  libcairo2-dev fonts-dejavu-core ffmpeg
+  libcairo2-dev fonts-dejavu-core ffmpeg libxxhash-dev
   openmpi-bin libopenmpi-dev
   clang libclang-rt-14-dev
   python3 python3-vtk9

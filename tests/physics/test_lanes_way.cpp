@@ -5,11 +5,14 @@
 // the events, must agree exactly.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <set>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "support/silo_fixture.hpp"
@@ -182,6 +185,45 @@ TEST(LanesWay, BondLawRunsAsTheDryLawOnceEveryBondIsBroken) {
   const SiloSpec renewing = poly_silo(
       "[contact]\nmodel = \"bond\"\nmax_bridge_force = 0.0005\nwetting_start = \"discharge\"\nbond_new_contacts = true\n");
   EXPECT_FALSE(run_silo_way(renewing, ForceWay::automatic, true).cohesion_spent());
+}
+
+// A spent law runs as the dry law, and its lists are the dry law's: a bond
+// law's reach (its normal strength over the stiffness, here 1 mm) is gone
+// with its bonds. The loose sample's disks do not touch, so wetting bonds
+// none and the law is spent at once; the next build lists the pairs the dry
+// law lists, no more. Fails if the lists keep the bond's reach.
+TEST(LanesWay, ASpentBondLawListsThePairsOfTheDryLaw) {
+  using Pairs = std::set<std::pair<ParticleId, ParticleId>>;
+  const auto listed = [](const Simulation& sim) {
+    Pairs out;
+    const ContactList& l = sim.pair_contacts();
+    const std::vector<ParticleId>& id = sim.particles().id;
+    for (std::size_t i = 0; i + 1 < l.first.size(); ++i)
+      for (std::uint32_t k = l.first[i]; k < l.first[i + 1]; ++k)
+        out.insert(std::minmax(id[i], id[l.partner[k]]));
+    return out;
+  };
+  const auto lists = [&](const SiloSpec& spec, bool wet) {
+    Simulation sim = make_silo_simulation(spec);
+    Rng rng(spec.seed);
+    for (const Disk& d : generate_sample(SiloGeometry(spec.geometry), spec.sample, rng))
+      sim.add_particle(d.position, d.radius, particle_mass(spec.sample, spec.geometry.thickness, d.radius),
+                       inertia_factor(spec.sample));
+    sim.initialize();
+    const Pairs before = listed(sim);
+    if (wet) sim.start_wetting();
+    EXPECT_EQ(sim.cohesion_spent(), wet);
+    sim.set_wall_active(SiloGeometry::kGate, true);  // built again at the next step
+    const std::uint64_t builds = sim.list_builds();
+    sim.step();
+    EXPECT_EQ(sim.list_builds(), builds + 1);
+    return std::pair{before, listed(sim)};
+  };
+  const auto [dry_before, dry_after] = lists(poly_silo(""), false);
+  const auto [bond_before, bond_after] = lists(
+      poly_silo("[contact]\nmodel = \"bond\"\nmax_bridge_force = 1000.0\nwetting_start = \"discharge\"\n"), true);
+  EXPECT_GT(bond_before.size(), dry_before.size() + 10);  // before wetting: the bond's reach
+  EXPECT_EQ(bond_after, dry_after);
 }
 
 // A simulation with no walls, the dry linear law (k = 1e6 N/m, damping 0.3,

@@ -2,9 +2,14 @@
 // sample, and the two outcomes of a discharge.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "support/silo_fixture.hpp"
+#include "wetsilo/core/binary_io.hpp"
 #include "wetsilo/silo/experiment.hpp"
 #include "wetsilo/silo/geometry.hpp"
 #include "wetsilo/silo/sample.hpp"
@@ -228,6 +233,115 @@ TEST(Silo, PairedSpecsDischargeOneSampleAsEachWouldAlone) {
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(),
                  "run_silo_group: spec 1 (contact.model = \"bridge_linear\") is not made dry until the gate");
+  }
+}
+
+// Every field of two results that run_silo_group promises alike (all but the
+// wall-clock and cost fields and shared_from / shared_at).
+void expect_same_result(const SiloResult& a, const SiloResult& b) {
+  EXPECT_EQ(a.outcome, b.outcome);
+  EXPECT_EQ(a.discharged, b.discharged);
+  EXPECT_EQ(a.discharged_mass, b.discharged_mass);
+  EXPECT_EQ(a.discharge_time, b.discharge_time);
+  EXPECT_EQ(a.empty_time, b.empty_time);
+  EXPECT_EQ(a.flow_rate, b.flow_rate);
+  EXPECT_EQ(a.arch.particles, b.arch.particles);
+  EXPECT_EQ(a.exits, b.exits);
+  EXPECT_EQ(a.steps, b.steps);
+  EXPECT_EQ(a.particle_steps, b.particle_steps);
+  EXPECT_EQ(a.list_builds, b.list_builds);
+  EXPECT_EQ(a.events.bonds_broken, b.events.bonds_broken);
+  EXPECT_EQ(a.events.bridges_formed, b.events.bridges_formed);
+  EXPECT_EQ(a.bonds_end, b.bonds_end);
+  EXPECT_EQ(a.bridges_end, b.bridges_end);
+  ASSERT_EQ(a.rows.size(), b.rows.size());
+  for (std::size_t r = 0; r < a.rows.size(); ++r) {
+    const TimeseriesRow &x = a.rows[r], &y = b.rows[r];
+    EXPECT_EQ(x.time, y.time) << r;
+    EXPECT_EQ(x.particles_in_silo, y.particles_in_silo) << r;
+    EXPECT_EQ(x.discharged_mass, y.discharged_mass) << r;
+    EXPECT_EQ(x.kinetic_energy, y.kinetic_energy) << r;
+    EXPECT_EQ(x.pressure, y.pressure) << r;
+    EXPECT_EQ(x.bonds, y.bonds) << r;
+    EXPECT_EQ(x.bonds_broken, y.bonds_broken) << r;
+  }
+  ASSERT_EQ(a.probes.size(), b.probes.size());
+  for (std::size_t k = 0; k < a.probes.size(); ++k) {
+    EXPECT_EQ(a.probes[k].peak, b.probes[k].peak) << k;
+    EXPECT_EQ(a.probes[k].peak_time, b.probes[k].peak_time) << k;
+  }
+}
+
+// Shared discharges (run_silo_group): a bond law whose bonds all break in
+// the first steps after the gate runs on as the dry law, from the dry
+// spec's state; its result is then completed from the dry spec's run, and
+// equals its own run to the end (run_silo, and the group without sharing)
+// in every field, its bonds broken included. Bonds strong enough to hold
+// keep their run apart, and so does a callback that watches the live run.
+TEST(Silo, ABondRunWhoseBondsBreakAtOnceSharesTheDryDischarge) {
+  const std::string stages = "[settle]\nmin_time = 0.1\n[jam]\nquiet_time = 0.2\n[discharge]\nmax_time = 0.6\n";
+  const SiloSpec dry = testing::spec_from_toml(testing::small_silo_toml(4.0, 9, stages));
+  const auto bond_of = [&](const std::string& strength) {
+    return testing::spec_from_toml(testing::small_silo_toml(
+        4.0, 9, stages + "[contact]\nmodel = \"bond\"\nmax_bridge_force = " + strength + "\ndry_until_gate = true\n"));
+  };
+  const SiloSpec weak = bond_of("1.0e-7"), strong = bond_of("1.0");
+  EXPECT_TRUE(future_key(weak) == future_key(dry));
+  std::vector<double> wall;
+  const std::vector<SiloResult> shared = run_silo_group({dry, weak, strong}, wall);
+  const std::vector<SiloResult> apart = run_silo_group({dry, weak, strong}, wall, {}, false);
+  ASSERT_EQ(shared.size(), 3U);
+  EXPECT_FALSE(shared[0].shared_from.has_value());
+  ASSERT_TRUE(shared[1].shared_from.has_value());
+  EXPECT_EQ(*shared[1].shared_from, 0U);
+  // At one of the first row boundaries after the gate (rows of 2 ms).
+  EXPECT_GT(shared[1].shared_at, shared[1].gate_open_time);
+  EXPECT_LT(shared[1].shared_at, shared[1].gate_open_time + 0.02);
+  EXPECT_FALSE(shared[2].shared_from.has_value());  // its bonds pull: another discharge
+  EXPECT_GT(shared[1].events.bonds_broken, 0U);
+  EXPECT_GT(shared[2].bonds_end, 0U);
+  for (std::size_t i = 0; i < 3; ++i) {
+    SCOPED_TRACE(i);
+    EXPECT_FALSE(apart[i].shared_from.has_value());
+    expect_same_result(shared[i], apart[i]);
+  }
+  {
+    SCOPED_TRACE("alone");
+    expect_same_result(shared[1], run_silo(weak));
+  }
+  // The shared run simulated only its first rows of discharge.
+  EXPECT_LT(shared[1].costs.discharge.simulated_s, 0.02);
+  EXPECT_GT(apart[1].costs.discharge.simulated_s + apart[1].costs.after_last_exit.simulated_s, 0.1);
+  // A callback at each row sees every row of each run (those before the
+  // gate once, in the sample's run): no sharing.
+  std::size_t rows_seen = 0;
+  SiloCallbacks cb;
+  cb.on_row = [&](const Simulation&, const TimeseriesRow&) { ++rows_seen; };
+  const std::vector<SiloResult> watched = run_silo_group({dry, weak}, wall, cb);
+  EXPECT_FALSE(watched[1].shared_from.has_value());
+  expect_same_result(watched[1], apart[1]);
+  const auto before_gate = static_cast<std::size_t>(std::count_if(
+      watched[0].rows.begin(), watched[0].rows.end(), [](const TimeseriesRow& r) { return r.phase != Phase::discharge; }));
+  EXPECT_EQ(rows_seen, watched[0].rows.size() + watched[1].rows.size() - before_gate);
+}
+
+// The state a shared discharge compares is the dry law's: a law that is not
+// running as the dry law has none.
+TEST(Silo, TheDryStateOfALawWithIntactBondsIsRefused) {
+  const SiloSpec bond = testing::spec_from_toml(
+      testing::small_silo_toml(4.0, 9, "[contact]\nmodel = \"bond\"\nmax_bridge_force = 1.0\n"));
+  Simulation sim = make_silo_simulation(bond);
+  sim.add_particle({0.0, 0.05}, 0.001, 1e-3, 0.5);
+  sim.add_particle({0.0, 0.0519}, 0.001, 1e-3, 0.5);  // overlapping: bonded at wetting
+  sim.initialize();
+  sim.start_wetting();
+  ASSERT_EQ(sim.count_pairs_with(ContactHistory::kBonded), 1U);
+  BinaryWriter w;
+  try {
+    sim.save_state_as_dry(w);
+    ADD_FAILURE() << "no refusal";
+  } catch (const std::logic_error& e) {
+    EXPECT_STREQ(e.what(), "Simulation::save_state_as_dry: the law \"bond\" is not running as the dry law");
   }
 }
 

@@ -180,6 +180,21 @@ std::string error_of(const std::string& text) {
   return "";
 }
 
+// study.share_discharges: on unless set false; a boolean, checked.
+TEST(StudyConfig, ShareDischargesIsOnUnlessSetFalse) {
+  const std::string cond = "[[study.conditions]]\nname = \"dry\"\nset = { }\n";
+  EXPECT_TRUE(read_study_config(parse(std::string(kBase) + "samples = \"paired\"\n" + cond), "s.toml").share_discharges);
+  EXPECT_FALSE(read_study_config(parse(std::string(kBase) + "samples = \"paired\"\nshare_discharges = false\n" + cond),
+                                 "s.toml")
+                   .share_discharges);
+  try {
+    (void)read_study_config(parse(std::string(kBase) + "share_discharges = 1\n" + cond), "s.toml");
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_STREQ(e.what(), "config error: study.share_discharges = 1: expected true or false, not an integer");
+  }
+}
+
 // study.samples = "paired": the conditions whose samples are made alike
 // share their leader's seed at each xi and trial; a condition that makes
 // its sample otherwise (another friction), or a xi no earlier condition

@@ -1,6 +1,7 @@
 #include "wetsilo/silo/experiment.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <ctime>
@@ -12,6 +13,7 @@
 #include "wetsilo/core/binary_io.hpp"
 #include "wetsilo/core/constants.hpp"
 #include "wetsilo/core/cpu_time.hpp"
+#include "wetsilo/core/digest.hpp"
 #include "wetsilo/core/rng.hpp"
 #include "wetsilo/silo/geometry.hpp"
 #include "wetsilo/silo/probes.hpp"
@@ -289,6 +291,22 @@ struct SiloRun {
   bool stop_at_gate = false;
   std::string gate_state;
 
+  // run_silo_group's shared discharges: at the row boundaries 1, 2, 4, 8,
+  // ... rows after the gate, while the law runs as the dry law, the digest
+  // of the run's state (state_digest), kept when a later spec may share this
+  // discharge (record_digests; index: log2 of the rows), and compared with
+  // those of the earlier runs that this one may share (sources). On a match
+  // this run's discharge from there on is the source's, bit for bit.
+  struct ShareSource {
+    std::size_t spec;                                   // its index in the group
+    const std::vector<std::optional<Digest>>* digests;  // its state_digest()s
+    const SiloResult* result;                           // its complete result
+  };
+  bool record_digests = false;
+  std::vector<std::optional<Digest>> digests;
+  std::vector<ShareSource> sources;
+  std::size_t gate_rows = 0;  // rows made before the gate opened
+
   SiloRun(const SiloSpec& s, const SiloCallbacks& c) : spec(s), cb(c) {}
 
   /// The whole experiment; `resume` empty: from the start, else from a
@@ -306,6 +324,7 @@ struct SiloRun {
     for (;;) {
       // Row boundary: the state here is complete (a resumed run starts here).
       checkpoint_or_stop();
+      if (const ShareSource* from = phase == Phase::discharge ? shared_source() : nullptr) return finish_shared(*from);
       advance_row();
       res.rows.push_back(make_row(probes.close_interval()));
       const TimeseriesRow& row = res.rows.back();
@@ -357,6 +376,17 @@ struct SiloRun {
     BinaryWriter w;
     w.put(kRunMagic);
     w.put(kRunVersion);
+    put_scalars(w);
+    w.put<std::uint64_t>(res.rows.size());
+    for (const TimeseriesRow& r : res.rows) put_row(w, r);
+    put_exits(w);
+    probes.save_state(w);
+    sim.save_state(w);
+    return w.take();
+  }
+
+  /// save_state's run state before the rows (load_state reads it so).
+  void put_scalars(BinaryWriter& w) const {
     w.put(rng);
     w.put(phase);
     w.put(ke_peak);
@@ -377,16 +407,14 @@ struct SiloRun {
     w.put(res.empty_time.value_or(0.0));
     w.put<std::uint8_t>(growing ? 1 : 0);
     w.put_vector(drawn_radius);
-    w.put<std::uint64_t>(res.rows.size());
-    for (const TimeseriesRow& r : res.rows) put_row(w, r);
+  }
+
+  void put_exits(BinaryWriter& w) const {
     w.put<std::uint64_t>(res.exits.size());
     for (const auto& [t, m] : res.exits) {
       w.put(t);
       w.put(m);
     }
-    probes.save_state(w);
-    sim.save_state(w);
-    return w.take();
   }
 
   /// Resume: the state save_state() wrote, checked as it is read.
@@ -506,6 +534,7 @@ struct SiloRun {
     sim.set_wall_active(SiloGeometry::kGate, false);
     cost.close(phase_cost(), sim.time(), particle_steps);
     res.gate_open_time = sim.time();
+    gate_rows = res.rows.size();
     last_exit = sim.time();
     if (spec.wetting_start == "discharge") sim.start_wetting();
     phase = Phase::discharge;
@@ -651,13 +680,40 @@ struct SiloRun {
     return false;
   }
 
+  /// Everything of the run's state that its future reads, as the dry law
+  /// sees it (save_state less the rows, which only the result reads, with
+  /// Simulation::save_state_as_dry), digested.
+  Digest state_digest() const {
+    BinaryWriter w;
+    put_scalars(w);
+    put_exits(w);
+    probes.save_state(w);
+    sim.save_state_as_dry(w);
+    return digest_of(w.bytes());
+  }
+
+  /// At a row boundary of the discharge: the source whose discharge this
+  /// run takes from here on, or null (digests kept when record_digests).
+  const ShareSource* shared_source() {
+    if (!record_digests && sources.empty()) return nullptr;
+    const std::size_t k = res.rows.size() - gate_rows;
+    if (!std::has_single_bit(k)) return nullptr;
+    if (sim.law().wet() && !sim.cohesion_spent()) return nullptr;  // not the dry law (yet)
+    const auto slot = static_cast<std::size_t>(std::countr_zero(k));
+    const Digest d = state_digest();
+    if (record_digests) {
+      digests.resize(slot + 1);
+      digests[slot] = d;
+    }
+    for (const ShareSource& s : sources)
+      if (slot < s.digests->size() && (*s.digests)[slot] == d) return &s;
+    return nullptr;
+  }
+
   /// The result's totals, rates and probe peaks; on_finish sees it complete.
   SiloResult finish() {
     cost.close(phase == Phase::discharge ? res.costs.after_last_exit : phase_cost(), sim.time(), particle_steps);
-    res.discharged = res.exits.size();
     res.discharged_mass = discharged_mass;
-    res.discharge_time = res.exits.empty() ? 0.0 : res.exits.back().first;
-    res.flow_rate = steady_flow_rate(res.exits);
     res.steps = sim.step_count();
     res.particle_steps = particle_steps;
     res.list_builds = sim.list_builds();
@@ -666,12 +722,66 @@ struct SiloRun {
     res.bonds_end = sim.count_pairs_with(ContactHistory::kBonded);
     res.liquid_migration = sim.migrates_liquid();
     res.liquid = sim.liquid_totals();
+    close_result();
+    if (cb.on_finish) cb.on_finish(sim, res);
+    return std::move(res);
+  }
+
+  /// The result of a run whose state at this row boundary is `from`'s at
+  /// the same one (shared_source): its own rows and costs so far, `from`'s
+  /// rows, exits, outcome and totals after, the event counters continued
+  /// from its own (the two runs' events differ only before: bonds broken,
+  /// bridges formed before the law ran as the dry law).
+  SiloResult finish_shared(const ShareSource& from) {
+    cost.close(res.costs.discharge, sim.time(), particle_steps);
+    const SiloResult& f = *from.result;
+    const std::size_t at = res.rows.size();
+    const ContactEvents mine = sim.events();
+    const TimeseriesRow& last = f.rows[at - 1];  // their counters here
+    const ContactEvents theirs{last.bridges_formed, last.bridges_ruptured, last.bonds_broken};
+    // Their count x, continued from ours.
+    const auto moved = [&](const ContactEvents& x) {
+      return ContactEvents{mine.bridges_formed + (x.bridges_formed - theirs.bridges_formed),
+                           mine.bridges_ruptured + (x.bridges_ruptured - theirs.bridges_ruptured),
+                           mine.bonds_broken + (x.bonds_broken - theirs.bonds_broken)};
+    };
+    for (std::size_t j = at; j < f.rows.size(); ++j) {
+      TimeseriesRow r = f.rows[j];
+      const ContactEvents e = moved({r.bridges_formed, r.bridges_ruptured, r.bonds_broken});
+      r.bridges_formed = e.bridges_formed;
+      r.bridges_ruptured = e.bridges_ruptured;
+      r.bonds_broken = e.bonds_broken;
+      res.rows.push_back(std::move(r));
+    }
+    res.exits.insert(res.exits.end(), f.exits.begin() + static_cast<std::ptrdiff_t>(res.exits.size()), f.exits.end());
+    res.outcome = f.outcome;
+    res.arch = f.arch;
+    res.empty_time = f.empty_time;
+    res.discharged_mass = f.discharged_mass;
+    res.steps = f.steps;
+    res.particle_steps = f.particle_steps;
+    res.list_builds = f.list_builds;
+    res.events = moved(f.events);
+    res.bridges_end = f.bridges_end;
+    res.bonds_end = f.bonds_end;
+    res.liquid_migration = f.liquid_migration;
+    res.liquid = f.liquid;
+    res.shared_from = from.spec;
+    res.shared_at = sim.time();
+    close_result();
+    return std::move(res);
+  }
+
+  /// What finish() and finish_shared() derive alike: exit totals, this
+  /// process's wall time and rate, the probe peaks.
+  void close_result() {
+    res.discharged = res.exits.size();
+    res.discharge_time = res.exits.empty() ? 0.0 : res.exits.back().first;
+    res.flow_rate = steady_flow_rate(res.exits);
     res.wall_seconds = std::chrono::duration<double>(Clock::now() - wall_start).count();
     // This process's rate: a resumed run's wall time starts at the resume.
     res.particle_steps_per_s = res.wall_seconds > 0.0 ? (particle_steps - steps_before) / res.wall_seconds : 0.0;
     summarize_probes();
-    if (cb.on_finish) cb.on_finish(sim, res);
-    return std::move(res);
   }
 
   /// Each probe's range, centre and peak pressure (the first row that reached it).
@@ -698,7 +808,7 @@ struct SiloRun {
 SiloResult run_silo(const SiloSpec& spec, const SiloCallbacks& cb) { return SiloRun(spec, cb).run({}); }
 
 std::vector<SiloResult> run_silo_group(const std::vector<SiloSpec>& specs, std::vector<double>& wall_s,
-                                       const SiloCallbacks& cb) {
+                                       const SiloCallbacks& cb, bool share_discharges) {
   if (specs.empty()) throw std::invalid_argument("run_silo_group: no specs");
   const SiloSpec key = sample_key(specs.front());
   for (std::size_t i = 0; i < specs.size(); ++i) {
@@ -716,13 +826,26 @@ std::vector<SiloResult> run_silo_group(const std::vector<SiloSpec>& specs, std::
   SiloResult made = sample.run({});
   const double shared = std::chrono::duration<double>(Clock::now() - t0).count();
   std::vector<SiloResult> out;
+  out.reserve(specs.size());  // the runs that share a discharge point into it
   wall_s.clear();
   if (sample.gate_state.empty()) {  // cannot happen for a generated sample: the loop ends only at the gate
     throw std::logic_error("run_silo_group: the sample's run ended before the gate opened");
   }
-  for (const SiloSpec& s : specs) {
+  const bool share = share_discharges && !cb.on_row && !cb.on_exits && !cb.on_jam && !cb.on_finish &&
+                     !cb.on_checkpoint && !cb.stop;
+  std::vector<SiloSpec> futures;
+  for (const SiloSpec& s : specs) futures.push_back(future_key(s));
+  std::vector<std::vector<std::optional<Digest>>> digests(specs.size());
+  for (std::size_t i = 0; i < specs.size(); ++i) {
     const auto t1 = Clock::now();
-    SiloResult r = SiloRun(s, cb).run(sample.gate_state, true);
+    SiloRun run(specs[i], cb);
+    for (std::size_t j = 0; share && j < specs.size(); ++j) {
+      if (j == i || !(futures[j] == futures[i])) continue;
+      if (j > i) run.record_digests = true;
+      if (j < i && !digests[j].empty()) run.sources.push_back({j, &digests[j], &out[j]});
+    }
+    SiloResult r = run.run(sample.gate_state, true);
+    digests[i] = std::move(run.digests);
     r.costs.filling = made.costs.filling;
     r.costs.settling = made.costs.settling;
     out.push_back(std::move(r));
@@ -730,6 +853,14 @@ std::vector<SiloResult> run_silo_group(const std::vector<SiloSpec>& specs, std::
                      std::chrono::duration<double>(Clock::now() - t1).count());
   }
   return out;
+}
+
+SiloSpec future_key(const SiloSpec& spec) {
+  SiloSpec k = sample_key(spec);
+  k.seed = spec.seed;
+  k.discharge = spec.discharge;
+  k.jam = spec.jam;
+  return k;
 }
 
 SiloResult resume_silo(const SiloSpec& spec, std::string_view state, const SiloCallbacks& cb) {

@@ -91,6 +91,12 @@ struct SiloResult {
   std::size_t bridges_end = 0, bonds_end = 0;
   bool liquid_migration = false;  ///< the model moves liquid between films and bridges
   LiquidTotals liquid;            ///< at the end
+  /// run_silo_group: from simulated time shared_at on, this discharge was
+  /// that of specs[*shared_from], taken bit for bit (the two runs' states
+  /// were the same there); nullopt: run to its end. Its costs, wall_seconds
+  /// and particle_steps_per_s are then those of its own part.
+  std::optional<std::size_t> shared_from;
+  double shared_at = 0.0;
 };
 
 struct Progress {
@@ -174,9 +180,26 @@ SiloSpec sample_key(const SiloSpec& spec);
 /// wall-clock and cost fields: a result's filling and settling costs are
 /// the shared sample's). wall_s[i]: the sample's wall seconds divided among
 /// the specs plus spec i's own discharge. cb applies to each spec's part.
+///
+/// With share_discharges, two specs that differ only in their cohesion law
+/// (equal future_key) share their discharge where they can: at the row
+/// boundaries 1, 2, 4, 8, ... rows after the gate, a run whose law runs as
+/// the dry law (a dry spec, or a bond law whose bonds are all broken)
+/// compares the digest of its state (Simulation::save_state_as_dry and the
+/// run's own) with an earlier spec's at the same boundary; when they are
+/// equal the two runs go on the same, bit for bit, and its result is
+/// completed from the earlier one's (SiloResult::shared_from) instead of
+/// run on. The results are those of the runs run apart. Not with callbacks
+/// that watch or change the live run (on_row, on_exits, on_jam, on_finish,
+/// checkpoints, stop): then every spec runs to its end.
 /// Throws std::invalid_argument for specs that do not share a sample.
 std::vector<SiloResult> run_silo_group(const std::vector<SiloSpec>& specs, std::vector<double>& wall_s,
-                                       const SiloCallbacks& cb = {});
+                                       const SiloCallbacks& cb = {}, bool share_discharges = true);
+
+/// What makes a run's discharge from a given state: sample_key(spec) with
+/// the seed, discharge.* and jam.* put back. Two specs with equal keys
+/// differ at most in their cohesion law.
+SiloSpec future_key(const SiloSpec& spec);
 
 /// Runs the whole experiment. Throws SimulationError if the run blows up.
 SiloResult run_silo(const SiloSpec& spec, const SiloCallbacks& cb = {});

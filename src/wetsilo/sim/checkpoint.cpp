@@ -46,14 +46,31 @@ void archive_arrays(Archive& a, F&& f) {
   f(a.history);
 }
 
-void save_list(BinaryWriter& w, const ContactList& l) {
-  list_arrays(l, [&](const auto& v) { w.put_vector(v); });
+// The histories as the dry law sees them (Simulation::save_state_as_dry):
+// field by field (no padding bytes), the flags only those that outputs count.
+void put_histories_as_dry(BinaryWriter& w, const std::vector<ContactHistory>& hs) {
+  w.put<std::uint64_t>(hs.size());
+  for (const ContactHistory& h : hs) {
+    w.put(h.shear);
+    w.put(h.liquid_volume);
+    w.put<std::uint32_t>(h.flags & (ContactHistory::kBridge | ContactHistory::kBonded));
+  }
+}
+
+void save_list(BinaryWriter& w, const ContactList& l, bool as_dry) {
+  if (!as_dry) return list_arrays(l, [&](const auto& v) { w.put_vector(v); });
+  w.put_vector(l.first);
+  w.put_vector(l.partner);
+  put_histories_as_dry(w, l.history);
 }
 void load_list(BinaryReader& r, ContactList& l) {
   list_arrays(l, [&](auto& v) { r.get_vector(v); });
 }
-void save_archive(BinaryWriter& w, const HistoryArchive& a) {
-  archive_arrays(a, [&](const auto& v) { w.put_vector(v); });
+void save_archive(BinaryWriter& w, const HistoryArchive& a, bool as_dry) {
+  if (!as_dry) return archive_arrays(a, [&](const auto& v) { w.put_vector(v); });
+  w.put_vector(a.first_by_id);
+  w.put_vector(a.key);
+  put_histories_as_dry(w, a.history);
 }
 void load_archive(BinaryReader& r, HistoryArchive& a) {
   archive_arrays(a, [&](auto& v) { r.get_vector(v); });
@@ -61,10 +78,21 @@ void load_archive(BinaryReader& r, HistoryArchive& a) {
 
 }  // namespace
 
-void Simulation::save_state(BinaryWriter& w) const {
+void Simulation::save_state(BinaryWriter& w) const { write_state(w, false); }
+
+void Simulation::save_state_as_dry(BinaryWriter& w) const {
+  if (law_->wet() && !spent_)
+    throw std::logic_error("Simulation::save_state_as_dry: the law \"" + std::string(law_->keyword()) +
+                           "\" is not running as the dry law");
+  write_state(w, true);
+}
+
+// as_dry: without the law's keyword, the wetting switch, the event counters
+// and the flags that no output counts (save_state_as_dry).
+void Simulation::write_state(BinaryWriter& w, bool as_dry) const {
   w.put(kSimMagic);
   w.put(kSimVersion);
-  w.put_string(std::string(law_->keyword()));
+  if (!as_dry) w.put_string(std::string(law_->keyword()));
   w.put<std::uint64_t>(walls_.size());
   for (const Segment& s : walls_) w.put<std::uint8_t>(s.active ? 1 : 0);
   w.put_vector(p_.id);
@@ -79,21 +107,21 @@ void Simulation::save_state(BinaryWriter& w) const {
   w.put_vector(p_.inv_inertia);
   w.put_vector(p_.sqrt_mass);
   w.put_vector(p_.liquid);
-  save_list(w, pairs_);
-  save_list(w, wall_list_);
+  save_list(w, pairs_, as_dry);
+  save_list(w, wall_list_, as_dry);
   load_arrays(force_.wall_loads(), [&](const auto& v) { w.put_vector(v); });
-  save_archive(w, search_.archive_pairs());
-  save_archive(w, search_.archive_walls());
+  save_archive(w, search_.archive_pairs(), as_dry);
+  save_archive(w, search_.archive_walls(), as_dry);
   w.put_vector(built_at_);
   w.put<std::uint8_t>(dirty_ ? 1 : 0);
-  w.put<std::uint8_t>(wet_ ? 1 : 0);
+  if (!as_dry) w.put<std::uint8_t>(wet_ ? 1 : 0);
   w.put(next_id_);
   w.put(time_);
   w.put(steps_);
   w.put(builds_);
   w.put(force_.max_overlap());
   w.put<std::uint64_t>(force_.pairs_in_reach());
-  w.put(events_);
+  if (!as_dry) w.put(events_);
   w.put(liquid_.added);
   w.put(liquid_.removed);
   w.put(grown_);

@@ -42,6 +42,11 @@ class LawEngine {
   /// Largest surface gap at which the law may act: pairs, walls.
   [[nodiscard]] virtual double pair_reach() const = 0;
   [[nodiscard]] virtual double wall_reach() const = 0;
+  /// The same, of the law once spent (cohesion_spent: the dry law, which
+  /// acts only on touching surfaces): the lists are then built as the dry
+  /// law's, slot order and entries alike.
+  [[nodiscard]] virtual double spent_pair_reach() const = 0;
+  [[nodiscard]] virtual double spent_wall_reach() const = 0;
   /// The pair and wall rules of a law that moves liquid; nulls otherwise.
   [[nodiscard]] virtual std::pair<const LiquidMigration*, const LiquidMigration*> migration() const = 0;
   /// Switches the cohesion on or off (walls only with wet_walls()).

@@ -38,6 +38,8 @@ class LawEngineOf final : public LawEngine {
   [[nodiscard]] std::string_view drawn_name() const override { return drawn_name_v<Law>; }
   [[nodiscard]] double pair_reach() const override { return m_.particle.reach(); }
   [[nodiscard]] double wall_reach() const override { return m_.wall.reach(); }
+  [[nodiscard]] double spent_pair_reach() const override { return DryModel{m_.particle.dry, {}}.reach(); }
+  [[nodiscard]] double spent_wall_reach() const override { return DryModel{m_.wall.dry, {}}.reach(); }
   [[nodiscard]] std::pair<const LiquidMigration*, const LiquidMigration*> migration() const override {
     if constexpr (M::migrates_liquid)
       return {&m_.particle.cohesion.migration, &m_.wall.cohesion.migration};

@@ -163,6 +163,15 @@ class Simulation {
   /// saved one would have.
   void save_state(BinaryWriter& w) const;
   void load_state(BinaryReader& r);
+  /// What save_state() holds of a run whose law runs as the dry law (a dry
+  /// law, or one spent): all of it less the law's keyword, the wetting
+  /// switch, the event counters and the history flags that no output counts
+  /// (kBridge and kBonded are kept), none of which the dry law reads. Two
+  /// runs of the same spring-dashpots and parameters (SimulationParams) that
+  /// write the same bytes here go on the same, bit for bit (run_silo_group's
+  /// shared discharges, silo/experiment.hpp). Not a checkpoint: load_state
+  /// does not read it. Throws std::logic_error while the law is not dry.
+  void save_state_as_dry(BinaryWriter& w) const;
 
  private:
   void rebuild();
@@ -182,6 +191,7 @@ class Simulation {
   /// build, a load).
   void update_spent();
   void check_health() const;
+  void write_state(BinaryWriter& w, bool as_dry) const;
 
   SimulationParams params_;
   LawHandle law_;

@@ -121,7 +121,7 @@ TrialGroupFn make_silo_group_fn(const StudyConfig& study) {
     std::vector<double> wall;
     std::vector<SiloResult> results;
     try {
-      results = run_silo_group(specs, wall);
+      results = run_silo_group(specs, wall, {}, study.share_discharges);
     } catch (const SimulationError&) {
       // One discharge blew up: each trial alone (the same bits), so that
       // only that one is an error.

@@ -231,6 +231,7 @@ std::optional<std::vector<double>> read_study_keys(toml::table study, StudyConfi
   st.notes = r.get_string("study.notes", "", "text copied into report.md");
   st.compare_jamming = r.get_string("study.compare_jamming", "", "a jamming study's jamming.csv");
   st.paired = r.get_choice("study.samples", "fresh", {"fresh", "paired"}) == "paired";
+  st.share_discharges = r.get_bool("study.share_discharges", true);
   r.finish();
   return grid_xi;
 }

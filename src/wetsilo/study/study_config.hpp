@@ -11,6 +11,8 @@
 //   compare_jamming = "..."      # avalanche studies only: a jamming.csv to compare J(N) with
 //   samples = "fresh"            # or "paired": conditions that differ only from the
 //                                # gate on discharge one sample per (xi, trial)
+//   share_discharges = true      # paired: two conditions whose runs reach the same
+//                                # state share the discharge from there (run_silo_group)
 //
 //   [[study.conditions]]         # explicit conditions ...
 //   name = "mono-dry"
@@ -88,6 +90,11 @@ struct StudyConfig {
   /// first of them in the study's order (sample_leader). Default "fresh":
   /// every trial its own sample.
   bool paired = false;
+  /// study.share_discharges (paired samples only; default true): the
+  /// conditions of a sample that differ only in their cohesion law share
+  /// their discharge from the first row boundary where their runs' states
+  /// are the same (run_silo_group): the same results, bit for bit.
+  bool share_discharges = true;
   /// study.compare_jamming: a fresh-sample study's jamming.csv whose P_J the
   /// avalanche study's J(N) is set beside in report.md ("" for none).
   std::string compare_jamming;
