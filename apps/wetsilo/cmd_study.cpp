@@ -200,15 +200,17 @@ std::string prepare_output_folder(const std::filesystem::path& out, const StudyC
 }
 
 /// The progress callback (rank 0): each finished trial's details go to
-/// trial_details.csv, a failed trial is reported with the command that re-runs
+/// trial_details.csv (a shared discharge to shared_discharges.csv), a failed trial is reported with the command that re-runs
 /// it, and the bar is printed (every trial on a terminal, else every tenth of
 /// the study or 30 s).
 ProgressFn progress_printer(const StudyOptions& opt, bool tty, TrialDetailsLog* details, AvalancheTrialLog* avalanches,
-                            const std::string& rerun_prefix) {
-  return [&opt, tty, details, avalanches, rerun_prefix, last_line = std::chrono::steady_clock::now(),
+                            SharedDischargeLog* shared, const std::string& rerun_prefix) {
+  return [&opt, tty, details, avalanches, shared, rerun_prefix, last_line = std::chrono::steady_clock::now(),
           last_done = std::size_t{0}](const StudyProgress& p) mutable {
     if (p.last) {
       if (p.last->result.details) details->append(p.last->spec, *p.last->result.details);
+      if (shared && !p.last->result.payload.empty())
+        if (const auto s = decode_shared_discharge(p.last->result.payload)) shared->append(p.last->spec, *s);
       if (avalanches && p.last->result.outcome != trial_outcome::error) {
         const auto t = decode_avalanche_trial(p.last->result.payload);
         if (!t)
@@ -486,9 +488,11 @@ int study_command(const StudyOptions& opt) {
 
   std::optional<TrialDetailsLog> details;
   std::optional<AvalancheTrialLog> avalanches;
+  std::optional<SharedDischargeLog> shared;
   try {
     if (root) details.emplace(paths.out / "trial_details.csv");
     if (root && st.avalanches) avalanches.emplace(paths.out);
+    if (root && st.paired && st.share_discharges) shared.emplace(paths.out / "shared_discharges.csv");
   } catch (const std::exception& e) {
     fmt::print(stderr, "wetsilo study: error: {}\n", e.what());
     return kExitFailure;
@@ -498,7 +502,8 @@ int study_command(const StudyOptions& opt) {
   wetsilo::RunOptions ro;
   ro.jobs = jobs;
   ro.stop = &g_stop;
-  ro.progress = progress_printer(opt, tty, details ? &*details : nullptr, aval, paths.rerun_prefix);
+  ro.progress = progress_printer(opt, tty, details ? &*details : nullptr, aval, shared ? &*shared : nullptr,
+                                 paths.rerun_prefix);
   // A trial whose avalanches were not saved (a crash after its trials.csv line) runs again.
   if (aval) ro.is_saved = [aval](const TrialSpec& s, const TrialResult&) { return aval->find(s).has_value(); };
   use_paired_samples(st, ro);  // study.samples = "paired": one sample for the trials that share it
@@ -510,6 +515,12 @@ int study_command(const StudyOptions& opt) {
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
   const std::vector<StudyReportInput::Invocation> history = record_invocation(paths.out, run->ran, wall, workers, how);
+  try {
+    if (shared) shared->rewrite(specs);
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "wetsilo study: error: {}\n", e.what());
+    return kExitFailure;
+  }
   const auto table = write_results(st, *run, specs, *details, aval, paths, {wall, workers, history});
   if (!table) return kExitFailure;
   return print_summary(*run, specs.size(), paths, wall, *table);

@@ -246,6 +246,58 @@ TEST(StudyCli, PairedSamplesShareTheSampleAndRerunAlone) {
   }
 }
 
+// Shared discharges (study.share_discharges, docs/studies.md §3b): with
+// bonds so weak that they break in the first steps, a paired bond trial
+// reaches the dry trial's state and takes its discharge from there; the
+// study's files are those of the study that runs every trial to its end,
+// bit for bit, and shared_discharges.csv names the trials that shared (the
+// same over MPI, whose ranks carry it back).
+TEST(StudyCli, ABondTrialSharesTheDryDischargeWithTheSameResults) {
+  const auto dir = fresh_dir("study_shared");
+  const fs::path cfg = dir / "bond-study.toml";
+  std::string text = kStudy;
+  text = text.substr(0, text.find("[[study.conditions]]")) +
+         "samples = \"paired\"\n[[study.conditions]]\nname = \"mono-dry\"\nset = { }\n"
+         "[[study.conditions]]\nname = \"mono-bond\"\n"
+         "set = { contact = { model = \"bond\", max_bridge_force = 1.0e-7 } }\n";
+  write_text(cfg, text);
+  const auto shared = run_cli(study(cfg, dir / "shared", "--jobs 1"));
+  ASSERT_EQ(shared.exit_code, 0) << shared.output;
+  const auto apart = run_cli(study(cfg, dir / "apart", "--jobs 1 --set study.share_discharges=false"));
+  ASSERT_EQ(apart.exit_code, 0) << apart.output;
+  EXPECT_EQ(without_wall_time(read_text(dir / "shared" / "trials.csv")),
+            without_wall_time(read_text(dir / "apart" / "trials.csv")));
+  EXPECT_EQ(read_text(dir / "shared" / "trial_details.csv"), read_text(dir / "apart" / "trial_details.csv"));
+  EXPECT_EQ(read_text(dir / "shared" / "jamming.csv"), read_text(dir / "apart" / "jamming.csv"));
+  EXPECT_FALSE(fs::exists(dir / "apart" / "shared_discharges.csv"));
+  const std::string log = read_text(dir / "shared" / "shared_discharges.csv");
+  const auto lines = split(log, '\n');
+  ASSERT_GE(lines.size(), 2U) << log;
+  EXPECT_EQ(lines[0], "condition,xi,trial,same_as,from_s");
+  std::size_t rows = 0;
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    if (lines[i].empty()) continue;
+    const auto f = split(lines[i], ',');
+    ASSERT_EQ(f.size(), 5U) << lines[i];
+    EXPECT_EQ(f[0], "mono-bond") << lines[i];
+    EXPECT_EQ(f[3], "mono-dry") << lines[i];
+    EXPECT_GT(std::stod(f[4]), 0.0) << lines[i];
+    EXPECT_LT(std::stod(f[4]), 0.05) << lines[i];  // within the first rows (2 ms each)
+    ++rows;
+  }
+  EXPECT_GE(rows, 2U) << log;  // of the 4 bond trials
+#ifdef WETSILO_MPIEXEC
+  const std::string mpi_cmd = "ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0 " +
+                              std::string(WETSILO_MPIEXEC) + " --allow-run-as-root --oversubscribe -np 3 " +
+                              WETSILO_BINARY + " " + study(cfg, dir / "mpi", "") + " 2>&1";
+  const int status = std::system(mpi_cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << mpi_cmd;
+  EXPECT_EQ(without_wall_time(read_text(dir / "mpi" / "trials.csv")),
+            without_wall_time(read_text(dir / "shared" / "trials.csv")));
+  EXPECT_EQ(read_text(dir / "mpi" / "shared_discharges.csv"), log);
+#endif
+}
+
 // `wetsilo run --trial` takes the picture keys of [output] (a study draws
 // none): a rerun of one trial with its plots and frames off draws neither
 // and gives the same run; a bad picture value stops it.

@@ -132,6 +132,9 @@ TrialGroupFn make_silo_group_fn(const StudyConfig& study) {
     for (std::size_t i = 0; i < specs.size(); ++i) {
       TrialResult r = trial_result_of(results[i], specs[i]);
       r.wall_s = wall[i];
+      if (const auto& from = results[i].shared_from)
+        r.payload = encode_shared_discharge(
+            {group[*from].condition_name, results[i].shared_at - results[i].gate_open_time});
       out.push_back(std::move(r));
     }
     return out;
@@ -142,6 +145,29 @@ void use_paired_samples(const StudyConfig& study, RunOptions& opts) {
   if (!study.paired) return;
   opts.group_of = [](const TrialSpec& s) { return s.seed; };  // the sample's seed (its leader's, sample_leader)
   opts.run_group = make_silo_group_fn(study);
+}
+
+std::string encode_shared_discharge(const SharedDischarge& s) { return fmt::format("{},{}", s.same_as, s.from_s); }
+
+std::optional<SharedDischarge> decode_shared_discharge(std::string_view payload) {
+  const std::size_t comma = payload.rfind(',');
+  if (comma == std::string_view::npos || comma == 0) return std::nullopt;
+  SharedDischarge s;
+  s.same_as = std::string(payload.substr(0, comma));
+  if (!parse_number(payload.substr(comma + 1), s.from_s) || !(s.from_s >= 0.0)) return std::nullopt;
+  return s;
+}
+
+SharedDischargeLog::SharedDischargeLog(std::filesystem::path path)
+    : rows_(std::move(path), std::string(header),
+            [](const std::vector<std::string_view>& f) {
+              double t = 0.0;
+              return f.size() == 2 && !f[0].empty() && parse_number(f[1], t) && t >= 0.0;
+            },
+            true) {}
+
+void SharedDischargeLog::append(const TrialSpec& spec, const SharedDischarge& s) {
+  rows_.append(spec, {encode_shared_discharge(s)});
 }
 
 TrialDetailsLog::TrialDetailsLog(std::filesystem::path path)

@@ -58,6 +58,31 @@ TrialGroupFn make_silo_group_fn(const StudyConfig& study);
 /// seed) and runs each group with make_silo_group_fn; else opts is left as is.
 void use_paired_samples(const StudyConfig& study, RunOptions& opts);
 
+/// A paired trial whose discharge was another condition's trial, bit for
+/// bit, from from_s seconds after the gate opened on (study.share_discharges,
+/// run_silo_group; docs/studies.md §3b). It travels in TrialResult::payload.
+struct SharedDischarge {
+  std::string same_as;  ///< the other trial's condition (same xi and trial index)
+  double from_s = 0.0;
+};
+std::string encode_shared_discharge(const SharedDischarge& s);
+/// nullopt for a payload that is not one.
+std::optional<SharedDischarge> decode_shared_discharge(std::string_view payload);
+
+/// shared_discharges.csv: one row per paired trial that shared its
+/// discharge, appended as trials finish, rewritten sorted at the end (as
+/// TrialDetailsLog).
+class SharedDischargeLog {
+ public:
+  static constexpr std::string_view header = "condition,xi,trial,same_as,from_s";
+  explicit SharedDischargeLog(std::filesystem::path path);
+  void append(const TrialSpec& spec, const SharedDischarge& s);
+  void rewrite(const std::vector<TrialSpec>& specs) { rows_.rewrite(specs); }
+
+ private:
+  TrialRowLog rows_;
+};
+
 /// trial_details.csv: one row per trial that reported details, appended
 /// durably (one write + fdatasync) as trials finish, read back on resume
 /// (incomplete or malformed lines are skipped), rewritten sorted at the end.
