@@ -324,8 +324,10 @@ struct InvocationCost {
 /// report.md). The table for stdout, or nullopt after an error (printed).
 std::optional<std::string> write_results(const StudyConfig& st, const StudyRun& run,
                                          const std::vector<TrialSpec>& specs, TrialDetailsLog& details,
-                                         AvalancheTrialLog* avalanches, const StudyPaths& paths, InvocationCost cost) {
+                                         AvalancheTrialLog* avalanches, const SharedDischargeLog* shared,
+                                         const StudyPaths& paths, InvocationCost cost) {
   StudyReportInput in;
+  if (shared) in.shared_discharges = shared->count(specs);
   in.study = &st;
   in.records = run.records;
   for (const auto& r : run.records)
@@ -521,7 +523,8 @@ int study_command(const StudyOptions& opt) {
     fmt::print(stderr, "wetsilo study: error: {}\n", e.what());
     return kExitFailure;
   }
-  const auto table = write_results(st, *run, specs, *details, aval, paths, {wall, workers, history});
+  const auto table =
+      write_results(st, *run, specs, *details, aval, shared ? &*shared : nullptr, paths, {wall, workers, history});
   if (!table) return kExitFailure;
   return print_summary(*run, specs.size(), paths, wall, *table);
 }

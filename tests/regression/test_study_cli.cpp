@@ -286,6 +286,10 @@ TEST(StudyCli, ABondTrialSharesTheDryDischargeWithTheSameResults) {
     ++rows;
   }
   EXPECT_GE(rows, 2U) << log;  // of the 4 bond trials
+  EXPECT_NE(read_text(dir / "shared" / "report.md")
+                .find(fmt::format("- paired samples with shared discharges: {} of the 8 trials took the discharge", rows)),
+            std::string::npos);
+  EXPECT_EQ(read_text(dir / "apart" / "report.md").find("shared discharges"), std::string::npos);
 #ifdef WETSILO_MPIEXEC
   const std::string mpi_cmd = "ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0 " +
                               std::string(WETSILO_MPIEXEC) + " --allow-run-as-root --oversubscribe -np 3 " +

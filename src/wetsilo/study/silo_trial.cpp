@@ -170,6 +170,11 @@ void SharedDischargeLog::append(const TrialSpec& spec, const SharedDischarge& s)
   rows_.append(spec, {encode_shared_discharge(s)});
 }
 
+std::size_t SharedDischargeLog::count(const std::vector<TrialSpec>& specs) const {
+  return static_cast<std::size_t>(
+      std::count_if(specs.begin(), specs.end(), [this](const TrialSpec& s) { return rows_.find(s).has_value(); }));
+}
+
 TrialDetailsLog::TrialDetailsLog(std::filesystem::path path)
     : rows_(std::move(path), std::string(header),
             [](const std::vector<std::string_view>& f) {

@@ -78,6 +78,8 @@ class SharedDischargeLog {
   explicit SharedDischargeLog(std::filesystem::path path);
   void append(const TrialSpec& spec, const SharedDischarge& s);
   void rewrite(const std::vector<TrialSpec>& specs) { rows_.rewrite(specs); }
+  /// How many of `specs` have a row.
+  [[nodiscard]] std::size_t count(const std::vector<TrialSpec>& specs) const;
 
  private:
   TrialRowLog rows_;

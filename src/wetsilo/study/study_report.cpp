@@ -303,6 +303,11 @@ void report_header(std::ostringstream& md, const StudyReportInput& in) {
                     "and are left out of N)\n",
                     st.conditions.size(), st.trials, in.total_trials, done, errors);
   report_cost(md, in);
+  if (in.shared_discharges)
+    md << fmt::format("- paired samples with shared discharges: {} of the {} trials took the discharge of another "
+                      "condition's trial of their sample from the first rows after the gate on, bit for bit "
+                      "(`shared_discharges.csv`; their wall time is their own part)\n",
+                      *in.shared_discharges, done);
   md << fmt::format("- base seed {}; each trial's seed is derived from (base seed, condition name, xi, trial)\n",
                     st.base_seed);
   if (!st.notes.empty()) md << "\n" << st.notes << "\n";

@@ -19,6 +19,7 @@
 #include <cstddef>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -46,6 +47,9 @@ struct StudyReportInput {
     std::string how;  ///< "threads" or "MPI worker ranks"
   };
   std::vector<Invocation> history;
+  /// With study.share_discharges: the trials of shared_discharges.csv
+  /// (docs/studies.md §3b); nullopt when the study does not share.
+  std::optional<std::size_t> shared_discharges;
 };
 
 /// One-sided Fisher exact p of "b jams more than a" at one xi: P(X >= j_b)
