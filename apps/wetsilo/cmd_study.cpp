@@ -200,9 +200,9 @@ std::string prepare_output_folder(const std::filesystem::path& out, const StudyC
 }
 
 /// The progress callback (rank 0): each finished trial's details go to
-/// trial_details.csv (a shared discharge to shared_discharges.csv), a failed trial is reported with the command that re-runs
-/// it, and the bar is printed (every trial on a terminal, else every tenth of
-/// the study or 30 s).
+/// trial_details.csv (a shared discharge to shared_discharges.csv), a failed
+/// trial is reported with the command that re-runs it, and the bar is printed
+/// (every trial on a terminal, else every tenth of the study or 30 s).
 ProgressFn progress_printer(const StudyOptions& opt, bool tty, TrialDetailsLog* details, AvalancheTrialLog* avalanches,
                             SharedDischargeLog* shared, const std::string& rerun_prefix) {
   return [&opt, tty, details, avalanches, shared, rerun_prefix, last_line = std::chrono::steady_clock::now(),
@@ -324,7 +324,7 @@ struct InvocationCost {
 /// report.md). The table for stdout, or nullopt after an error (printed).
 std::optional<std::string> write_results(const StudyConfig& st, const StudyRun& run,
                                          const std::vector<TrialSpec>& specs, TrialDetailsLog& details,
-                                         AvalancheTrialLog* avalanches, const SharedDischargeLog* shared,
+                                         AvalancheTrialLog* avalanches, SharedDischargeLog* shared,
                                          const StudyPaths& paths, InvocationCost cost) {
   StudyReportInput in;
   if (shared) in.shared_discharges = shared->count(specs);
@@ -342,6 +342,7 @@ std::optional<std::string> write_results(const StudyConfig& st, const StudyRun& 
   std::string table;
   try {
     details.rewrite(specs);
+    if (shared) shared->rewrite(specs);
     if (avalanches) {
       std::map<TrialKey, AvalancheTrial> data;
       for (const auto& r : run.records)
@@ -517,12 +518,6 @@ int study_command(const StudyOptions& opt) {
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
   const std::vector<StudyReportInput::Invocation> history = record_invocation(paths.out, run->ran, wall, workers, how);
-  try {
-    if (shared) shared->rewrite(specs);
-  } catch (const std::exception& e) {
-    fmt::print(stderr, "wetsilo study: error: {}\n", e.what());
-    return kExitFailure;
-  }
   const auto table =
       write_results(st, *run, specs, *details, aval, shared ? &*shared : nullptr, paths, {wall, workers, history});
   if (!table) return kExitFailure;

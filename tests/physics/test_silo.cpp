@@ -150,6 +150,46 @@ TEST(Silo, ExpansionGrowsTheSampleInPlace) {
 }
 
 
+// Every field of two results that run_silo_group promises alike (all but the
+// wall-clock and cost fields and shared_from / shared_at).
+void expect_same_result(const SiloResult& a, const SiloResult& b) {
+  EXPECT_EQ(a.outcome, b.outcome);
+  EXPECT_EQ(a.discharged, b.discharged);
+  EXPECT_EQ(a.discharged_mass, b.discharged_mass);
+  EXPECT_EQ(a.gate_open_time, b.gate_open_time);
+  EXPECT_EQ(a.settled_porosity, b.settled_porosity);
+  EXPECT_EQ(a.discharge_time, b.discharge_time);
+  EXPECT_EQ(a.empty_time, b.empty_time);
+  EXPECT_EQ(a.flow_rate, b.flow_rate);
+  EXPECT_EQ(a.arch.particles, b.arch.particles);
+  EXPECT_EQ(a.exits, b.exits);
+  EXPECT_EQ(a.steps, b.steps);
+  EXPECT_EQ(a.particle_steps, b.particle_steps);
+  EXPECT_EQ(a.list_builds, b.list_builds);
+  EXPECT_EQ(a.events.bonds_broken, b.events.bonds_broken);
+  EXPECT_EQ(a.events.bridges_formed, b.events.bridges_formed);
+  EXPECT_EQ(a.bonds_end, b.bonds_end);
+  EXPECT_EQ(a.bridges_end, b.bridges_end);
+  ASSERT_EQ(a.rows.size(), b.rows.size());
+  for (std::size_t r = 0; r < a.rows.size(); ++r) {
+    const TimeseriesRow &x = a.rows[r], &y = b.rows[r];
+    EXPECT_EQ(x.time, y.time) << r;
+    EXPECT_EQ(x.particles_in_silo, y.particles_in_silo) << r;
+    EXPECT_EQ(x.discharged_mass, y.discharged_mass) << r;
+    EXPECT_EQ(x.kinetic_energy, y.kinetic_energy) << r;
+    EXPECT_EQ(x.pressure, y.pressure) << r;
+    EXPECT_EQ(x.bonds, y.bonds) << r;
+    EXPECT_EQ(x.bonds_broken, y.bonds_broken) << r;
+    EXPECT_EQ(x.bridges, y.bridges) << r;
+    EXPECT_EQ(x.bridges_formed, y.bridges_formed) << r;
+  }
+  ASSERT_EQ(a.probes.size(), b.probes.size());
+  for (std::size_t k = 0; k < a.probes.size(); ++k) {
+    EXPECT_EQ(a.probes[k].peak, b.probes[k].peak) << k;
+    EXPECT_EQ(a.probes[k].peak_time, b.probes[k].peak_time) << k;
+  }
+}
+
 // Paired samples (SiloSpec::dry_until_gate, run_silo_group): specs that
 // differ only from the gate on discharge one sample, made once; each result
 // equals the spec's own run_silo bit for bit, the samples are the same, and
@@ -178,21 +218,7 @@ TEST(Silo, PairedSpecsDischargeOneSampleAsEachWouldAlone) {
     const SiloResult alone = run_silo(*specs[i]);
     const SiloResult& g = group[i];
     EXPECT_GT(wall[i], 0.0);
-    EXPECT_EQ(g.outcome, alone.outcome);
-    EXPECT_EQ(g.discharged, alone.discharged);
-    EXPECT_EQ(g.discharge_time, alone.discharge_time);
-    EXPECT_EQ(g.gate_open_time, alone.gate_open_time);
-    EXPECT_EQ(g.settled_porosity, alone.settled_porosity);
-    EXPECT_EQ(g.steps, alone.steps);
-    EXPECT_EQ(g.events.bridges_formed, alone.events.bridges_formed);
-    EXPECT_EQ(g.events.bonds_broken, alone.events.bonds_broken);
-    ASSERT_EQ(g.rows.size(), alone.rows.size());
-    for (std::size_t r = 0; r < g.rows.size(); ++r) {
-      EXPECT_EQ(g.rows[r].kinetic_energy, alone.rows[r].kinetic_energy) << r;
-      EXPECT_EQ(g.rows[r].pressure, alone.rows[r].pressure) << r;
-      EXPECT_EQ(g.rows[r].bridges, alone.rows[r].bridges) << r;
-    }
-    EXPECT_EQ(g.exits, alone.exits);
+    expect_same_result(g, alone);
     // One sample: the gate opens on the dry spec's settled pile.
     EXPECT_EQ(g.gate_open_time, group[0].gate_open_time);
     EXPECT_EQ(g.settled_porosity, group[0].settled_porosity);
@@ -233,42 +259,6 @@ TEST(Silo, PairedSpecsDischargeOneSampleAsEachWouldAlone) {
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(),
                  "run_silo_group: spec 1 (contact.model = \"bridge_linear\") is not made dry until the gate");
-  }
-}
-
-// Every field of two results that run_silo_group promises alike (all but the
-// wall-clock and cost fields and shared_from / shared_at).
-void expect_same_result(const SiloResult& a, const SiloResult& b) {
-  EXPECT_EQ(a.outcome, b.outcome);
-  EXPECT_EQ(a.discharged, b.discharged);
-  EXPECT_EQ(a.discharged_mass, b.discharged_mass);
-  EXPECT_EQ(a.discharge_time, b.discharge_time);
-  EXPECT_EQ(a.empty_time, b.empty_time);
-  EXPECT_EQ(a.flow_rate, b.flow_rate);
-  EXPECT_EQ(a.arch.particles, b.arch.particles);
-  EXPECT_EQ(a.exits, b.exits);
-  EXPECT_EQ(a.steps, b.steps);
-  EXPECT_EQ(a.particle_steps, b.particle_steps);
-  EXPECT_EQ(a.list_builds, b.list_builds);
-  EXPECT_EQ(a.events.bonds_broken, b.events.bonds_broken);
-  EXPECT_EQ(a.events.bridges_formed, b.events.bridges_formed);
-  EXPECT_EQ(a.bonds_end, b.bonds_end);
-  EXPECT_EQ(a.bridges_end, b.bridges_end);
-  ASSERT_EQ(a.rows.size(), b.rows.size());
-  for (std::size_t r = 0; r < a.rows.size(); ++r) {
-    const TimeseriesRow &x = a.rows[r], &y = b.rows[r];
-    EXPECT_EQ(x.time, y.time) << r;
-    EXPECT_EQ(x.particles_in_silo, y.particles_in_silo) << r;
-    EXPECT_EQ(x.discharged_mass, y.discharged_mass) << r;
-    EXPECT_EQ(x.kinetic_energy, y.kinetic_energy) << r;
-    EXPECT_EQ(x.pressure, y.pressure) << r;
-    EXPECT_EQ(x.bonds, y.bonds) << r;
-    EXPECT_EQ(x.bonds_broken, y.bonds_broken) << r;
-  }
-  ASSERT_EQ(a.probes.size(), b.probes.size());
-  for (std::size_t k = 0; k < a.probes.size(); ++k) {
-    EXPECT_EQ(a.probes[k].peak, b.probes[k].peak) << k;
-    EXPECT_EQ(a.probes[k].peak_time, b.probes[k].peak_time) << k;
   }
 }
 

@@ -104,6 +104,18 @@ std::string study(const fs::path& cfg, const fs::path& out, const std::string& e
   return "study " + cfg.string() + " --out " + out.string() + " --quiet " + extra;
 }
 
+#ifdef WETSILO_MPIEXEC
+// The study under mpirun with `ranks` ranks (rank 0 dispatches and writes,
+// the others run trials). Open MPI's own plugins leak at exit: under ASan,
+// leak checking is off for the ranks (ASan and UBSan still check everything
+// else), as for the study_mpi_matches_threads ctest.
+std::string mpi_study(const fs::path& cfg, const fs::path& out, const std::string& extra, int ranks) {
+  return "ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0 " + std::string(WETSILO_MPIEXEC) +
+         " --allow-run-as-root --oversubscribe -np " + std::to_string(ranks) + " " + WETSILO_BINARY + " " +
+         study(cfg, out, extra) + " 2>&1";
+}
+#endif
+
 TEST(StudyCli, SameTrialsWithOneOrTwoThreadsAndOverMpi) {
   const auto dir = fresh_dir("study_jobs");
   const fs::path cfg = write_study(dir);
@@ -130,12 +142,7 @@ TEST(StudyCli, SameTrialsWithOneOrTwoThreadsAndOverMpi) {
 
 #ifdef WETSILO_MPIEXEC
   // 2 ranks: rank 0 dispatches and writes trials.csv, rank 1 runs the trials.
-  // Open MPI's own plugins leak at exit: under ASan, leak checking is off for
-  // the ranks (ASan and UBSan still check everything else), as for the
-  // study_mpi_matches_threads ctest.
-  const std::string mpi_cmd = "ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0 " +
-                              std::string(WETSILO_MPIEXEC) + " --allow-run-as-root --oversubscribe -np 2 " +
-                              WETSILO_BINARY + " " + study(cfg, dir / "mpi", "") + " 2>&1";
+  const std::string mpi_cmd = mpi_study(cfg, dir / "mpi", "", 2);
   const int status = std::system(mpi_cmd.c_str());
   ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << mpi_cmd;
   EXPECT_EQ(without_wall_time(read_text(dir / "mpi" / "trials.csv")), without_wall_time(reference));
@@ -221,9 +228,7 @@ TEST(StudyCli, PairedSamplesShareTheSampleAndRerunAlone) {
   EXPECT_EQ(without_wall_time(read_text(dir / "p2" / "trials.csv")), without_wall_time(reference));
   EXPECT_EQ(read_text(dir / "p2" / "trial_details.csv"), read_text(dir / "p1" / "trial_details.csv"));
 #ifdef WETSILO_MPIEXEC
-  const std::string mpi_cmd = "ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0 " +
-                              std::string(WETSILO_MPIEXEC) + " --allow-run-as-root --oversubscribe -np 3 " +
-                              WETSILO_BINARY + " " + study(cfg, dir / "mpi", paired) + " 2>&1";
+  const std::string mpi_cmd = mpi_study(cfg, dir / "mpi", paired, 3);
   const int status = std::system(mpi_cmd.c_str());
   ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << mpi_cmd;
   EXPECT_EQ(without_wall_time(read_text(dir / "mpi" / "trials.csv")), without_wall_time(reference));
@@ -291,9 +296,7 @@ TEST(StudyCli, ABondTrialSharesTheDryDischargeWithTheSameResults) {
             std::string::npos);
   EXPECT_EQ(read_text(dir / "apart" / "report.md").find("shared discharges"), std::string::npos);
 #ifdef WETSILO_MPIEXEC
-  const std::string mpi_cmd = "ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0 " +
-                              std::string(WETSILO_MPIEXEC) + " --allow-run-as-root --oversubscribe -np 3 " +
-                              WETSILO_BINARY + " " + study(cfg, dir / "mpi", "") + " 2>&1";
+  const std::string mpi_cmd = mpi_study(cfg, dir / "mpi", "", 3);
   const int status = std::system(mpi_cmd.c_str());
   ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << mpi_cmd;
   EXPECT_EQ(without_wall_time(read_text(dir / "mpi" / "trials.csv")),

@@ -161,8 +161,7 @@ std::optional<SharedDischarge> decode_shared_discharge(std::string_view payload)
 SharedDischargeLog::SharedDischargeLog(std::filesystem::path path)
     : rows_(std::move(path), std::string(header),
             [](const std::vector<std::string_view>& f) {
-              double t = 0.0;
-              return f.size() == 2 && !f[0].empty() && parse_number(f[1], t) && t >= 0.0;
+              return f.size() == 2 && decode_shared_discharge(fmt::format("{},{}", f[0], f[1])).has_value();
             },
             true) {}
 
