@@ -31,6 +31,7 @@
 #include <utility>
 #include <vector>
 
+#include "list_builds.hpp"
 #include "wetsilo/sim/dense_box.hpp"
 
 namespace {
@@ -93,17 +94,10 @@ BENCHMARK(BM_Step)
 void BM_NeighborBuild(benchmark::State& state) {
   Simulation sim = wetsilo::make_dense_box(box(state));
   sim.initialize();
-  wetsilo::NeighborSearch search;
-  wetsilo::ContactList pairs = sim.pair_contacts(), walls = sim.wall_contacts();
-  const wetsilo::NeighborParams np{sim.params().skin, 0.0, 0.0};
-  for (auto _ : state) {
-    search.archive(sim.particles(), pairs, walls);
-    search.build(sim.particles(), sim.walls(), np, pairs, walls);
-    benchmark::DoNotOptimize(pairs.partner.data());
-  }
+  const std::size_t entries = wetsilo_bench::time_list_builds(state, sim);
   set_counters(state, sim);
   state.counters["pair_entries_per_particle"] =
-      static_cast<double>(pairs.size()) / static_cast<double>(sim.particles().size());
+      static_cast<double>(entries) / static_cast<double>(sim.particles().size());
 }
 BENCHMARK(BM_NeighborBuild)->RangeMultiplier(10)->Range(1000, 1000000)->Unit(benchmark::kMillisecond);
 

@@ -4,17 +4,24 @@
 //   SiloForces  the force evaluation alone, positions fixed
 //   SiloStep    whole steps (kicks, drift, forces, rebuilds) with the
 //               experiment's removal below the outlet every 20 steps
+//   SiloListBuild  one list build of that state (a trial's discharge
+//               builds every 100 steps or so)
+// and on settled piles: SettledSilo* (the fall's pile of dry.toml, wet and
+// bonded), StudyPileStep (the denser piles that the paper studies make by
+// radius expansion).
 //   build/release/bench/wetsilo_bench --benchmark_filter=Silo
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <initializer_list>
 #include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "list_builds.hpp"
 #include "wetsilo/core/rng.hpp"
 #include "wetsilo/config/config_reader.hpp"
 #include "wetsilo/pictures/run_pictures.hpp"
@@ -61,6 +68,17 @@ wetsilo::SiloSpec paper_spec(const char* name) {
 
 wetsilo::SiloSpec paper_dry_spec() { return paper_spec("dry"); }
 
+// The silo of examples/paper/dry.toml with config overrides (key=value).
+wetsilo::SiloSpec paper_dry_spec_with(std::initializer_list<const char*> overrides) {
+  toml::table cfg = wetsilo::parse_config_file(WETSILO_SOURCE_DIR "/examples/paper/dry.toml");
+  for (const char* o : overrides) wetsilo::apply_override(cfg, o);
+  wetsilo::ConfigReader r(std::move(cfg));
+  const wetsilo::SiloSpec spec = wetsilo::read_silo_spec(r);
+  (void)wetsilo::io::read_picture_options(r);
+  r.finish();
+  return spec;
+}
+
 const wetsilo::Simulation& discharging_silo() {
   static std::optional<wetsilo::Simulation> state;
   if (state) return *state;
@@ -88,6 +106,19 @@ void BM_SiloForces(benchmark::State& state) {
   counters(state, sim);
 }
 BENCHMARK(BM_SiloForces)->Unit(benchmark::kMicrosecond);
+
+// The list build of the discharging silo (NeighborSearch: the histories
+// archived, the pair and wall lists searched, ordered and given their
+// histories), as Simulation::rebuild runs it, without the spatial sort of
+// every sort_every-th build. A trial's discharge builds its lists every
+// 100 steps or so (4313 times in the 435088 steps of fig7 mono-dry/6/0).
+void BM_SiloListBuild(benchmark::State& state) {
+  const wetsilo::Simulation& sim = discharging_silo();
+  const std::size_t entries = wetsilo_bench::time_list_builds(state, sim);
+  state.counters["particles"] = static_cast<double>(sim.particles().size());
+  state.counters["pair_entries"] = static_cast<double>(entries);
+}
+BENCHMARK(BM_SiloListBuild)->Unit(benchmark::kMicrosecond);
 
 // The settled pile just before the gate opens (the same run): every contact
 // of the packing in reach, as in a trial's settling and jam window.
@@ -181,6 +212,25 @@ void settled_steps(benchmark::State& state, const wetsilo::Simulation& pile) {
 // The dry pile (a trial's settling).
 void BM_SettledSiloStep(benchmark::State& state) { settled_steps(state, settled_silo()); }
 BENCHMARK(BM_SettledSiloStep)->Unit(benchmark::kMicrosecond);
+
+// The piles of the paper's jamming studies (examples/paper/study-fig7.toml and
+// study-fig8.toml): made in place by radius expansion (sample.generation =
+// "expansion"), denser than the fall's pile (porosity 0.19 for equal disks,
+// against 0.25), so more of its entries touch. study:0 the equal disks of
+// Fig. 7's mono conditions (R = 1 mm), study:1 the polydisperse ones (R in
+// [0.8, 1.25] mm). A trial's settling and a jam's quiet window run on such
+// a pile.
+const wetsilo::Simulation& study_pile(bool poly) {
+  static std::optional<wetsilo::Simulation> mono, spread;
+  std::optional<wetsilo::Simulation>& state = poly ? spread : mono;
+  if (!state)
+    state.emplace(settled_pile(poly ? paper_dry_spec_with({"sample.generation=expansion",
+                                                          "sample.radius_min=0.0008", "sample.radius_max=0.00125"})
+                                    : paper_dry_spec_with({"sample.generation=expansion"})));
+  return *state;
+}
+void BM_StudyPileStep(benchmark::State& state) { settled_steps(state, study_pile(state.range(0) != 0)); }
+BENCHMARK(BM_StudyPileStep)->ArgName("poly")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 // The wet pile (wet_settled_silo): the bridge law's kernel.
 void BM_WetSettledSiloStep(benchmark::State& state) {

@@ -9,6 +9,15 @@
 namespace wetsilo {
 namespace {
 
+/// The largest radius (0 for none). Not inlined: in build(), whose frame
+/// holds it for a lambda, GCC stored and reloaded it per particle (5 % of a
+/// 10^3-disk build).
+[[gnu::noinline]] double largest_radius(const Particles& p) {
+  double rmax = 0.0;
+  for (const double r : p.radius) rmax = std::max(rmax, r);
+  return rmax;
+}
+
 struct Grid {
   double x0 = 0, y0 = 0, cell = 1;
   long nx = 1, ny = 1;
@@ -46,11 +55,18 @@ Grid make_grid(const Particles& p, double cell) {
   return g;
 }
 
+/// Each particle's cell (and, with column, the cell's column: the pair
+/// search reads it rather than divide) and the particles by cell.
 void bin_particles(const Particles& p, const Grid& g, std::vector<std::uint32_t>& start,
-                   std::vector<std::uint32_t>& items, std::vector<std::uint32_t>& cell_of) {
+                   std::vector<std::uint32_t>& items, std::vector<std::uint32_t>& cell_of,
+                   std::vector<std::uint32_t>* column = nullptr) {
   cell_of.resize(p.size());
-  for (std::size_t i = 0; i < p.size(); ++i)
-    cell_of[i] = static_cast<std::uint32_t>(g.cy(p.position[i].y) * g.nx + g.cx(p.position[i].x));
+  if (column != nullptr) column->resize(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const long cx = g.cx(p.position[i].x);
+    cell_of[i] = static_cast<std::uint32_t>(g.cy(p.position[i].y) * g.nx + cx);
+    if (column != nullptr) (*column)[i] = static_cast<std::uint32_t>(cx);
+  }
   fill_rows(static_cast<std::size_t>(g.nx * g.ny), start, items, [&](auto&& put) {
     for (std::size_t i = 0; i < p.size(); ++i) put(cell_of[i], static_cast<std::uint32_t>(i));
   });
@@ -73,7 +89,11 @@ void to_rows(const std::vector<std::vector<std::uint64_t>>& bands, std::size_t n
 template <class Fill>
 void fill_bands(std::vector<std::vector<std::uint64_t>>& bands, Fill&& fill) {
   const int nt = static_cast<int>(bands.size());
-#pragma omp parallel for num_threads(nt) schedule(static, 1) if (nt > 1)
+  if (nt == 1) {  // no parallel region (its entry costs a build of 10^3 disks some 5 %)
+    fill(0, bands[0]);
+    return;
+  }
+#pragma omp parallel for num_threads(nt) schedule(static, 1)
   for (int t = 0; t < nt; ++t) {
     std::vector<std::uint64_t> out = std::move(bands[static_cast<std::size_t>(t)]);
     fill(t, out);
@@ -110,25 +130,24 @@ std::vector<long> pair_band_rows(const Grid& g, const std::vector<std::uint32_t>
 /// rows are ordered by partner id after (order_pairs_with_histories).
 void find_pair_candidates(const Particles& p, const Grid& g, const std::vector<std::uint32_t>& cell_start,
                           const std::vector<std::uint32_t>& cell_items, const std::vector<std::uint32_t>& cell_of,
-                          const std::vector<long>& band_row, double cut_extra,
+                          const std::vector<std::uint32_t>& column, const std::vector<long>& band_row, double cut_extra,
                           std::vector<std::vector<std::uint64_t>>& bands) {
   const Vec* const x = p.position.data();
   const double* const r = p.radius.data();
   const ParticleId* const id = p.id.data();
   const std::uint32_t* const start = cell_start.data();
   const std::uint32_t* const items = cell_items.data();
-  const auto nx = static_cast<std::uint32_t>(g.nx), ny = static_cast<std::uint32_t>(g.ny);
+  const auto nx = static_cast<std::uint32_t>(g.nx), cells = static_cast<std::uint32_t>(g.nx * g.ny);
   fill_bands(bands, [&](int t, std::vector<std::uint64_t>& out) {
     const std::uint32_t a0 = start[static_cast<std::size_t>(band_row[static_cast<std::size_t>(t)] * g.nx)];
     const std::uint32_t a1 = start[static_cast<std::size_t>(band_row[static_cast<std::size_t>(t) + 1] * g.nx)];
     std::size_t n = 0;
     for (std::uint32_t a = a0; a < a1; ++a) {
       const std::uint32_t i = items[a], c = cell_of[i];
-      const std::uint32_t cx = c % nx, cy = c / nx;
+      const std::uint32_t cx = column[i];
       const std::uint32_t run1_end = start[cx + 1 < nx ? c + 2 : c + 1];
       std::uint32_t run2 = 0, run2_end = 0;
-      if (cy + 1 < ny) {
-        const std::uint32_t row = (cy + 1) * nx;
+      if (const std::uint32_t row = c - cx + nx; row < cells) {  // the row above (no division)
         run2 = start[row + (cx > 0 ? cx - 1 : 0)];
         run2_end = start[row + std::min(cx + 1, nx - 1) + 1];
       }
@@ -158,15 +177,33 @@ void find_pair_candidates(const Particles& p, const Grid& g, const std::vector<s
 /// the histories of the last archive. Rows are independent.
 void order_pairs_with_histories(const Particles& p, const HistoryArchive& archive, int nt, ContactList& pairs) {
   pairs.history.assign(pairs.size(), ContactHistory{});
-  const auto rows = static_cast<std::ptrdiff_t>(p.size());
-#pragma omp parallel for num_threads(nt) schedule(static) if (nt > 1)
-  for (std::ptrdiff_t r = 0; r < rows; ++r) {
-    const auto i = static_cast<std::size_t>(r);
-    std::sort(pairs.partner.begin() + pairs.first[i], pairs.partner.begin() + pairs.first[i + 1],
-              [&](std::uint32_t a, std::uint32_t b) { return p.id[a] < p.id[b]; });
+  const ParticleId* const id = p.id.data();
+  const auto row = [&](std::size_t i) {
+    std::uint32_t* const a = pairs.partner.data() + pairs.first[i];
+    const std::uint32_t m = pairs.first[i + 1] - pairs.first[i];
+    // By partner id: an insertion sort for the few entries of a row (ids
+    // are distinct, so any sort gives this order).
+    if (m <= 16) {
+      for (std::uint32_t u = 1; u < m; ++u) {
+        const std::uint32_t v = a[u];
+        const ParticleId key = id[v];
+        std::uint32_t w = u;
+        for (; w > 0 && key < id[a[w - 1]]; --w) a[w] = a[w - 1];
+        a[w] = v;
+      }
+    } else {
+      std::sort(a, a + m, [&](std::uint32_t x, std::uint32_t y) { return id[x] < id[y]; });
+    }
     for (std::uint32_t k = pairs.first[i]; k < pairs.first[i + 1]; ++k)
-      if (const ContactHistory* h = archive.find(p.id[i], p.id[pairs.partner[k]])) pairs.history[k] = *h;
+      if (const ContactHistory* h = archive.find(id[i], id[pairs.partner[k]])) pairs.history[k] = *h;
+  };
+  if (nt <= 1) {
+    for (std::size_t i = 0; i < p.size(); ++i) row(i);
+    return;
   }
+  const auto rows = static_cast<std::ptrdiff_t>(p.size());
+#pragma omp parallel for num_threads(nt) schedule(static)
+  for (std::ptrdiff_t r = 0; r < rows; ++r) row(static_cast<std::size_t>(r));
 }
 
 /// The active walls, prepared, and the index of each among all walls.
@@ -182,22 +219,45 @@ struct ActiveWalls {
   }
 };
 
-/// Each wall is entered in the cells of its bounding box grown by `grow`
-/// (the largest reach), so a particle tests only the walls of its own cell
-/// (a floor of 10^5 segments costs what a few walls do). Cell lists hold
-/// the walls ascending, so the rows come out ordered by wall index.
+/// Each wall is entered in the cells within `grow` (the largest reach) of
+/// it, so a particle tests only the walls of its own cell (a floor of 10^5
+/// segments costs what a few walls do). Per row of cells, the cells in x of
+/// the part of the wall within the row's band grown by `grow`, grown by
+/// `grow`: a particle of the row within `grow` of the wall has its closest
+/// point in that part (a slanted hopper wall enters some 3 cells a row, not
+/// the rows of its bounding box). The rows at the grid's edges reach to
+/// infinity (the clamped cells), and a slack of 10^-6 of a cell covers the
+/// rounding. Cell lists hold the walls ascending, so the rows come out
+/// ordered by wall index.
 void bin_walls(const ActiveWalls& walls, const Grid& g, double grow, std::vector<std::uint32_t>& start,
                std::vector<std::uint32_t>& items) {
   const std::vector<PreparedSegment>& prepared = walls.prepared;
   const double gx1 = g.x0 + static_cast<double>(g.nx) * g.cell, gy1 = g.y0 + static_cast<double>(g.ny) * g.cell;
+  const double slack = 1e-6 * g.cell, inf = std::numeric_limits<double>::infinity();
   const auto each_cell = [&](std::size_t a, auto&& fn) {
-    const Vec lo{std::min(prepared[a].a.x, prepared[a].a.x + prepared[a].ab.x) - grow,
-                 std::min(prepared[a].a.y, prepared[a].a.y + prepared[a].ab.y) - grow};
-    const Vec hi{std::max(prepared[a].a.x, prepared[a].a.x + prepared[a].ab.x) + grow,
-                 std::max(prepared[a].a.y, prepared[a].a.y + prepared[a].ab.y) + grow};
+    const Vec p0 = prepared[a].a, d = prepared[a].ab;
+    const Vec lo{std::min(p0.x, p0.x + d.x) - grow, std::min(p0.y, p0.y + d.y) - grow};
+    const Vec hi{std::max(p0.x, p0.x + d.x) + grow, std::max(p0.y, p0.y + d.y) + grow};
     if (!(hi.x >= g.x0 && lo.x <= gx1 && hi.y >= g.y0 && lo.y <= gy1)) return;  // away from every particle
-    for (long cy = g.cy(lo.y); cy <= g.cy(hi.y); ++cy)
-      for (long cx = g.cx(lo.x); cx <= g.cx(hi.x); ++cx) fn(static_cast<std::size_t>(cy * g.nx + cx));
+    const double reach = grow + slack;
+    for (long cy = g.cy(lo.y); cy <= g.cy(hi.y); ++cy) {
+      // The row's band of y, grown.
+      const double y0 = cy == 0 ? -inf : g.y0 + static_cast<double>(cy) * g.cell - reach;
+      const double y1 = cy == g.ny - 1 ? inf : g.y0 + static_cast<double>(cy + 1) * g.cell + reach;
+      // The wall's parameters t in [0, 1] within the band.
+      double t0 = 0.0, t1 = 1.0;
+      if (d.y != 0.0) {
+        const double ta = (y0 - p0.y) / d.y, tb = (y1 - p0.y) / d.y;
+        t0 = std::max(t0, std::min(ta, tb));
+        t1 = std::min(t1, std::max(ta, tb));
+        if (!(t0 <= t1)) continue;
+      } else if (!(p0.y >= y0 && p0.y <= y1)) {
+        continue;
+      }
+      const double xa = p0.x + t0 * d.x, xb = p0.x + t1 * d.x;
+      const long c0 = g.cx(std::min(xa, xb) - reach), c1 = g.cx(std::max(xa, xb) + reach);
+      for (long cx = c0; cx <= c1; ++cx) fn(static_cast<std::size_t>(cy * g.nx + cx));
+    }
   };
   fill_rows(static_cast<std::size_t>(g.nx * g.ny), start, items, [&](auto&& put) {
     for (std::size_t a = 0; a < prepared.size(); ++a)
@@ -251,16 +311,20 @@ void HistoryArchive::store(const ContactList& list, const Particles& p, bool pai
   for (std::size_t k = 1; k < first_by_id.size(); ++k) first_by_id[k] += first_by_id[k - 1];
   key.resize(list.size());
   history.resize(list.size());
-  const auto rows = static_cast<std::ptrdiff_t>(n);
-#pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
-  for (std::ptrdiff_t r = 0; r < rows; ++r) {  // rows are independent
-    const auto i = static_cast<std::size_t>(r);
+  const auto row = [&](std::size_t i) {  // rows are independent
     std::uint32_t out = first_by_id[p.id[i]];
     for (std::uint32_t k = list.first[i]; k < list.first[i + 1]; ++k, ++out) {
       key[out] = pairs ? p.id[list.partner[k]] : list.partner[k];
       history[out] = list.history[k];
     }
+  };
+  if (threads <= 1) {
+    for (std::size_t i = 0; i < n; ++i) row(i);
+    return;
   }
+  const auto rows = static_cast<std::ptrdiff_t>(n);
+#pragma omp parallel for num_threads(threads) schedule(static)
+  for (std::ptrdiff_t r = 0; r < rows; ++r) row(static_cast<std::size_t>(r));
 }
 
 const ContactHistory* HistoryArchive::find(ParticleId owner, std::uint32_t k) const {
@@ -290,8 +354,7 @@ void NeighborSearch::build(const Particles& p, const std::vector<Segment>& walls
                            ContactList& pairs, ContactList& wall_list) {
   const std::size_t n = p.size();
 
-  double rmax = 0.0;
-  for (double r : p.radius) rmax = std::max(rmax, r);
+  const double rmax = largest_radius(p);
   const double pair_cut_extra = np.pair_reach + np.skin;
   const double cell = std::max(2.0 * rmax + pair_cut_extra, 1e-12);
 
@@ -307,8 +370,8 @@ void NeighborSearch::build(const Particles& p, const std::vector<Segment>& walls
   Grid g;
   if (n > 0) {
     g = make_grid(p, cell);
-    bin_particles(p, g, cell_start_, cell_items_, cell_of_);
-    find_pair_candidates(p, g, cell_start_, cell_items_, cell_of_, pair_band_rows(g, cell_start_, n, nt),
+    bin_particles(p, g, cell_start_, cell_items_, cell_of_, &cell_column_);
+    find_pair_candidates(p, g, cell_start_, cell_items_, cell_of_, cell_column_, pair_band_rows(g, cell_start_, n, nt),
                          pair_cut_extra, bands_);
   }
   to_rows(bands_, n, pairs);
@@ -337,7 +400,8 @@ std::size_t ContactList::memory_bytes() const {
 }
 
 std::size_t NeighborSearch::memory_bytes() const {
-  std::size_t b = bytes_of(cell_start_) + bytes_of(cell_items_) + bytes_of(cell_of_) + bytes_of(wall_cell_start_) +
+  std::size_t b = bytes_of(cell_start_) + bytes_of(cell_items_) + bytes_of(cell_of_) + bytes_of(cell_column_) +
+                  bytes_of(wall_cell_start_) +
                   bytes_of(wall_cell_items_);
   for (const auto& band : bands_) b += bytes_of(band);
   for (const HistoryArchive* a : {&archive_pairs_, &archive_walls_})

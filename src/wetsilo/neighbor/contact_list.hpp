@@ -70,6 +70,7 @@ class NeighborSearch {
 
  private:
   std::vector<std::uint32_t> cell_start_, cell_items_, cell_of_;  // particles by cell, and each one's cell
+  std::vector<std::uint32_t> cell_column_;                         // each particle's cell's column
   std::vector<std::uint32_t> wall_cell_start_, wall_cell_items_;  // walls by cell (compressed rows)
   std::vector<std::vector<std::uint64_t>> bands_;  // candidates, one vector per thread's band
   int threads_ = 1;

@@ -144,14 +144,13 @@ void Simulation::start_wetting() {
 void Simulation::rebuild() {
   search_.set_threads(params_.threads);
   search_.archive(p_, pairs_, wall_list_);
-  double rmax = 0.0;
-  for (double r : p_.radius) rmax = std::max(rmax, r);
   // A spent law runs as the dry law (cohesion_spent), and its lists are the
   // dry law's: a bond law's reach (the stretch of an intact bond) is gone
   // with its bonds.
   const double pair_reach = spent_ ? law_->spent_pair_reach() : law_->pair_reach();
   const double wall_reach = spent_ ? law_->spent_wall_reach() : law_->wall_reach();
   if (params_.sort_every > 0 && builds_ % static_cast<std::uint64_t>(params_.sort_every) == 0 && !p_.empty()) {
+    const double rmax = *std::max_element(p_.radius.begin(), p_.radius.end());
     const auto order = search_.spatial_order(p_, 2.0 * rmax + pair_reach + params_.skin);
     p_.permute(order, particle_threads(p_.size()));
   }
