@@ -1,7 +1,7 @@
 // The pair list of NeighborSearch::build against a search of every pair:
 // exactly the pairs closer than their radii plus the cut, each once, owned by
 // the smaller id, each row ordered by partner id; the same list for any
-// number of threads.
+// number of threads. The wall list against a test of every wall.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -96,6 +96,67 @@ TEST(NeighborSearch, ListsExactlyThePairsWithinTheCut) { expect_every_close_pair
 TEST(NeighborSearch, ListsExactlyThePairsWithinTheCutInBands) { expect_every_close_pair(4800, 200, false, 12); }
 
 TEST(NeighborSearch, ListsExactlyThePairsWithinTheCutInCappedCells) { expect_every_close_pair(900, 100, true, 13); }
+
+// The wall list against a test of every particle with every wall: exactly
+// the active walls within r_i plus the cut, each row ascending by wall.
+// Slanted walls through the cluster and the stream (as a hopper's), a
+// horizontal and a vertical one, walls with open ends, a point, an inactive
+// wall and one far from every disk: the cells a wall is binned in must hold
+// every particle within reach of it, whichever way it runs.
+void expect_every_close_wall(bool stray, std::uint32_t seed) {
+  const Particles p = scattered_disks(900, 100, stray, seed);
+  const NeighborParams np{0.5e-3, 0.0, 0.02e-3};
+  // (a, b, open ends, inactive)
+  const auto wall = [](Vec a, Vec b, bool open = false, bool active = true) {
+    Segment w;
+    w.a = a;
+    w.b = b;
+    w.cap_a = w.cap_b = !open;
+    w.active = active;
+    return w;
+  };
+  const std::vector<Segment> walls = {
+      wall({-0.01, 0.08}, {0.08, -0.02}),               // slanted, down to the right
+      wall({0.0, -0.12}, {0.06, 0.09}),                 // slanted, steep
+      wall({0.012, 0.05}, {0.031, 0.0473}),             // slanted, nearly flat
+      wall({-0.02, 0.0301}, {0.09, 0.0301}),            // horizontal through the cluster
+      wall({0.0405, -0.11}, {0.0405, 0.08}),            // vertical through both
+      wall({0.01, -0.05}, {0.03, -0.03}, true),         // open ends
+      wall({0.02, 0.02}, {0.02, 0.02}),                 // a point
+      wall({0.0, 0.0}, {0.07, 0.07}, false, false),     // inactive
+      wall({3.0, 3.0}, {3.1, 3.2}),                     // away from every disk
+  };
+  NeighborSearch s;
+  ContactList pairs, list;
+  s.build(p, walls, np, pairs, list);
+  std::set<std::pair<ParticleId, std::uint32_t>> want, got;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::uint32_t w = 0; w < walls.size(); ++w) {
+      const double cut = p.radius[i] + np.skin + np.wall_reach;
+      if (walls[w].active && closest_on_segment2(prepare(walls[w]), p.position[i]).distance2 < cut * cut)
+        want.insert({p.id[i], w});
+    }
+  ASSERT_GT(want.size(), 150u);  // the walls through the disks have some in reach
+  ASSERT_EQ(list.first.size(), p.size() + 1);
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::uint32_t k = list.first[i]; k < list.first[i + 1]; ++k) {
+      if (k > list.first[i]) {
+        EXPECT_LT(list.partner[k - 1], list.partner[k]) << "row " << i << " ascending by wall";
+      }
+      EXPECT_TRUE(got.insert({p.id[i], list.partner[k]}).second) << "wall listed twice";
+    }
+  for (std::uint32_t w = 0; w < walls.size(); ++w) {
+    const auto count = [&](const auto& set) {
+      return std::count_if(set.begin(), set.end(), [&](const auto& e) { return e.second == w; });
+    };
+    EXPECT_EQ(count(got), count(want)) << "wall " << w;
+  }
+  EXPECT_EQ(got, want);
+}
+
+TEST(NeighborSearch, ListsExactlyTheWallsWithinTheCut) { expect_every_close_wall(false, 21); }
+
+TEST(NeighborSearch, ListsExactlyTheWallsWithinTheCutInCappedCells) { expect_every_close_wall(true, 22); }
 
 }  // namespace
 }  // namespace wetsilo
