@@ -155,48 +155,61 @@ void ForcePass::pick_gather(std::size_t n, const ContactList& walls, std::size_t
   listed_count_.assign(blocks, 0);
   listed_valid_.assign(blocks, 0);
   listed_side_.assign(blocks, 0);
-  // Per particle the live entries of its block whose partner it is, by
-  // ascending live index: their owners ascend too, so those of earlier rows
-  // (owner below it) come first, then those of later rows.
-  fill_rows(n, partner_first_, partner_q_, [&](auto&& put) {
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::size_t b0 = i / block * block, b1 = b0 + block;  // i's block (a test, not a division, per entry)
-      for (std::uint32_t q = live_first_[i]; q < live_first_[i + 1]; ++q)
-        if (live_partner_[q] >= b0 && live_partner_[q] < b1) put(live_partner_[q], q);
-    }
-  });
-  for (auto& f : fixed_) {
-    f.ids.clear();
-    f.slots.clear();
+  // Each particle's records: those of its block's entries whose partner it
+  // is, its own entries' and its walls'. Counted first, then written in one
+  // pass over the rows in order, each record appended to its particle's
+  // slots: a particle's partner records of earlier rows come before its own
+  // row, its walls right after it, those of later rows after them, which is
+  // the order above.
+  std::vector<std::uint32_t>& count = gather_count_;
+  count.assign(n, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t b0 = i / block * block, b1 = b0 + block;  // i's block (a test, not a division, per entry)
+    for (std::uint32_t q = live_first_[i]; q < live_first_[i + 1]; ++q)
+      if (const std::uint32_t j = live_partner_[q]; j >= b0 && j < b1) ++count[j];
+    count[i] += (live_first_[i + 1] - live_first_[i]) + (walls.first[i + 1] - walls.first[i]);
   }
+  // Each particle's place: tier (count - 1) / 2 (2 t + 2 slots, the spare
+  // ones record 0) up to 8 records, else the rows; gather_at_ its next slot
+  // (in slot_ for the rows, in fixed_[t].slots for a tier; none without
+  // records).
+  std::size_t in_tier[kTiers] = {};
   rest_.clear();
   slot_first_.assign(1, 0);
-  slot_.clear();
-  std::uint32_t row[8];
   for (std::size_t i = 0; i < n; ++i) {
-    const std::uint32_t p0 = partner_first_[i], p1 = partner_first_[i + 1];
-    const std::uint32_t count = (p1 - p0) + (live_first_[i + 1] - live_first_[i]) + (walls.first[i + 1] - walls.first[i]);
-    // The records in the rows way's order, through put.
-    const auto each = [&](auto&& put) {
-      std::uint32_t e = p0;
-      for (; e < p1 && live_owner_[partner_q_[e]] < i; ++e) put(record(partner_q_[e], true));
-      for (std::uint32_t q = live_first_[i]; q < live_first_[i + 1]; ++q) put(record(q, false));
-      for (std::uint32_t k = walls.first[i]; k < walls.first[i + 1]; ++k) put(wall_records_ + k);
-      for (; e < p1; ++e) put(record(partner_q_[e], true));
-    };
-    if (count > 8) {
+    if (count[i] > 8) {
       rest_.push_back(static_cast<std::uint32_t>(i));
-      each([&](std::uint32_t r) { slot_.push_back(r); });
-      slot_first_.push_back(static_cast<std::uint32_t>(slot_.size()));
-      continue;
+      slot_first_.push_back(slot_first_.back() + count[i]);
+    } else if (count[i] > 0) {
+      ++in_tier[(count[i] - 1) / 2];
     }
-    if (count == 0) continue;  // its force stays its weight
-    std::uint32_t m = 0;
-    each([&](std::uint32_t r) { row[m++] = r; });
-    const std::uint32_t tier = (count - 1) / 2, width = 2 * tier + 2;
-    FixedGather& f = fixed_[tier];
-    f.ids.push_back(static_cast<std::uint32_t>(i));
-    for (m = 0; m < width; ++m) f.slots.push_back(m < count ? row[m] : 0u);
+  }
+  for (std::size_t t = 0; t < kTiers; ++t) {
+    fixed_[t].ids.resize(in_tier[t]);
+    fixed_[t].slots.assign((2 * t + 2) * in_tier[t], 0u);
+    in_tier[t] = 0;
+  }
+  slot_.resize(slot_first_.back());
+  std::vector<std::uint32_t*>& at = gather_at_;
+  at.assign(n, nullptr);
+  std::size_t r = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (count[i] > 8) {
+      at[i] = slot_.data() + slot_first_[r++];
+    } else if (count[i] > 0) {
+      const std::size_t t = (count[i] - 1) / 2;
+      FixedGather& f = fixed_[t];
+      f.ids[in_tier[t]] = static_cast<std::uint32_t>(i);
+      at[i] = f.slots.data() + (2 * t + 2) * in_tier[t]++;
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t b0 = i / block * block, b1 = b0 + block;
+    for (std::uint32_t q = live_first_[i]; q < live_first_[i + 1]; ++q) {
+      *at[i]++ = record(q, false);
+      if (const std::uint32_t j = live_partner_[q]; j >= b0 && j < b1) *at[j]++ = record(q, true);
+    }
+    for (std::uint32_t k = walls.first[i]; k < walls.first[i + 1]; ++k) *at[i]++ = wall_records_ + k;
   }
 }
 
@@ -283,7 +296,7 @@ std::size_t ForcePass::memory_bytes() const {
   for (const FixedGather& f : fixed_) tiers += bytes(f.ids) + bytes(f.slots);
   return tiers + bytes(cross_block_first_) + bytes(cross_in_first_) + bytes(cross_in_) +
          bytes(cross_receivers_) + bytes(cross_f_) + bytes(cross_t_) + bytes(pair_root_) + bytes(slot_first_) +
-         bytes(slot_) + bytes(rest_) + bytes(partner_first_) + bytes(partner_q_) + bytes(wall_owner_) +
+         bytes(slot_) + bytes(rest_) + bytes(gather_count_) + bytes(gather_at_) + bytes(wall_owner_) +
          bytes(wall_seg_) + bytes(records_) + bytes(listed_[0]) + bytes(listed_[1]) + bytes(listed_count_) +
          bytes(listed_valid_) + bytes(listed_side_) + bytes(live_cut2_) + bytes(live_ri_) + bytes(live_rj_) +
          bytes(cross_entry_) + bytes(live_k_) +

@@ -216,7 +216,7 @@ class ForcePass {
   // The margin's rule (pick_live): a pick ended by a move within kLiveShort
   // passes doubles it, one that lasts kLiveLong passes halves it; from
   // kLiveFirst of the skin, within [kLiveLeast, 1] of it.
-  static constexpr std::uint64_t kLiveShort = 64, kLiveLong = 1024;
+  static constexpr std::uint64_t kLiveShort = 64, kLiveLong = 128;
   static constexpr double kLiveFirst = 1.0 / 8.0, kLiveLeast = 1.0 / 32.0;
   // The lanes way's sums, gathered per particle instead of scattered to the
   // partners (pick_gather). Each evaluated live entry gives two records
@@ -233,7 +233,8 @@ class ForcePass {
     std::vector<std::uint32_t> ids, slots;
   };
   std::vector<std::uint32_t> slot_first_, slot_, rest_, wall_owner_;
-  std::vector<std::uint32_t> partner_first_, partner_q_;  // pick_gather's rows by partner
+  std::vector<std::uint32_t> gather_count_;  // pick_gather's records per particle
+  std::vector<std::uint32_t*> gather_at_;    // and each one's next slot
   std::vector<double> wall_seg_;
   std::uint32_t wall_records_ = 1;
   // Tier t holds the particles of 2 t + 1 or 2 t + 2 records, in 2 t + 2
