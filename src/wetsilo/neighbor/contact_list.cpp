@@ -18,6 +18,20 @@ namespace {
   return rmax;
 }
 
+/// row(i) for i in [0, n), on nt threads when nt > 1; with one thread no
+/// parallel region is entered (its entry costs a build of 10^3 disks some
+/// 5 %). The rows must be independent.
+template <class Row>
+void each_row(int nt, std::size_t n, Row&& row) {
+  if (nt <= 1) {
+    for (std::size_t i = 0; i < n; ++i) row(i);
+    return;
+  }
+  const auto rows = static_cast<std::ptrdiff_t>(n);
+#pragma omp parallel for num_threads(nt) schedule(static)
+  for (std::ptrdiff_t r = 0; r < rows; ++r) row(static_cast<std::size_t>(r));
+}
+
 struct Grid {
   double x0 = 0, y0 = 0, cell = 1;
   long nx = 1, ny = 1;
@@ -89,7 +103,7 @@ void to_rows(const std::vector<std::vector<std::uint64_t>>& bands, std::size_t n
 template <class Fill>
 void fill_bands(std::vector<std::vector<std::uint64_t>>& bands, Fill&& fill) {
   const int nt = static_cast<int>(bands.size());
-  if (nt == 1) {  // no parallel region (its entry costs a build of 10^3 disks some 5 %)
+  if (nt == 1) {  // no parallel region (each_row)
     fill(0, bands[0]);
     return;
   }
@@ -197,13 +211,7 @@ void order_pairs_with_histories(const Particles& p, const HistoryArchive& archiv
     for (std::uint32_t k = pairs.first[i]; k < pairs.first[i + 1]; ++k)
       if (const ContactHistory* h = archive.find(id[i], id[pairs.partner[k]])) pairs.history[k] = *h;
   };
-  if (nt <= 1) {
-    for (std::size_t i = 0; i < p.size(); ++i) row(i);
-    return;
-  }
-  const auto rows = static_cast<std::ptrdiff_t>(p.size());
-#pragma omp parallel for num_threads(nt) schedule(static)
-  for (std::ptrdiff_t r = 0; r < rows; ++r) row(static_cast<std::size_t>(r));
+  each_row(nt, p.size(), row);
 }
 
 /// The active walls, prepared, and the index of each among all walls.
@@ -311,20 +319,13 @@ void HistoryArchive::store(const ContactList& list, const Particles& p, bool pai
   for (std::size_t k = 1; k < first_by_id.size(); ++k) first_by_id[k] += first_by_id[k - 1];
   key.resize(list.size());
   history.resize(list.size());
-  const auto row = [&](std::size_t i) {  // rows are independent
+  each_row(threads, n, [&](std::size_t i) {  // rows are independent
     std::uint32_t out = first_by_id[p.id[i]];
     for (std::uint32_t k = list.first[i]; k < list.first[i + 1]; ++k, ++out) {
       key[out] = pairs ? p.id[list.partner[k]] : list.partner[k];
       history[out] = list.history[k];
     }
-  };
-  if (threads <= 1) {
-    for (std::size_t i = 0; i < n; ++i) row(i);
-    return;
-  }
-  const auto rows = static_cast<std::ptrdiff_t>(n);
-#pragma omp parallel for num_threads(threads) schedule(static)
-  for (std::ptrdiff_t r = 0; r < rows; ++r) row(static_cast<std::size_t>(r));
+  });
 }
 
 const ContactHistory* HistoryArchive::find(ParticleId owner, std::uint32_t k) const {
