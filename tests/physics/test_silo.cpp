@@ -10,6 +10,7 @@
 
 #include "support/silo_fixture.hpp"
 #include "wetsilo/core/binary_io.hpp"
+#include "wetsilo/core/cpu_time.hpp"
 #include "wetsilo/silo/experiment.hpp"
 #include "wetsilo/silo/geometry.hpp"
 #include "wetsilo/silo/sample.hpp"
@@ -105,6 +106,51 @@ TEST(Silo, SameSeedSameResult) {
     EXPECT_EQ(a.rows[i].pressure, b.rows[i].pressure);
   }
   EXPECT_EQ(a.discharge_time, b.discharge_time);
+}
+
+// What the callbacks that draw and write take (wetsilo run's pictures) is
+// counted apart from the stretches: each stretch costs what the experiment
+// alone costs, and outputs_cpu_s holds the rest. Callbacks that burn CPU
+// (0.3 s at the gate, 2 ms a row) leave the stretches' costs as they are
+// without them, and the result bit for bit.
+TEST(Silo, TheOutputsCostIsCountedApartFromTheStretches) {
+  const SiloSpec spec = testing::spec_from_toml(testing::small_silo_toml(8.0, 5, "[discharge]\nmax_time = 0.05\n"));
+  const auto burn = [](double s) {
+    const double until = thread_cpu_seconds() + s;
+    while (thread_cpu_seconds() < until) {
+    }
+  };
+  SiloCallbacks cb;
+  std::size_t rows = 0;
+  cb.on_row = [&](const Simulation&, const TimeseriesRow&) {
+    ++rows;
+    burn(0.002);
+  };
+  cb.on_gate_open = [&](const Simulation&, const std::vector<Vec>&) { burn(0.3); };
+  const double c0 = thread_cpu_seconds();
+  const SiloResult drawn = run_silo(spec, cb);
+  const double total = thread_cpu_seconds() - c0;
+  const SiloResult bare = run_silo(spec);
+  const double burned = 0.3 + 0.002 * static_cast<double>(rows);
+  ASSERT_EQ(rows, drawn.rows.size());
+  EXPECT_GE(drawn.costs.outputs_cpu_s, burned);
+  EXPECT_LT(drawn.costs.outputs_cpu_s, burned + 0.1 * total);
+  EXPECT_EQ(bare.costs.outputs_cpu_s, 0.0);
+  const auto stretches = [](const RunCosts& c) {
+    return c.filling.cpu_s + c.settling.cpu_s + c.discharge.cpu_s + c.after_last_exit.cpu_s;
+  };
+  // Every CPU second of the run is in a stretch or in the outputs (but the
+  // placing of the sample, before the first stretch).
+  EXPECT_LE(stretches(drawn.costs) + drawn.costs.outputs_cpu_s, total);
+  EXPECT_GT(stretches(drawn.costs) + drawn.costs.outputs_cpu_s, 0.9 * total);
+  // The gate's 0.3 s is not the settling's (nor 2 ms a row the stretch's):
+  // the settling costs what it costs without the callbacks.
+  EXPECT_LT(drawn.costs.settling.cpu_s, bare.costs.settling.cpu_s + 0.15);
+  EXPECT_LT(stretches(drawn.costs), stretches(bare.costs) + 0.5 * burned);
+  EXPECT_EQ(drawn.costs.settling.particle_steps, bare.costs.settling.particle_steps);
+  EXPECT_EQ(drawn.costs.discharge.particle_steps, bare.costs.discharge.particle_steps);
+  ASSERT_EQ(drawn.rows.size(), bare.rows.size());
+  for (std::size_t i = 0; i < drawn.rows.size(); ++i) EXPECT_EQ(drawn.rows[i].kinetic_energy, bare.rows[i].kinetic_energy);
 }
 
 // sample.generation = "expansion": the disks are placed at reduced radii in

@@ -87,10 +87,12 @@ nlohmann::json summary_json(const SiloResult& r, const SiloSpec& spec) {
                         {"settling", cost(r.costs.settling)},
                         {"discharge", cost(r.costs.discharge)},
                         {"after_last_exit", cost(r.costs.after_last_exit)},
+                        {"outputs_cpu_s", r.costs.outputs_cpu_s},
                         {"definition", "CPU seconds of the experiment's thread, simulated seconds and particle-steps "
                                        "of each stretch: filling, settling, discharge (gate opening to the last exit), "
-                                       "after the last exit (a jam's quiet window); a resumed run counts only its own "
-                                       "process"}};
+                                       "after the last exit (a jam's quiet window); what the run's pictures, frames, "
+                                       "checkpoints and progress lines took is in none of them but in outputs_cpu_s; "
+                                       "a resumed run counts only its own process"}};
   return j;
 }
 

@@ -7,6 +7,7 @@
 #include <ctime>
 #include <deque>
 #include <limits>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -150,23 +151,38 @@ ArchInfo find_arch(const Simulation& sim, double outlet_width) {
 namespace {
 
 /// Marks of (cpu, simulated time, particle-steps) at which each stretch of
-/// RunCosts starts, closed into it when the next one starts.
+/// RunCosts starts, closed into it when the next one starts; the CPU time
+/// of the outputs (apart) is taken out of the stretch it falls in.
 struct CostClock {
   double cpu = 0.0, time = 0.0, steps = 0.0;
+  double outputs = 0.0;  // the outputs' CPU seconds since the mark
   void start(double t, double ps) {
     cpu = thread_cpu_seconds();
     time = t;
     steps = ps;
+    outputs = 0.0;
   }
-  /// Adds [mark, now) to `into` and starts the next stretch now.
+  /// Adds [mark, now) less the outputs in it to `into` and starts the next
+  /// stretch now.
   void close(PhaseCost& into, double t, double ps) {
     const double c = thread_cpu_seconds();
-    into.cpu_s += c - cpu;
+    into.cpu_s += (c - cpu) - outputs;
     into.simulated_s += t - time;
     into.particle_steps += ps - steps;
     cpu = c;
     time = t;
     steps = ps;
+    outputs = 0.0;
+  }
+  /// Runs an output (a callback that draws or writes), its CPU seconds added
+  /// to `total` and left out of the stretch.
+  template <class F>
+  void apart(double& total, F&& output) {
+    const double c0 = thread_cpu_seconds();
+    std::forward<F>(output)();
+    const double d = thread_cpu_seconds() - c0;
+    outputs += d;
+    total += d;
   }
 };
 
@@ -328,7 +344,7 @@ struct SiloRun {
       advance_row();
       res.rows.push_back(make_row(probes.close_interval()));
       const TimeseriesRow& row = res.rows.back();
-      if (cb.on_row) cb.on_row(sim, row);
+      if (cb.on_row) cost.apart(res.costs.outputs_cpu_s, [&] { cb.on_row(sim, row); });
       const double n = static_cast<double>(std::max<std::size_t>(sim.particles().size(), 1));
       const double t = sim.time();
       report_progress(row, t);
@@ -528,7 +544,7 @@ struct SiloRun {
     if (cb.on_gate_open) {
       std::vector<Vec> points;
       for (std::size_t k = 0; k < spec.probes.count; ++k) points.push_back(probes.probe_point(k));
-      cb.on_gate_open(sim, points);
+      cost.apart(res.costs.outputs_cpu_s, [&] { cb.on_gate_open(sim, points); });
     }
     if (spec.dry_until_gate) sim.set_law(make_law(spec.contact));  // before the gate's rebuild
     sim.set_wall_active(SiloGeometry::kGate, false);
@@ -551,7 +567,7 @@ struct SiloRun {
   /// (with a checkpoint to resume from, if checkpoints are taken).
   void checkpoint_or_stop() {
     if (cb.on_checkpoint && cb.checkpoint_every > 0.0 && sim.time() >= next_checkpoint) {
-      cb.on_checkpoint(save_state(), sim.time());
+      cost.apart(res.costs.outputs_cpu_s, [&] { cb.on_checkpoint(save_state(), sim.time()); });
       next_checkpoint = cb.checkpoint_every * (std::floor(sim.time() / cb.checkpoint_every) + 1.0);
     }
     if (cb.stop && cb.stop(sim.time())) {
@@ -614,7 +630,8 @@ struct SiloRun {
     if (!cb.progress || Clock::now() - last_progress <= std::chrono::seconds(1)) return;
     last_progress = Clock::now();
     const double el = std::chrono::duration<double>(last_progress - wall_start).count();
-    cb.progress({phase, t, row.particles_in_silo, sim.particles().size(), (particle_steps - steps_before) / el});
+    const Progress now{phase, t, row.particles_in_silo, sim.particles().size(), (particle_steps - steps_before) / el};
+    cost.apart(res.costs.outputs_cpu_s, [&] { cb.progress(now); });
   }
 
   /// Filling ends when the disks have grown (expansion: the overlaps then
@@ -848,6 +865,7 @@ std::vector<SiloResult> run_silo_group(const std::vector<SiloSpec>& specs, std::
     digests[i] = std::move(run.digests);
     r.costs.filling = made.costs.filling;
     r.costs.settling = made.costs.settling;
+    r.costs.outputs_cpu_s += made.costs.outputs_cpu_s;
     out.push_back(std::move(r));
     wall_s.push_back(shared / static_cast<double>(specs.size()) +
                      std::chrono::duration<double>(Clock::now() - t1).count());

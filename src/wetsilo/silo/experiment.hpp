@@ -56,9 +56,14 @@ struct PhaseCost {
 };
 
 /// The stretches of a run: filling, settling, discharge (gate opening to
-/// the last exit) and after the last exit (the jam window of a jam).
+/// the last exit) and after the last exit (the jam window of a jam). What
+/// the callbacks that draw and write take (SiloCallbacks: on_row,
+/// on_gate_open, progress, on_checkpoint; the pictures of `wetsilo run`) is
+/// in none of them but in outputs_cpu_s, so that a stretch's cost is that of
+/// the experiment alone whatever a run draws.
 struct RunCosts {
   PhaseCost filling, settling, discharge, after_last_exit;
+  double outputs_cpu_s = 0.0;
 };
 
 struct SiloResult {
