@@ -344,7 +344,7 @@ struct SiloRun {
       advance_row();
       res.rows.push_back(make_row(probes.close_interval()));
       const TimeseriesRow& row = res.rows.back();
-      if (cb.on_row) cost.apart(res.costs.outputs_cpu_s, [&] { cb.on_row(sim, row); });
+      if (cb.on_row) output([&] { cb.on_row(sim, row); });
       const double n = static_cast<double>(std::max<std::size_t>(sim.particles().size(), 1));
       const double t = sim.time();
       report_progress(row, t);
@@ -544,7 +544,7 @@ struct SiloRun {
     if (cb.on_gate_open) {
       std::vector<Vec> points;
       for (std::size_t k = 0; k < spec.probes.count; ++k) points.push_back(probes.probe_point(k));
-      cost.apart(res.costs.outputs_cpu_s, [&] { cb.on_gate_open(sim, points); });
+      output([&] { cb.on_gate_open(sim, points); });
     }
     if (spec.dry_until_gate) sim.set_law(make_law(spec.contact));  // before the gate's rebuild
     sim.set_wall_active(SiloGeometry::kGate, false);
@@ -567,7 +567,7 @@ struct SiloRun {
   /// (with a checkpoint to resume from, if checkpoints are taken).
   void checkpoint_or_stop() {
     if (cb.on_checkpoint && cb.checkpoint_every > 0.0 && sim.time() >= next_checkpoint) {
-      cost.apart(res.costs.outputs_cpu_s, [&] { cb.on_checkpoint(save_state(), sim.time()); });
+      output([&] { cb.on_checkpoint(save_state(), sim.time()); });
       next_checkpoint = cb.checkpoint_every * (std::floor(sim.time() / cb.checkpoint_every) + 1.0);
     }
     if (cb.stop && cb.stop(sim.time())) {
@@ -575,6 +575,13 @@ struct SiloRun {
       throw RunStopped(fmt::format("stopped at t = {:.6g} s ({} phase)", sim.time(), phase_name(phase)), sim.time(),
                        static_cast<bool>(cb.on_checkpoint));
     }
+  }
+
+  /// A callback that draws or writes, its CPU time in the outputs and in no
+  /// stretch (CostClock::apart).
+  template <class F>
+  void output(F&& f) {
+    cost.apart(res.costs.outputs_cpu_s, std::forward<F>(f));
   }
 
   /// After each step: the step's particles counted, the probes fed the wall
@@ -631,7 +638,7 @@ struct SiloRun {
     last_progress = Clock::now();
     const double el = std::chrono::duration<double>(last_progress - wall_start).count();
     const Progress now{phase, t, row.particles_in_silo, sim.particles().size(), (particle_steps - steps_before) / el};
-    cost.apart(res.costs.outputs_cpu_s, [&] { cb.progress(now); });
+    output([&] { cb.progress(now); });
   }
 
   /// Filling ends when the disks have grown (expansion: the overlaps then
