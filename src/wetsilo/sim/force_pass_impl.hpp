@@ -340,7 +340,10 @@ template <class Kit, bool Wall = false, class M, class Hq>
       for (std::uint32_t l = 0; l < W; ++l) record_events(hq(l), (broke >> l & 1) != 0, false, false, ev);
     return bo.dry;
   } else if constexpr (kBridge) {
-    const auto bo = lanes::bridge_contact(in, kept, kc, co.bridge);
+    // Not const: bo.dry is then moved out, where a const bo was copied, and
+    // with sixteen lanes that copy spilled 58 vectors to the stack (the
+    // reason the bridge law once ran eight at a time).
+    auto bo = lanes::bridge_contact(in, kept, kc, co.bridge);
     const int formed = Kit::bits(lanes::mand(bo.formed, hit));
     const int ruptured = Kit::bits(lanes::mand(bo.ruptured, hit));
     if ((formed | ruptured) != 0) [[unlikely]]
@@ -392,9 +395,8 @@ inline std::size_t dense_chunk(const Particles& p, ContactHistory* h, const Live
   // The live entries evaluated: [k0, k1), or (Listed) those of list[0, listed).
   const std::uint32_t count = Listed ? listed : k1 - k0;
   std::uint32_t n = 0;
-  // Kit::W entries at a time, the widest kit first (lane_kits.hpp); the
-  // bridge law from eight, as its sixteen spilled to the stack.
-  widest_first<!std::is_same_v<M, LinearBridgeModel>>([&]<class Kit>(Kit) {
+  // Kit::W entries at a time, the widest kit first (lane_kits.hpp).
+  widest_first([&]<class Kit>(Kit) {
     using D = typename Kit::D;
     using Mask = typename Kit::Mask;
     constexpr std::uint32_t W = Kit::W;

@@ -284,13 +284,11 @@ struct KitTwice {
 
 /// Runs body(Kit{}) for each kit from the widest this build has down to
 /// one lane: body advances its cursor while a whole group of Kit::W is
-/// left, so that the narrower kits take what remains. Twice = false starts
-/// at Kit8, for a body whose two groups at once would not fit the registers
-/// (the bridge law: BM_WetSettledSiloStep 1.04x faster so).
-template <bool Twice = true, class Body>
+/// left, so that the narrower kits take what remains.
+template <class Body>
 [[gnu::always_inline]] inline void widest_first(const Body& body) {
 #if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
-  if constexpr (Twice) body(KitTwice<Kit8>{});
+  body(KitTwice<Kit8>{});
   body(Kit8{});
 #endif
 #if defined(__AVX2__)
