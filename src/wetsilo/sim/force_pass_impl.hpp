@@ -334,15 +334,15 @@ template <class Kit, bool Wall = false, class M, class Hq>
     hit = lanes::mor(hit, kept);
   }
   if constexpr (Wall) hit = lanes::mand(hit, valid);
+  // The law's result not const, so that its dry member is moved out: a
+  // const one was copied, and with sixteen lanes the bridge law's copy
+  // spilled 58 vectors to the stack (the reason it once ran eight at a time).
   if constexpr (kBond) {
-    const auto bo = lanes::bond_contact(in, kept, kc, co.bond);
+    auto bo = lanes::bond_contact(in, kept, kc, co.bond);
     if (const int broke = Kit::bits(lanes::mand(bo.broke, hit)); broke != 0) [[unlikely]]
       for (std::uint32_t l = 0; l < W; ++l) record_events(hq(l), (broke >> l & 1) != 0, false, false, ev);
     return bo.dry;
   } else if constexpr (kBridge) {
-    // Not const: bo.dry is then moved out, where a const bo was copied, and
-    // with sixteen lanes that copy spilled 58 vectors to the stack (the
-    // reason the bridge law once ran eight at a time).
     auto bo = lanes::bridge_contact(in, kept, kc, co.bridge);
     const int formed = Kit::bits(lanes::mand(bo.formed, hit));
     const int ruptured = Kit::bits(lanes::mand(bo.ruptured, hit));
